@@ -1,0 +1,273 @@
+"""Virtual I2C bus with Linux ``i2c_rdwr`` semantics and wire-time accounting.
+
+A transaction is a list of messages. Between two messages the Raspberry Pi's
+BCM2835 controller issues a repeated START only when a 1-byte write is
+followed by a read; otherwise it sends STOP and a new START (hardware.md
+section 4). Devices see that sequence as address/write/read/stop calls.
+
+Wire time per message (7-bit addressing, no clock stretching): START 1 bit,
+address byte + ACK 9 bits, each data byte + ACK/NACK 9 bits, STOP 1 bit.
+With a clock attached the bus advances it phase by phase, so a module that
+decides BUSY "when the read's address byte is acknowledged" sees the right
+instant and firmware events run in between.
+
+Taps see and may alter every message in one place: recording (pcap) and
+fault injection (corrupt, NACK) hook in here.
+"""
+
+from __future__ import annotations
+
+import errno
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from emulator.clock import NS_PER_S, VirtualClock
+
+# i2c-dev limits (linux/i2c-dev.h, drivers/i2c/i2c-dev.c)
+I2C_RDWR_IOCTL_MAX_MSGS = 42
+I2C_MSG_MAX_LEN = 8192
+
+BITS_START = 1
+BITS_BYTE = 9  # 8 data bits + ACK
+BITS_STOP = 1
+
+BUS_SPEEDS_HZ = (100_000, 400_000)
+
+
+def nack_error() -> OSError:
+    return OSError(errno.EREMOTEIO, os.strerror(errno.EREMOTEIO))
+
+
+class I2CDevice:
+    """Base of everything that answers on a bus. Override what the device does.
+
+    ``i2c_read`` may be called more than once within one read message (an SMBus
+    block read fetches its count first); the bytes simply continue.
+    """
+
+    def i2c_address(self, read: bool) -> bool:
+        """The address byte matched this device; return True to acknowledge it."""
+        return True
+
+    def i2c_write(self, data: bytes) -> None:
+        """Bytes the master wrote in one message (after an acknowledged address)."""
+
+    def i2c_read(self, length: int) -> bytes:
+        """Return exactly ``length`` bytes for the master to read."""
+        return b"\xff" * length
+
+    def i2c_stop(self) -> None:
+        """STOP condition, or the end of this device's part of a transaction."""
+
+
+@dataclass(slots=True)
+class I2CMessage:
+    """One message of a transaction: a write of ``data`` or a read of ``length`` bytes."""
+
+    addr: int
+    read: bool
+    data: bytes = b""
+    length: int = 0
+
+    @classmethod
+    def write_msg(cls, addr: int, data: bytes) -> I2CMessage:
+        return cls(addr, False, bytes(data), len(data))
+
+    @classmethod
+    def read_msg(cls, addr: int, length: int) -> I2CMessage:
+        return cls(addr, True, b"", length)
+
+
+@dataclass(slots=True, frozen=True)
+class MessageRecord:
+    """What happened on the wire for one message, as a tap or a capture sees it."""
+
+    start_ns: int
+    end_ns: int
+    addr: int
+    read: bool
+    data: bytes  # bytes written by the master, or read by it
+    acked: bool
+    repeated_start: bool
+
+
+class BusTap:
+    """Observer/filter of bus traffic. Every method has a pass-through default."""
+
+    def on_address(self, bus: I2CBus, addr: int, read: bool, acked: bool) -> bool:
+        return acked
+
+    def on_write(self, bus: I2CBus, addr: int, data: bytes) -> bytes:
+        return data
+
+    def on_read(self, bus: I2CBus, addr: int, data: bytes) -> bytes:
+        return data
+
+    def on_message(self, bus: I2CBus, record: MessageRecord) -> None:
+        pass
+
+
+class I2CBus:
+    """One I2C bus segment: devices by 7-bit address, master transactions, taps."""
+
+    def __init__(
+        self,
+        clock: VirtualClock | None = None,
+        bitrate_hz: int = 100_000,
+        *,
+        advance_clock: bool = True,
+        name: str = "i2c",
+    ) -> None:
+        if bitrate_hz <= 0:
+            raise ValueError(f"bus bitrate must be positive, got {bitrate_hz!r} Hz")
+        self.clock = clock
+        self.name = name
+        self.advance_clock = advance_clock and clock is not None
+        self.bitrate_hz = bitrate_hz
+        self._devices: dict[int, I2CDevice] = {}
+        self.taps: list[BusTap] = []
+        # Wire time spent on this bus; for a bus without its own clock advance
+        # (the sensor module's internal bus) the firmware reads it to pace itself.
+        self.wire_time_ns = 0
+        self.transactions = 0
+
+    # -- configuration ---------------------------------------------------------
+    @property
+    def bitrate_hz(self) -> int:
+        return self._bitrate_hz
+
+    @bitrate_hz.setter
+    def bitrate_hz(self, value: int) -> None:
+        self._bitrate_hz = value
+        self._bit_ns = NS_PER_S // value
+
+    @property
+    def bit_time_ns(self) -> int:
+        return self._bit_ns
+
+    def attach(self, addr: int, device: I2CDevice) -> None:
+        _check_addr(addr)
+        if addr in self._devices:
+            raise ValueError(f"{self.name}: address 0x{addr:02X} already taken")
+        self._devices[addr] = device
+
+    def detach(self, addr: int) -> None:
+        self._devices.pop(addr, None)
+
+    def device(self, addr: int) -> I2CDevice | None:
+        return self._devices.get(addr)
+
+    @property
+    def addresses(self) -> list[int]:
+        return sorted(self._devices)
+
+    def add_tap(self, tap: BusTap) -> BusTap:
+        self.taps.append(tap)
+        return tap
+
+    def remove_tap(self, tap: BusTap) -> None:
+        self.taps.remove(tap)
+
+    # -- timing ----------------------------------------------------------------
+    def message_time_ns(self, nbytes: int) -> int:
+        """Wire time of one message with its own START and STOP."""
+        return (BITS_START + BITS_BYTE * (1 + nbytes) + BITS_STOP) * self._bit_ns
+
+    def _spend(self, bits: int) -> None:
+        dt = bits * self._bit_ns
+        self.wire_time_ns += dt
+        if self.advance_clock:
+            self.clock.advance_ns(dt)  # type: ignore[union-attr]
+
+    def _now_ns(self) -> int:
+        return self.clock.now_ns() if self.clock is not None else self.wire_time_ns
+
+    # -- transactions ----------------------------------------------------------
+    def transfer(self, msgs: Sequence[I2CMessage]) -> list[bytes]:
+        """Run one combined transaction. Returns the bytes of each read message, in order.
+
+        A NACK on any address byte aborts the transaction with STOP and raises
+        ``OSError(EREMOTEIO)``, as i2c-bcm2835 does; messages before it have
+        already reached their devices.
+        """
+        n = len(msgs)
+        if n == 0:
+            return []
+        if n > I2C_RDWR_IOCTL_MAX_MSGS:
+            raise OSError(errno.EINVAL, f"{n} messages in one transaction (at most 42)")
+        for m in msgs:
+            _check_addr(m.addr)
+            if m.length > I2C_MSG_MAX_LEN:
+                raise OSError(errno.EINVAL, f"message of {m.length} bytes (at most 8192)")
+        self.transactions += 1
+        taps = self.taps
+        results: list[bytes] = []
+        active: I2CDevice | None = None
+        repeated = False
+        for i, m in enumerate(msgs):
+            rep_start = repeated
+            start_ns = self._now_ns()
+            self._spend(BITS_START + BITS_BYTE)
+            dev = self._devices.get(m.addr)
+            if repeated and active is not None and active is not dev:
+                active.i2c_stop()  # the old device lost the bus to another address
+                active = None
+            acked = dev is not None and dev.i2c_address(m.read)
+            if taps:
+                for tap in taps:
+                    acked = tap.on_address(self, m.addr, m.read, acked)
+            if not acked:
+                if active is not None:
+                    active.i2c_stop()
+                self._spend(BITS_STOP)
+                if taps:
+                    rec = MessageRecord(start_ns, self._now_ns(), m.addr, m.read, b"", False, rep_start)
+                    for tap in taps:
+                        tap.on_message(self, rec)
+                raise nack_error()
+            assert dev is not None
+            active = dev
+            if m.read:
+                data = dev.i2c_read(m.length) if m.length else b""
+                if taps:
+                    for tap in taps:
+                        data = tap.on_read(self, m.addr, data)
+                if m.length:
+                    self._spend(BITS_BYTE * m.length)
+                results.append(data)
+            else:
+                data = m.data
+                if taps:
+                    for tap in taps:
+                        data = tap.on_write(self, m.addr, data)
+                if data:
+                    self._spend(BITS_BYTE * len(data))
+                dev.i2c_write(data)
+            last = i == n - 1
+            repeated = not last and (not m.read and m.length == 1 and msgs[i + 1].read)
+            if not repeated:
+                self._spend(BITS_STOP)
+                dev.i2c_stop()
+                active = None
+            if taps:
+                rec = MessageRecord(start_ns, self._now_ns(), m.addr, m.read, data, True, rep_start)
+                for tap in taps:
+                    tap.on_message(self, rec)
+        return results
+
+    def write(self, addr: int, data: bytes) -> None:
+        self.transfer([I2CMessage(addr, False, bytes(data), len(data))])
+
+    def read(self, addr: int, length: int) -> bytes:
+        return self.transfer([I2CMessage(addr, True, b"", length)])[0]
+
+    def write_read(self, addr: int, data: bytes, length: int) -> bytes:
+        return self.transfer(
+            [I2CMessage(addr, False, bytes(data), len(data)), I2CMessage(addr, True, b"", length)]
+        )[0]
+
+
+def _check_addr(addr: int) -> None:
+    if not 0 <= addr <= 0x7F:
+        raise OSError(errno.EINVAL, f"I2C address 0x{addr:X} is not a 7-bit address")

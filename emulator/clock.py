@@ -1,0 +1,141 @@
+"""Virtual clock and event queue: the single time base of one emulated robot.
+
+Time is kept in integer nanoseconds so that event ordering never depends on
+floating-point rounding; ``now()`` and ``sleep()`` speak seconds, like the
+host's clock seam (``time.monotonic`` / ``time.sleep`` on the robot).
+
+Simultaneous events run in (priority, insertion order): physics first, then
+firmware tasks, then everything else, so a control loop that fires at the
+same instant as a physics step always sees the integrated state.
+"""
+
+from __future__ import annotations
+
+import heapq
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+NS_PER_S = 1_000_000_000
+
+PRIORITY_PHYSICS = 0
+PRIORITY_POWER = 5
+PRIORITY_FIRMWARE = 10
+PRIORITY_DEFAULT = 50
+
+
+def seconds_to_ns(t_s: float) -> int:
+    return round(t_s * NS_PER_S)
+
+
+@dataclass(eq=False)
+class Event:
+    """A scheduled callback; ``cancel()`` keeps it in the heap but makes it inert."""
+
+    time_ns: int
+    priority: int
+    callback: Callable[[], None]
+    period_ns: int = 0
+    cancelled: bool = False
+    seq: int = field(default=0, repr=False)
+
+    def cancel(self) -> None:
+        self.cancelled = True
+
+
+class ClockReentryError(RuntimeError):
+    """An event callback tried to advance the clock it is being run by."""
+
+
+class VirtualClock:
+    """Deterministic discrete-event clock. ``sleep()`` runs the simulation forward."""
+
+    def __init__(self) -> None:
+        self._now_ns = 0
+        self._heap: list[tuple[int, int, int, Event]] = []
+        self._seq = 0
+        self._running = False
+
+    # -- the host's clock seam -------------------------------------------------
+    def now(self) -> float:
+        return self._now_ns / NS_PER_S
+
+    def sleep(self, dt_s: float) -> None:
+        if dt_s < 0:
+            raise ValueError(f"sleep: negative duration {dt_s!r} s")
+        self.advance_ns(seconds_to_ns(dt_s))
+
+    def monotonic(self) -> float:
+        return self.now()
+
+    # -- integer-time interface for the emulator --------------------------------
+    def now_ns(self) -> int:
+        return self._now_ns
+
+    def advance_ns(self, dt_ns: int) -> None:
+        self.advance_to_ns(self._now_ns + dt_ns)
+
+    def advance_to_ns(self, t_ns: int) -> None:
+        """Run every event due at or before ``t_ns`` in order, then set now to ``t_ns``."""
+        if t_ns < self._now_ns:
+            raise ValueError(f"cannot move the clock backwards ({t_ns} < {self._now_ns} ns)")
+        if self._running:
+            raise ClockReentryError("an event callback may not advance the clock")
+        self._running = True
+        heap = self._heap
+        try:
+            while heap and heap[0][0] <= t_ns:
+                ev_t, _prio, _seq, ev = heapq.heappop(heap)
+                if ev.cancelled:
+                    continue
+                self._now_ns = ev_t
+                if ev.period_ns:
+                    ev.time_ns = ev_t + ev.period_ns
+                    self._push(ev)
+                ev.callback()
+            self._now_ns = t_ns
+        finally:
+            self._running = False
+
+    def _push(self, ev: Event) -> None:
+        self._seq += 1
+        ev.seq = self._seq
+        heapq.heappush(self._heap, (ev.time_ns, ev.priority, ev.seq, ev))
+
+    def schedule_at_ns(
+        self, t_ns: int, callback: Callable[[], None], *, priority: int = PRIORITY_DEFAULT
+    ) -> Event:
+        if t_ns < self._now_ns:
+            raise ValueError(f"cannot schedule in the past ({t_ns} < {self._now_ns} ns)")
+        ev = Event(t_ns, priority, callback)
+        self._push(ev)
+        return ev
+
+    def schedule_at(
+        self, t_s: float, callback: Callable[[], None], *, priority: int = PRIORITY_DEFAULT
+    ) -> Event:
+        return self.schedule_at_ns(seconds_to_ns(t_s), callback, priority=priority)
+
+    def schedule_in(
+        self, dt_s: float, callback: Callable[[], None], *, priority: int = PRIORITY_DEFAULT
+    ) -> Event:
+        return self.schedule_at_ns(self._now_ns + seconds_to_ns(dt_s), callback, priority=priority)
+
+    def schedule_every(
+        self,
+        period_s: float,
+        callback: Callable[[], None],
+        *,
+        start_s: float | None = None,
+        priority: int = PRIORITY_DEFAULT,
+    ) -> Event:
+        """Call ``callback`` every ``period_s``, first at ``start_s`` (default: one period from now)."""
+        period_ns = seconds_to_ns(period_s)
+        if period_ns <= 0:
+            raise ValueError(f"schedule_every: period must be positive, got {period_s!r} s")
+        first_ns = self._now_ns + period_ns if start_s is None else seconds_to_ns(start_s)
+        ev = self.schedule_at_ns(first_ns, callback, priority=priority)
+        ev.period_ns = period_ns
+        return ev
+
+    def pending(self) -> int:
+        return sum(1 for *_, ev in self._heap if not ev.cancelled)
