@@ -1,0 +1,135 @@
+"""Field declarations: one place that yields construct types, struct formats and range checks."""
+
+from __future__ import annotations
+
+import struct
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from construct import Array, Construct, Int8sb, Int8ub, Int16sb, Int16ub, Int32sb, Int32ub
+
+# name -> (struct code, construct type, min, max); all multi-byte fields are big-endian
+_TYPES: dict[str, tuple[str, Construct, int, int]] = {
+    "u8": ("B", Int8ub, 0, 0xFF),
+    "i8": ("b", Int8sb, -0x80, 0x7F),
+    "u16": ("H", Int16ub, 0, 0xFFFF),
+    "i16": ("h", Int16sb, -0x8000, 0x7FFF),
+    "u32": ("I", Int32ub, 0, 0xFFFF_FFFF),
+    "i32": ("i", Int32sb, -0x8000_0000, 0x7FFF_FFFF),
+}
+
+
+@dataclass(frozen=True)
+class Field:
+    """One named field: a scalar or a fixed array of ``count`` values of ``type``.
+
+    ``lo``/``hi`` bound the value (inclusive); ``choices`` lists the only values
+    allowed. A value outside them is what the module answers BAD_VALUE for.
+    """
+
+    name: str
+    type: str
+    count: int = 1
+    lo: int | None = None
+    hi: int | None = None
+    choices: tuple[int, ...] | None = None
+    unit: str = ""
+    doc: str = ""
+
+    def __post_init__(self) -> None:
+        if self.type not in _TYPES:
+            raise ValueError(f"field {self.name}: unknown type {self.type!r}")
+
+    @property
+    def is_array(self) -> bool:
+        return self.count > 1
+
+    @property
+    def struct_code(self) -> str:
+        return _TYPES[self.type][0]
+
+    @property
+    def size(self) -> int:
+        return struct.calcsize(">" + self.struct_code) * self.count
+
+    @property
+    def type_bounds(self) -> tuple[int, int]:
+        return _TYPES[self.type][2], _TYPES[self.type][3]
+
+    def construct(self) -> Construct:
+        base = _TYPES[self.type][1]
+        return self.name / (Array(self.count, base) if self.is_array else base)
+
+    def in_range(self, value: int) -> bool:
+        if self.choices is not None:
+            return value in self.choices
+        if self.lo is not None and value < self.lo:
+            return False
+        return not (self.hi is not None and value > self.hi)
+
+    def allowed_text(self) -> str:
+        if self.choices is not None:
+            return ", ".join(_fmt(c) for c in self.choices)
+        lo, hi = self.type_bounds
+        lo = lo if self.lo is None else self.lo
+        hi = hi if self.hi is None else self.hi
+        return f"{lo}..{hi}"
+
+    def type_text(self) -> str:
+        return f"{self.count} x {self.type}" if self.is_array else self.type
+
+
+def _fmt(v: int) -> str:
+    return f"0x{v:02X}" if v > 9 and v in (0xFF, 0xFFFF) else str(v)
+
+
+class Layout:
+    """The packed layout of a field list: fast encode/decode via one ``struct.Struct``."""
+
+    def __init__(self, fields: Sequence[Field]) -> None:
+        self.fields = tuple(fields)
+        self._struct = struct.Struct(">" + "".join(f"{f.count}{f.struct_code}" for f in fields))
+        self.size = self._struct.size
+        self._arrays = any(f.is_array for f in fields)
+
+    def pack(self, values: dict[str, object]) -> bytes:
+        flat: list[int] = []
+        for f in self.fields:
+            v = values[f.name]
+            if f.is_array:
+                seq = list(v)  # type: ignore[call-overload]
+                if len(seq) != f.count:
+                    raise ValueError(f"field {f.name}: needs {f.count} values, got {len(seq)}")
+                flat.extend(seq)
+            else:
+                flat.append(v)  # type: ignore[arg-type]
+        try:
+            return self._struct.pack(*flat)
+        except struct.error as exc:
+            raise ValueError(f"cannot encode {values!r}: {exc}") from None
+
+    def unpack(self, data: bytes) -> dict[str, object]:
+        flat = self._struct.unpack(data)
+        if not self._arrays:
+            return {f.name: v for f, v in zip(self.fields, flat, strict=True)}
+        out: dict[str, object] = {}
+        i = 0
+        for f in self.fields:
+            if f.is_array:
+                out[f.name] = list(flat[i : i + f.count])
+                i += f.count
+            else:
+                out[f.name] = flat[i]
+                i += 1
+        return out
+
+    def first_out_of_range(self, values: dict[str, object]) -> tuple[Field, object] | None:
+        for f in self.fields:
+            if f.lo is None and f.hi is None and f.choices is None:
+                continue
+            v = values[f.name]
+            items = v if f.is_array else (v,)
+            for item in items:  # type: ignore[union-attr]
+                if not f.in_range(item):
+                    return f, item
+        return None

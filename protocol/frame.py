@@ -1,0 +1,74 @@
+"""The frame of protocol-v1.md section 2: CODE u8, LEN u8, DATA[LEN], CHK u8.
+
+``FRAME`` is the construct declaration (the normative shape, used by docs and by
+anyone who wants construct's parse/build); ``encode_frame``/``decode_frame`` are
+the hand-written hot path used by the emulator and the host, and a property
+test keeps the two in agreement.
+"""
+
+from __future__ import annotations
+
+from construct import Byte, Bytes, Checksum, RawCopy, Rebuild, Struct, len_, this
+
+from protocol.errors import BadChecksum, LengthMismatch, ShortFrame
+
+MAX_DATA = 29  # 32-byte SMBus block minus CODE, LEN, CHK
+HEADER = 2
+OVERHEAD = 3
+ERROR_FLAG = 0x80
+NO_CODE = 0x80  # CODE of an error answer to a request too short to carry one
+
+
+def checksum(data: bytes) -> int:
+    """Number of 1 bits in ``data`` (at most 31 x 8 = 248, so it never wraps a byte)."""
+    return int.from_bytes(data, "big").bit_count()
+
+
+_BODY = Struct(
+    "code" / Byte,
+    "length" / Rebuild(Byte, len_(this.data)),
+    "data" / Bytes(this.length),
+)
+
+FRAME = Struct(
+    "body" / RawCopy(_BODY),
+    "chk" / Checksum(Byte, checksum, this.body.data),
+)
+
+
+def encode_frame(code: int, data: bytes = b"") -> bytes:
+    if not 0 <= code <= 0xFF:
+        raise ValueError(f"frame CODE must be a byte, got {code!r}")
+    n = len(data)
+    if n > MAX_DATA:
+        raise ValueError(f"frame DATA is {n} bytes; at most {MAX_DATA}")
+    head = bytes((code, n)) + bytes(data)
+    return head + bytes((checksum(head),))
+
+
+def decode_frame(raw: bytes) -> tuple[int, bytes]:
+    """Exactly one frame -> (code, data). Raises a FrameError subclass otherwise."""
+    n = len(raw)
+    if n < OVERHEAD:
+        raise ShortFrame(f"frame of {n} bytes; a frame has at least {OVERHEAD}")
+    length = raw[1]
+    if length > MAX_DATA:
+        raise LengthMismatch(f"LEN = {length}; at most {MAX_DATA}")
+    if n != length + OVERHEAD:
+        raise LengthMismatch(f"LEN = {length} needs {length + OVERHEAD} bytes, got {n}")
+    expected = checksum(raw[:-1])
+    if raw[-1] != expected:
+        raise BadChecksum(
+            f"CHK = {raw[-1]} but the popcount of the frame is {expected}", expected, raw[-1]
+        )
+    return raw[0], bytes(raw[2:-1])
+
+
+def split_read(raw: bytes) -> bytes:
+    """The frame at the start of a read buffer, without the 0xFF padding after it."""
+    if len(raw) < OVERHEAD:
+        raise ShortFrame(f"read of {len(raw)} bytes; a frame has at least {OVERHEAD}")
+    end = raw[1] + OVERHEAD
+    if raw[1] > MAX_DATA or end > len(raw):
+        raise LengthMismatch(f"LEN = {raw[1]} does not fit a read of {len(raw)} bytes")
+    return bytes(raw[:end])
