@@ -69,6 +69,7 @@ class I2CMessage:
     read: bool
     data: bytes = b""
     length: int = 0
+    recv_len: bool = False  # SMBus block read: the first byte read gives the count
 
     @classmethod
     def write_msg(cls, addr: int, data: bytes) -> I2CMessage:
@@ -229,12 +230,15 @@ class I2CBus:
             assert dev is not None
             active = dev
             if m.read:
-                data = dev.i2c_read(m.length) if m.length else b""
+                if m.recv_len:
+                    data = self._read_counted(dev, m.addr)
+                else:
+                    data = dev.i2c_read(m.length) if m.length else b""
                 if taps:
                     for tap in taps:
                         data = tap.on_read(self, m.addr, data)
-                if m.length:
-                    self._spend(BITS_BYTE * m.length)
+                if data:
+                    self._spend(BITS_BYTE * len(data))
                 results.append(data)
             else:
                 data = m.data
@@ -255,6 +259,15 @@ class I2CBus:
                 for tap in taps:
                     tap.on_message(self, rec)
         return results
+
+    def _read_counted(self, dev: I2CDevice, addr: int) -> bytes:
+        first = dev.i2c_read(1)
+        count = first[0]
+        if not 1 <= count <= 32:
+            dev.i2c_stop()
+            self._spend(BITS_BYTE + BITS_STOP)
+            raise OSError(errno.EPROTO, f"SMBus block count {count} from 0x{addr:02X} not in 1..32")
+        return first + dev.i2c_read(count)
 
     def write(self, addr: int, data: bytes) -> None:
         self.transfer([I2CMessage(addr, False, bytes(data), len(data))])

@@ -128,8 +128,8 @@ class Layout:
             if f.lo is None and f.hi is None and f.choices is None:
                 continue
             v = values[f.name]
-            items = v if f.is_array else (v,)
-            for item in items:  # type: ignore[union-attr]
+            items: Sequence[int] = v if f.is_array else (v,)  # type: ignore[assignment]
+            for item in items:
                 if not f.in_range(item):
                     return f, item
         return None

@@ -1,0 +1,1 @@
+"""Firmware models of the robot's two I2C slave modules."""
