@@ -1,0 +1,47 @@
+"""Shared test helpers: example values and the one round-trip helper for declared structures."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import protocol
+from protocol import Command, Field
+
+
+def example_value(f: Field, pick: str = "hi") -> Any:
+    """An in-range value of a field: its top ('hi') or bottom ('lo') allowed value."""
+    if f.choices is not None:
+        v = f.choices[-1] if pick == "hi" else f.choices[0]
+    else:
+        lo, hi = f.type_bounds
+        lo = lo if f.lo is None else f.lo
+        hi = hi if f.hi is None else f.hi
+        v = hi if pick == "hi" else lo
+    return [v] * f.count if f.is_array else v
+
+
+def example_fields(fields: tuple[Field, ...], pick: str = "hi") -> dict[str, Any]:
+    return {f.name: example_value(f, pick) for f in fields}
+
+
+def roundtrip_command(cmd: Command, pick: str = "hi") -> None:
+    """Build, encode, decode and compare a command's request and response."""
+    req_values = example_fields(cmd.request, pick)
+    raw_req = protocol.request(cmd.name, **req_values)
+    assert len(raw_req) == cmd.request_frame_size
+    assert protocol.decode_request(cmd.name, raw_req) == req_values
+    code, data = protocol.decode_frame(raw_req)
+    assert code == cmd.code
+    # the construct declaration parses the same bytes to the same values
+    assert dict(_strip(cmd.request_struct().parse(data))) == req_values
+
+    resp_values = example_fields(cmd.response, pick)
+    raw_resp = protocol.response(cmd.name, **resp_values)
+    assert len(raw_resp) == cmd.response_frame_size
+    padded = raw_resp + b"\xff" * 5
+    assert protocol.parse_response(cmd.name, padded) == resp_values
+    assert cmd.response_struct().build(resp_values) == raw_resp[2:-1]
+
+
+def _strip(container: Any) -> dict[str, Any]:
+    return {k: (list(v) if isinstance(v, list) else v) for k, v in container.items() if k != "_io"}
