@@ -1,0 +1,102 @@
+"""Wheel odometry of the skid-steer robot.
+
+A side's travel is the mean of its two wheels; the body moves on the exact arc
+that those travels define with the odometric track (hardware.md section 1).
+Counts are the controller's wrapping i32 counters; differences are taken
+modulo 2^32, so a wrap between two readings is harmless.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from host.robot_constants import (
+    ENCODER_COUNTS_PER_REV,
+    LEFT_WHEELS,
+    RIGHT_WHEELS,
+    TRACK_MM,
+    WHEEL_DIAMETER_MM,
+)
+
+
+def count_delta(new: int, old: int, bits: int = 32) -> int:
+    """Signed difference of two wrapping two's-complement counters."""
+    m = 1 << bits
+    half = m >> 1
+    return ((new - old + half) % m) - half
+
+
+@dataclass(frozen=True)
+class OdometryStep:
+    left_mm: float
+    right_mm: float
+
+    @property
+    def centre_mm(self) -> float:
+        return 0.5 * (self.left_mm + self.right_mm)
+
+    def dtheta_rad(self, track_mm: float) -> float:
+        return (self.right_mm - self.left_mm) / track_mm
+
+
+def arc_displacement(ds_mm: float, dtheta_rad: float, heading_rad: float) -> tuple[float, float]:
+    """World-frame displacement of moving ``ds_mm`` along an arc turning by ``dtheta_rad``
+    from ``heading_rad``: exact for a constant-curvature step."""
+    if abs(dtheta_rad) < 1e-9:
+        # second-order expansion avoids 0/0 and keeps the straight-line case exact
+        mid = heading_rad + 0.5 * dtheta_rad
+        return ds_mm * math.cos(mid), ds_mm * math.sin(mid)
+    r = ds_mm / dtheta_rad
+    h1 = heading_rad + dtheta_rad
+    return r * (math.sin(h1) - math.sin(heading_rad)), -r * (math.cos(h1) - math.cos(heading_rad))
+
+
+class WheelOdometry:
+    """Turns successive encoder readings into side travels, and integrates its own pose."""
+
+    def __init__(
+        self,
+        wheel_diameter_mm: float = WHEEL_DIAMETER_MM,
+        track_mm: float = TRACK_MM,
+        counts_per_rev: int = ENCODER_COUNTS_PER_REV,
+    ) -> None:
+        self.wheel_diameter_mm = wheel_diameter_mm
+        self.track_mm = track_mm
+        self.counts_per_rev = counts_per_rev
+        self.mm_per_count = math.pi * wheel_diameter_mm / counts_per_rev
+        self._last: tuple[int, ...] | None = None
+        self._epoch: object = None
+        self.x_mm = 0.0
+        self.y_mm = 0.0
+        self.heading_rad = 0.0
+        self.distance_mm = 0.0  # centre path length, unsigned sum
+
+    def rebaseline(self) -> None:
+        """Forget the previous reading (e.g. the controller rebooted and its counts restarted)."""
+        self._last = None
+
+    def step(self, counts: Sequence[int], epoch: object = None) -> OdometryStep:
+        """Travel since the previous reading. The first reading, or one from a new ``epoch``
+        (boot of the controller), only sets the baseline."""
+        if len(counts) != 4:
+            raise ValueError(f"need 4 wheel counts, got {len(counts)}")
+        cur = tuple(int(c) for c in counts)
+        if self._last is None or epoch != self._epoch:
+            self._last = cur
+            self._epoch = epoch
+            return OdometryStep(0.0, 0.0)
+        d = [count_delta(c, o) for c, o in zip(cur, self._last, strict=True)]
+        self._last = cur
+        k = self.mm_per_count
+        left = k * sum(d[i] for i in LEFT_WHEELS) / len(LEFT_WHEELS)
+        right = k * sum(d[i] for i in RIGHT_WHEELS) / len(RIGHT_WHEELS)
+        st = OdometryStep(left, right)
+        dth = st.dtheta_rad(self.track_mm)
+        dx, dy = arc_displacement(st.centre_mm, dth, self.heading_rad)
+        self.x_mm += dx
+        self.y_mm += dy
+        self.heading_rad += dth
+        self.distance_mm += abs(st.centre_mm)
+        return st

@@ -1,0 +1,296 @@
+"""The fixed-rate motion loop: sense (encoders, IMU), estimate (pose), act (wheel speeds).
+
+Every tick reads both modules, updates the odometry and the pose estimator,
+and commands the four wheel speeds. Speeds follow a trapezoidal profile: the
+commanded speed rises by at most ``accel_mm_s2`` per second and is capped by
+``sqrt(2 * decel * remaining)``, so the robot slows down into its target
+instead of overshooting it. A command ends when its progress, measured by the
+pose estimator, reaches the target; the wheels are then commanded to zero and
+the loop keeps estimating until the robot has settled, so the rest of the
+motion (the wheels' braking distance) is still counted in the pose.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+
+from host.clock import Clock
+from host.errors import HostError, LinkError
+from host.localization.odometry import OdometryStep, WheelOdometry
+from host.localization.pose import Pose, PoseEstimator, Segment
+from host.motion.interfaces import Drive, Imu, ImuReading
+from host.motion.script import (
+    Backward,
+    BackwardArc,
+    Brake,
+    Command,
+    DelayMs,
+    Forward,
+    ForwardArc,
+    Left,
+    Right,
+    ScriptLine,
+    Stop,
+)
+from host.robot_constants import LOOP_RATE_HZ, MAX_WHEEL_SPEED_MM_S, SKID_TRACK_FACTOR, TRACK_MM
+
+
+class MotionError(HostError):
+    pass
+
+
+Speeds = tuple[int, int, int, int]
+
+
+def _const(speeds: Speeds) -> Callable[[], Speeds]:
+    return lambda: speeds
+
+
+@dataclass
+class MotionConfig:
+    loop_rate_hz: float = LOOP_RATE_HZ
+    accel_mm_s2: float = 250.0
+    decel_mm_s2: float = 250.0
+    min_speed_mm_s: float = 12.0
+    """Creep speed near the target: below it the wheels' static friction wins (A)."""
+    settle_max_s: float = 1.0
+    settle_still_ticks: int = 5
+    settle_still_mm: float = 0.05
+    heading_hold_gain_per_s: float = 2.0
+    """On straight lines, differential speed per rad of heading error, times track / 2."""
+    heading_hold_max_fraction: float = 0.2
+    turn_track_factor: float = SKID_TRACK_FACTOR
+    """Only for planning the deceleration of turns in place."""
+    max_consecutive_link_failures: int = 50
+    """Ticks the loop rides through a module that does not answer (a reboot takes 50-200 ms)."""
+    track_mm: float = TRACK_MM
+
+
+@dataclass
+class TickRecord:
+    t_s: float
+    pose: Pose
+    speeds_mm_s: tuple[int, int, int, int]
+    line: int
+
+
+@dataclass
+class RunStats:
+    ticks: int = 0
+    link_failures: int = 0
+    overruns: int = 0
+    commands: int = 0
+    log: list[str] = field(default_factory=list)
+
+
+class Executor:
+    def __init__(
+        self,
+        drive: Drive,
+        imu: Imu,
+        clock: Clock,
+        pose: PoseEstimator | None = None,
+        odometry: WheelOdometry | None = None,
+        config: MotionConfig | None = None,
+        on_tick: Callable[[TickRecord], None] | None = None,
+    ) -> None:
+        self.drive = drive
+        self.imu = imu
+        self.clock = clock
+        self.config = config or MotionConfig()
+        self.pose_estimator = pose or PoseEstimator(sample_rate_hz=self.config.loop_rate_hz)
+        self.odometry = odometry or WheelOdometry(track_mm=self.config.track_mm)
+        self.on_tick = on_tick
+        self.stats = RunStats()
+        self._period = 1.0 / self.config.loop_rate_hz
+        self._next_t: float | None = None
+        self._last_t: float | None = None
+        self._speeds: tuple[int, int, int, int] = (0, 0, 0, 0)
+        self._braking = False
+        self._failures = 0
+        self._line = 0
+        self._last_step = OdometryStep(0.0, 0.0)
+
+    @property
+    def pose(self) -> Pose:
+        return self.pose_estimator.pose
+
+    # -- the loop ------------------------------------------------------------------
+    def _sense(self) -> bool:
+        try:
+            enc = self.drive.read_encoders()
+            imu: ImuReading = self.imu.read_imu()
+        except LinkError as exc:
+            self._failures += 1
+            self.stats.link_failures += 1
+            if self._failures > self.config.max_consecutive_link_failures:
+                raise MotionError(f"modules stopped answering: {exc}") from exc
+            return False
+        self._failures = 0
+        now = self.clock.now()
+        dt = self._period if self._last_t is None else max(1e-4, now - self._last_t)
+        self._last_t = now
+        step = self.odometry.step(enc.counts, enc.epoch)
+        self._last_step = step
+        self.pose_estimator.update(step, imu.gyro_rad_s, imu.accel_g, dt)
+        return True
+
+    def _command(self, speeds: tuple[int, int, int, int] | None) -> None:
+        if speeds is None:
+            return
+        try:
+            self.drive.set_speed(speeds)
+            self._speeds = speeds
+            self._braking = False
+        except LinkError as exc:
+            self._failures += 1
+            self.stats.link_failures += 1
+            if self._failures > self.config.max_consecutive_link_failures:
+                raise MotionError(f"motor controller stopped answering: {exc}") from exc
+
+    def _wait_tick(self) -> None:
+        now = self.clock.now()
+        if self._next_t is None:
+            self._next_t = now
+        self._next_t += self._period
+        if self._next_t < now:
+            # a tick overran (slow bus); restart the grid rather than burst to catch up
+            self.stats.overruns += 1
+            self._next_t = now
+        self.clock.sleep(self._next_t - now)
+
+    def _tick(self, speeds_fn: Callable[[], tuple[int, int, int, int] | None]) -> None:
+        sensed = self._sense()
+        self._command(speeds_fn() if sensed else None)
+        self.stats.ticks += 1
+        if self.on_tick is not None:
+            self.on_tick(TickRecord(self.clock.now(), self.pose, self._speeds, self._line))
+        self._wait_tick()
+
+    # -- profiles ------------------------------------------------------------------
+    def _profile(self, v_prev: float, v_max: float, remaining: float) -> float:
+        c = self.config
+        v = min(v_max, v_prev + c.accel_mm_s2 * self._period)
+        v = min(v, max(c.min_speed_mm_s, math.sqrt(2.0 * c.decel_mm_s2 * max(remaining, 0.0))))
+        return max(v, min(c.min_speed_mm_s, v_max))
+
+    @staticmethod
+    def _clip(v: float) -> int:
+        return int(round(max(-MAX_WHEEL_SPEED_MM_S, min(MAX_WHEEL_SPEED_MM_S, v))))
+
+    def _settle(self) -> None:
+        """Zero speeds, then keep estimating until the encoders stop moving."""
+        zero = (0, 0, 0, 0)
+        still = 0
+        t_end = self.clock.now() + self.config.settle_max_s
+        while self.clock.now() < t_end and still < self.config.settle_still_ticks:
+            self._tick(_const(zero))
+            s = self._last_step
+            moving = max(abs(s.left_mm), abs(s.right_mm)) > self.config.settle_still_mm
+            still = 0 if moving else still + 1
+
+    def _straight(self, dist_mm: float, speed_mm_s: float, sign: float) -> None:
+        est = self.pose_estimator
+        est.begin_segment(Segment.STRAIGHT)
+        h0 = est.heading_rad
+        x0, y0 = est.x_mm, est.y_mm
+        c = self.config
+        v = 0.0
+
+        def progress() -> float:
+            dx, dy = est.x_mm - x0, est.y_mm - y0
+            return sign * (dx * math.cos(h0) + dy * math.sin(h0))
+
+        while (rem := dist_mm - progress()) > 0.0:
+            v = self._profile(v, speed_mm_s, rem)
+
+            def speeds(v: float = v) -> tuple[int, int, int, int]:
+                err = math.atan2(math.sin(h0 - est.heading_rad), math.cos(h0 - est.heading_rad))
+                dv = c.heading_hold_gain_per_s * err * c.track_mm / 2.0
+                lim = c.heading_hold_max_fraction * v
+                dv = max(-lim, min(lim, dv))
+                left, right = sign * v - dv, sign * v + dv
+                lc, rc = self._clip(left), self._clip(right)
+                return (lc, lc, rc, rc)
+
+            self._tick(speeds)
+        self._settle()
+
+    def _turn(self, angle_deg: float, speed_mm_s: float, sign: float) -> None:
+        est = self.pose_estimator
+        est.begin_segment(Segment.TURN)
+        h0 = est.heading_rad
+        target = math.radians(angle_deg)
+        half_track = self.config.track_mm * self.config.turn_track_factor / 2.0
+        v = 0.0
+        while (rem := target - sign * (est.heading_rad - h0)) > 0.0:
+            v = self._profile(v, speed_mm_s, rem * half_track)
+            w = self._clip(sign * v)
+            self._tick(_const((-w, -w, w, w)))
+        self._settle()
+
+    def _arc(self, cmd: ForwardArc | BackwardArc, sign: float) -> None:
+        est = self.pose_estimator
+        est.begin_segment(Segment.ARC)
+        length = cmd.radius_mm * math.radians(cmd.angle_deg)
+        half = self.config.track_mm / 2.0
+        inner = (cmd.radius_mm - half) / cmd.radius_mm
+        outer = (cmd.radius_mm + half) / cmd.radius_mm
+        left_k, right_k = (inner, outer) if cmd.direction == 0 else (outer, inner)
+        travelled = 0.0
+        v = 0.0
+        while (rem := length - travelled) > 0.0:
+            v = self._profile(v, cmd.speed_mm_s, rem * max(inner, outer))
+            lc, rc = self._clip(sign * v * left_k), self._clip(sign * v * right_k)
+            self._tick(_const((lc, lc, rc, rc)))
+            travelled += sign * self._last_step.centre_mm
+        self._settle()
+
+    def _delay(self, time_ms: float) -> None:
+        self.pose_estimator.begin_segment(Segment.IDLE)
+        t_end = self.clock.now() + time_ms / 1000.0
+        while self.clock.now() < t_end - 1e-9:
+            self._tick(lambda: None)
+
+    # -- commands ------------------------------------------------------------------
+    def execute(self, cmd: Command) -> None:
+        self.stats.commands += 1
+        match cmd:
+            case Forward():
+                self._straight(cmd.dist_mm, cmd.speed_mm_s, 1.0)
+            case Backward():
+                self._straight(cmd.dist_mm, cmd.speed_mm_s, -1.0)
+            case Left():
+                self._turn(cmd.angle_deg, cmd.speed_mm_s, 1.0)
+            case Right():
+                self._turn(cmd.angle_deg, cmd.speed_mm_s, -1.0)
+            case ForwardArc():
+                self._arc(cmd, 1.0)
+            case BackwardArc():
+                self._arc(cmd, -1.0)
+            case DelayMs():
+                self._delay(cmd.time_ms)
+            case Stop():
+                self.pose_estimator.begin_segment(Segment.IDLE)
+                self.drive.coast()
+                self._speeds = (0, 0, 0, 0)
+            case Brake():
+                self.pose_estimator.begin_segment(Segment.IDLE)
+                self.drive.brake()
+                self._speeds = (0, 0, 0, 0)
+                self._braking = True
+            case _:
+                raise MotionError(f"unknown command {cmd!r}")
+
+    def run(self, script: Iterable[ScriptLine | Command]) -> Pose:
+        # first reading sets the odometry baseline before anything moves
+        self._tick(lambda: None)
+        for item in script:
+            if isinstance(item, ScriptLine):
+                self._line = item.line
+                self.execute(item.command)
+            else:
+                self.execute(item)
+        return self.pose

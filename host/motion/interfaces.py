@@ -1,0 +1,36 @@
+"""What the motion executor needs from the drivers; the real drivers and test fakes implement it."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Protocol
+
+
+@dataclass(frozen=True)
+class EncoderReading:
+    counts: tuple[int, int, int, int]
+    timestamp_ms: int = 0
+    epoch: int = 0
+    """Changes whenever the controller rebooted, so counts from before are not comparable."""
+
+
+@dataclass(frozen=True)
+class ImuReading:
+    gyro_rad_s: tuple[float, float, float]
+    accel_g: tuple[float, float, float]
+    seq: int = 0
+
+
+class Drive(Protocol):
+    def set_speed(self, speeds_mm_s: Sequence[int]) -> None: ...
+
+    def coast(self) -> None: ...
+
+    def brake(self) -> None: ...
+
+    def read_encoders(self) -> EncoderReading: ...
+
+
+class Imu(Protocol):
+    def read_imu(self) -> ImuReading: ...

@@ -1,0 +1,69 @@
+"""Physical constants of the robot, each in one place with its source.
+
+Marks as in hardware.md: (T) thesis, (D) datasheet/driver, (A) our assumption.
+"""
+
+from __future__ import annotations
+
+import math
+
+# -- geometry (hardware.md section 1) ------------------------------------------------
+WHEEL_DIAMETER_MM = 114.0
+"""Mean measured loaded diameter the thesis software uses (T, hardware.md s.1)."""
+
+TRACK_MM = 255.0
+"""Odometric base the thesis software uses (T, hardware.md s.1)."""
+
+ENCODER_COUNTS_PER_REV = 5760
+"""36 pole pairs x 160 steps, AS5306 (T, hardware.md s.3; protocol-v1.md s.5)."""
+
+MM_PER_COUNT = math.pi * WHEEL_DIAMETER_MM / ENCODER_COUNTS_PER_REV
+
+SKID_TRACK_FACTOR = 1.5
+"""Effective/geometric track ratio for skid steering, 1.3..2 in the literature (A,
+hardware.md s.1). Used only to plan deceleration of turns in place, never for the pose."""
+
+# -- wheel order (protocol-v1.md s.5) ------------------------------------------------
+LEFT_WHEELS = (0, 1)  # left front, left rear
+RIGHT_WHEELS = (2, 3)  # right front, right rear
+
+MAX_WHEEL_SPEED_MM_S = 1000
+"""SET_SPEED field range (protocol-v1.md s.5)."""
+
+# -- bus addresses (protocol-v1.md s.1) ----------------------------------------------
+MOTOR_ADDRESS = 0x10
+SENSOR_ADDRESS = 0x11
+BATTERY_ADC_ADDRESS = 0x48
+
+# -- inertial sensors (hardware.md s.4) -------------------------------------------------
+L3GD20_MDPS_PER_DIGIT = {250: 8.75, 500: 17.5, 2000: 70.0}
+"""L3GD20 sensitivity by full scale (D, hardware.md s.4)."""
+
+LIS3DH_MG_PER_DIGIT_12BIT = {2: 1.0, 4: 2.0, 8: 4.0, 16: 12.0}
+"""LIS3DH high-resolution sensitivity, right-justified 12-bit (D, hardware.md s.4).
+GET_IMU delivers the registers left-justified in 16 bits, so one 16-bit LSB is 1/16 of it."""
+
+LIS3DH_LEFT_JUSTIFY = 16
+
+GRAVITY_MPS2 = 9.80665
+
+# -- host-side defaults of the thesis method (hardware.md s.5) ----------------------------
+MADGWICK_BETA = 0.2
+LOOP_RATE_HZ = 100.0
+GYRO_CALIBRATION_SAMPLES = 1000
+TURN_CORRECTION_FACTOR = 1.04
+"""Scale of the filter's yaw during turns in place, found by experiment (T, hardware.md s.5)."""
+
+DEFAULT_IMU_CONFIG = {"accel_fs_g": 2, "gyro_fs_dps": 250, "odr_hz": 100}
+"""The host's IMU configuration (A): the most sensitive ranges, ODR = loop rate."""
+
+# -- battery (hardware.md s.2) -------------------------------------------------------------
+AS1540_VREF_V = 2.5
+AS1540_FULL_SCALE_CODES = 4096
+AS1540_CHANNEL_CODE = {0: 0b000, 1: 0b100, 2: 0b001, 3: 0b101}
+"""Single-ended channel select bits C2 C1 C0, ADS7828 scheme (D, hardware.md s.2)."""
+AS1540_DIVIDERS = {0: 2.0, 1: 4.0, 2: 6.0, 3: 6.0}
+"""CH0 cell-1 tap / 2, CH1 cell-2 tap / 4, CH2 pack / 6, CH3 logic line / 6 (A, hardware.md s.2)."""
+CELL_FLOOR_V = 3.1
+CELL_MAX_V = 4.2
+"""Per-cell floor of the robot and the LiPo maximum (T, hardware.md s.2)."""
