@@ -245,9 +245,9 @@ class I2CBus:
                 if taps:
                     for tap in taps:
                         data = tap.on_write(self, m.addr, data)
-                if data:
+                if data:  # a quick write (address probe) has no data phase
                     self._spend(BITS_BYTE * len(data))
-                dev.i2c_write(data)
+                    dev.i2c_write(data)
             last = i == n - 1
             repeated = not last and (not m.read and m.length == 1 and msgs[i + 1].read)
             if not repeated:

@@ -201,6 +201,7 @@ class FirmwareModel:
         self._busy_response = b""
         self._ready_at_ns = 0
         self._pending: bytes | None = None
+        self._pending_end_ns = 0
         self._reading = False
         self._read_time_ns = 0
         self._reset_on_read = False
@@ -210,7 +211,7 @@ class FirmwareModel:
         if not self.running:
             return False
         if self._pending is not None:  # repeated START ends the write just as STOP would
-            self._process(self._pending)
+            self._process(self._pending, self._pending_end_ns)
             self._pending = None
         if read:
             self._reading = True
@@ -221,6 +222,7 @@ class FirmwareModel:
     def _on_write(self, data: bytes) -> None:
         if data:
             self._pending = data
+            self._pending_end_ns = self.clock.now_ns()
 
     def _on_read(self, length: int) -> bytes:
         resp = self._current_response()
@@ -240,7 +242,7 @@ class FirmwareModel:
 
     def _on_stop(self) -> None:
         if self._pending is not None:
-            self._process(self._pending)
+            self._process(self._pending, self.clock.now_ns())
             self._pending = None
         if self._reading:
             self._reading = False
@@ -252,8 +254,7 @@ class FirmwareModel:
                 self.reboot(RESET_COMMAND)
 
     # -- request processing ----------------------------------------------------
-    def _process(self, raw: bytes) -> None:
-        now = self.clock.now_ns()
+    def _process(self, raw: bytes, end_ns: int) -> None:
         code, result = self._execute(raw)
         if isinstance(result, ErrorCode):
             self._reject(code, result)
@@ -262,7 +263,7 @@ class FirmwareModel:
             self.rx_frames = (self.rx_frames + 1) & _U16_MAX
             resp = result
         ready = self._ready_ns.get(code, self._default_ready_ns)
-        self._ready_at_ns = now + ready
+        self._ready_at_ns = end_ns + ready
         self._response = resp
         self._busy_response = protocol.error_response(code, ErrorCode.BUSY)
 
