@@ -1,0 +1,80 @@
+"""Request + response round trips per second through the smbus2 facade.
+
+A test slave built on the real slave engine answers IDENTIFY (3-byte request,
+9-byte response) for each round trip: one I2C_RDWR with a write and a read
+message, as the host's link layer issues it at 100 kHz.
+
+Usage: python benchmarks/bus.py [--seconds S]
+"""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+import sys
+import time
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
+
+from smbus2 import i2c_msg  # noqa: E402
+
+import protocol  # noqa: E402
+from emulator.bus import I2CBus  # noqa: E402
+from emulator.clock import VirtualClock  # noqa: E402
+from emulator.firmware.base import FirmwareModel  # noqa: E402
+from emulator.smbus import SMBus  # noqa: E402
+
+
+class BenchSlave(FirmwareModel):
+    """A sensor-shaped module whose only real command is IDENTIFY (from the base)."""
+
+    MODULE = protocol.Module.SENSOR
+    MODULE_ID = ord("S")
+    DEFAULT_ADDRESS = 0x11
+
+    def __getattr__(self, name: str):  # every module-specific command answers nothing
+        if name.startswith("cmd_"):
+            return lambda **_: None
+        raise AttributeError(name)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=3.0, help="wall time to measure for")
+    args = ap.parse_args()
+
+    clock = VirtualClock()
+    bus = I2CBus(clock)
+    slave = BenchSlave(clock, powered=True)
+    bus.attach(slave.address, slave.slave)
+    clock.sleep(1.0)
+    smb = SMBus(bus)
+    req = protocol.request("IDENTIFY")
+    size = protocol.command("IDENTIFY").response_frame_size
+
+    def round_trip() -> bytes:
+        w = i2c_msg.write(0x11, req)
+        r = i2c_msg.read(0x11, size)
+        smb.i2c_rdwr(w, r)
+        return bytes(r)
+
+    assert protocol.parse_response("IDENTIFY", round_trip())["module"] == ord("S")
+    n = 0
+    t0 = time.perf_counter()
+    deadline = t0 + args.seconds
+    while True:
+        for _ in range(1000):
+            round_trip()
+        n += 1000
+        if time.perf_counter() >= deadline:
+            break
+    wall = time.perf_counter() - t0
+    sim = clock.now() - 1.0
+    print(f"round trips: {n}  wall: {wall:.2f} s  -> {n / wall:,.0f} round trips/s")
+    print(f"virtual bus time per round trip at 100 kHz: {sim / n * 1e6:.0f} us "
+          f"({sim / wall:.1f}x real time)")
+    print("target: >= 20,000 round trips/s on one core")
+
+
+if __name__ == "__main__":
+    main()

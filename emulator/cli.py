@@ -1,0 +1,31 @@
+"""robot-emu: the emulator's command line."""
+
+from __future__ import annotations
+
+import click
+
+import protocol
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+def main() -> None:
+    """Firmware-in-the-loop emulator of the robot's motor controller and sensor module."""
+
+
+@main.command("commands")
+@click.option("--module", type=click.Choice(["motor", "sensor", "all"]), default="all",
+              show_default=True, help="which module's commands to list")
+def commands_cmd(module: str) -> None:
+    """List the protocol's commands with their request and response sizes."""
+    for c in protocol.COMMANDS:
+        if module != "all" and protocol.Module(module) not in c.modules:
+            continue
+        mods = "/".join(sorted(m.value for m in c.modules))
+        click.echo(
+            f"0x{c.code:02X} {c.name:<16} {mods:<12} request {c.request_frame_size:>2} B  "
+            f"response {c.response_frame_size:>2} B  ready {c.ready_time_s * 1e6:g} us"
+        )
+
+
+if __name__ == "__main__":
+    main()
