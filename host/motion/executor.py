@@ -55,6 +55,10 @@ class MotionConfig:
     decel_mm_s2: float = 250.0
     min_speed_mm_s: float = 12.0
     """Creep speed near the target: below it the wheels' static friction wins (A)."""
+    response_lag_s: float = 0.05
+    """Delay of the wheels' speed behind the command (controller + motor), for the stop plan."""
+    brake_margin: float = 2.0
+    """Planned braking may use up to this multiple of ``decel_mm_s2``."""
     settle_max_s: float = 1.0
     settle_still_ticks: int = 5
     settle_still_mm: float = 0.05
@@ -173,8 +177,11 @@ class Executor:
     def _profile(self, v_prev: float, v_max: float, remaining: float) -> float:
         c = self.config
         v = min(v_max, v_prev + c.accel_mm_s2 * self._period)
-        v = min(v, max(c.min_speed_mm_s, math.sqrt(2.0 * c.decel_mm_s2 * max(remaining, 0.0))))
-        return max(v, min(c.min_speed_mm_s, v_max))
+        # the wheels lag the command, so plan the stop from where they will be
+        rem = max(remaining - v_prev * c.response_lag_s, 0.0)
+        v = min(v, max(c.min_speed_mm_s, math.sqrt(2.0 * c.decel_mm_s2 * rem)))
+        # never brake harder than the margin allows, even if the estimate jumps
+        return max(v, min(v_prev, v_max) - c.brake_margin * c.decel_mm_s2 * self._period)
 
     @staticmethod
     def _clip(v: float) -> int:
