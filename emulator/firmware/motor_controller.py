@@ -109,17 +109,19 @@ class MotorControllerParams:
     supply_low_mv: int = 10_000  # TB6569FG minimum operating voltage
     wheel_diameter_mm: float = NOMINAL_WHEEL_DIAMETER_MM
     counts_per_rev: int = COUNTS_PER_REV
-    # ADC and ACS712 (ACS712ELCTR-05B: 185 mV/A, zero at Vcc/2 = 2.5 V)
-    adc_bits: int = 16
+    # The board's current-sense chain (docs/plant.md, emulator/plant/adc.py): ACS712ELCTR-05B
+    # (185 mV/A, zero at Vcc/2 = 2.5 V) -> 10k/20k divider (2/3) -> Kinetis L ADC in
+    # 12-bit single-ended mode, VREFH = 3.3 V. One code is 6.5 mA.
+    adc_bits: int = 12
     adc_vref_v: float = 3.3
     acs712_sensitivity_mv_per_a: float = 185.0
     acs712_zero_v: float = 2.5
-    # ADC pin voltage / ACS712 output voltage (a divider brings 0..5 V into 0..Vref)
-    acs712_divider: float = 0.66
-    # boot-time auto-zero of the current channels: samples per channel, and how
-    # far (in ADC codes) the measured zero may be from nominal before it is distrusted
-    current_zero_samples: int = 8
-    current_zero_tolerance_codes: int = 2000
+    acs712_divider: float = 2.0 / 3.0  # ADC pin voltage / sensor output voltage
+    # boot-time auto-zero of the current channels: samples per channel, and how far
+    # (ADC codes) the measured zero may sit from nominal before it is distrusted
+    # (100 codes = 0.65 A: a channel reading that at boot is broken, not offset)
+    current_zero_samples: int = 16
+    current_zero_tolerance_codes: int = 100
 
     def __post_init__(self) -> None:
         for name in ("kp", "ki", "kd"):
@@ -170,7 +172,11 @@ class MotorControllerFirmware(FirmwareModel):
         uv_per_code = p.adc_vref_v * 1e6 / (1 << p.adc_bits)
         uv_per_ma = p.acs712_divider * p.acs712_sensitivity_mv_per_a  # mV/A == uV/mA
         self._ma_q16 = round(uv_per_code / uv_per_ma * 65536)
-        self._nominal_zero = round(p.acs712_zero_v * p.acs712_divider / p.adc_vref_v * (1 << p.adc_bits))
+        # zero of the current channels in ADC codes x 16 (4 fractional bits keep the
+        # averaged boot calibration finer than one code)
+        self._nominal_zero16 = round(
+            16 * p.acs712_zero_v * p.acs712_divider / p.adc_vref_v * (1 << p.adc_bits)
+        )
         self._init_state()
         super().__init__(clock, rng=rng, **base_kwargs)
 
@@ -191,7 +197,7 @@ class MotorControllerFirmware(FirmwareModel):
         self._counts = [0] * N_WHEELS
         self._latch_ms = 0
         self._speeds = [0] * N_WHEELS
-        self._zero = [self._nominal_zero] * N_WHEELS
+        self._zero16 = [self._nominal_zero16] * N_WHEELS
         self._current_ma = [0] * N_WHEELS
         self._current_filt = [0] * N_WHEELS
         self._last_rx_ns = 0
@@ -209,9 +215,9 @@ class MotorControllerFirmware(FirmwareModel):
         p = self.params
         n = max(1, p.current_zero_samples)
         for i, w in enumerate(self.wheels):
-            z = sum(w.read_current_adc() for _ in range(n)) // n
-            if abs(z - self._nominal_zero) <= p.current_zero_tolerance_codes:
-                self._zero[i] = z
+            z16 = sum(w.read_current_adc() for _ in range(n)) * 16 // n
+            if abs(z16 - self._nominal_zero16) <= 16 * p.current_zero_tolerance_codes:
+                self._zero16[i] = z16
         self._supply_mv = self._read_supply_mv()
         self._last_rx_ns = self.clock.now_ns()
         self._tick_event = self.every(self.period_s, self._tick)
@@ -287,7 +293,7 @@ class MotorControllerFirmware(FirmwareModel):
         shift = self.params.overcurrent_filter_shift
         filt = self._current_filt
         cur = self._current_ma
-        zero = self._zero
+        zero16 = self._zero16
         for i in range(N_WHEELS):
             w = wheels[i]
             c = _wrap_i32(w.encoder_count() - self._enc_base[i])
@@ -297,8 +303,8 @@ class MotorControllerFirmware(FirmwareModel):
             speeds[i] = (d * num + half) // den if d >= 0 else -((-d * num + half) // den)
             # ACS712 through the ADC; the sensor is wired so that forward drive
             # current reads above zero ("signed with the drive direction")
-            x = (w.read_current_adc() - zero[i]) * ma_q16
-            ma = x >> 16 if x >= 0 else -((-x) >> 16)
+            x = (w.read_current_adc() * 16 - zero16[i]) * ma_q16
+            ma = x >> 20 if x >= 0 else -((-x) >> 20)
             cur[i] = ma
             filt[i] += (ma - filt[i]) >> shift
         self._latch_ms = self.uptime_ms()

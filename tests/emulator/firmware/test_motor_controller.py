@@ -35,8 +35,9 @@ ADDR = 0x10
 PERIOD_S = 0.010
 MM_PER_COUNT = math.pi * 114.0 / 5760
 PARAMS = MotorControllerParams()
-ZERO = round(PARAMS.acs712_zero_v * PARAMS.acs712_divider / PARAMS.adc_vref_v * 65536)
-CODES_PER_A = 0.185 * PARAMS.acs712_divider / PARAMS.adc_vref_v * 65536
+FULL = 1 << PARAMS.adc_bits
+ZERO = round(PARAMS.acs712_zero_v * PARAMS.acs712_divider / PARAMS.adc_vref_v * FULL)
+CODES_PER_A = 0.185 * PARAMS.acs712_divider / PARAMS.adc_vref_v * FULL
 
 
 class FakeWheel:
@@ -296,7 +297,7 @@ def test_get_current_converts_the_adc_code(rig: Rig, amps: float) -> None:
         w.adc_code = ZERO + round(amps * CODES_PER_A)
     rig.clock.sleep(PERIOD_S)
     got = rig.call("GET_CURRENT")["currents_ma"]
-    assert all(abs(g - amps * 1000) <= 2 for g in got), got
+    assert all(abs(g - amps * 1000) <= 7 for g in got), got  # one code is 6.5 mA
 
 
 def test_current_zero_is_calibrated_at_boot() -> None:
@@ -306,7 +307,7 @@ def test_current_zero_is_calibrated_at_boot() -> None:
     r.clock = VirtualClock()
     r.bus = I2CBus(r.clock)
     r.wheels = [FakeWheel(r.clock) for _ in range(4)]
-    offset = round(0.05 * PARAMS.acs712_divider / PARAMS.adc_vref_v * 65536)
+    offset = round(0.05 * PARAMS.acs712_divider / PARAMS.adc_vref_v * FULL)
     for w in r.wheels:
         w.adc_code = ZERO + offset
     r.supply = FakeSupply()
@@ -317,7 +318,7 @@ def test_current_zero_is_calibrated_at_boot() -> None:
     assert r.call("GET_CURRENT")["currents_ma"] == [0, 0, 0, 0]
     r.wheels[1].adc_code = ZERO + offset + round(CODES_PER_A)
     r.clock.sleep(PERIOD_S)
-    assert abs(r.call("GET_CURRENT")["currents_ma"][1] - 1000) <= 2
+    assert abs(r.call("GET_CURRENT")["currents_ma"][1] - 1000) <= 7
 
 
 @pytest.mark.parametrize(("volts", "mv", "low"), [
