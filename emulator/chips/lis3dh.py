@@ -1,0 +1,169 @@
+"""ST LIS3DH three-axis accelerometer (hardware.md section 4, LIS3DH datasheet rev 1).
+
+Output registers are 16-bit two's complement, left-justified, low byte at the
+lower address; the resolution is 12 bits in high-resolution mode, 10 in
+normal mode, 8 in low-power mode. Multi-byte access increments the register
+address only when bit 7 of the sub-address is set.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from emulator.chips.regmap import OdrTimer, Reg, RegisterChip, RegMap
+from emulator.clock import VirtualClock
+from emulator.interfaces import Truth
+from emulator.sensors.inertial import InertialModel, quantise
+from emulator.sensors.params import InertialParams
+
+STANDARD_GRAVITY = 9.80665
+WHO_AM_I_VALUE = 0x33
+
+REGMAP = RegMap([
+    Reg("STATUS_REG_AUX", 0x07, 0x00, "ro", "ADC/temperature data status"),
+    Reg("OUT_ADC1_L", 0x08, 0x00, "ro"), Reg("OUT_ADC1_H", 0x09, 0x00, "ro"),
+    Reg("OUT_ADC2_L", 0x0A, 0x00, "ro"), Reg("OUT_ADC2_H", 0x0B, 0x00, "ro"),
+    Reg("OUT_ADC3_L", 0x0C, 0x00, "ro"), Reg("OUT_ADC3_H", 0x0D, 0x00, "ro"),
+    Reg("INT_COUNTER_REG", 0x0E, 0x00, "ro"),
+    Reg("WHO_AM_I", 0x0F, WHO_AM_I_VALUE, "ro", "identity 0x33"),
+    Reg("TEMP_CFG_REG", 0x1F, 0x00, "rw", "ADC_EN b7, TEMP_EN b6"),
+    Reg("CTRL_REG1", 0x20, 0x07, "rw", "ODR[7:4], LPen b3, Zen b2, Yen b1, Xen b0"),
+    Reg("CTRL_REG2", 0x21, 0x00, "rw", "high-pass filter (not modelled)"),
+    Reg("CTRL_REG3", 0x22, 0x00, "rw", "INT1 routing"),
+    Reg("CTRL_REG4", 0x23, 0x00, "rw", "BDU b7, BLE b6, FS[5:4], HR b3, ST[2:1], SIM b0"),
+    Reg("CTRL_REG5", 0x24, 0x00, "rw", "BOOT b7, FIFO_EN b6, latch b3"),
+    Reg("CTRL_REG6", 0x25, 0x00, "rw", "INT2 routing"),
+    Reg("REFERENCE", 0x26, 0x00, "rw"),
+    Reg("STATUS_REG", 0x27, 0x00, "ro", "ZYXOR b7, ZOR/YOR/XOR b6..4, ZYXDA b3, ZDA/YDA/XDA b2..0"),
+    Reg("OUT_X_L", 0x28, 0x00, "ro"), Reg("OUT_X_H", 0x29, 0x00, "ro"),
+    Reg("OUT_Y_L", 0x2A, 0x00, "ro"), Reg("OUT_Y_H", 0x2B, 0x00, "ro"),
+    Reg("OUT_Z_L", 0x2C, 0x00, "ro"), Reg("OUT_Z_H", 0x2D, 0x00, "ro"),
+    Reg("FIFO_CTRL_REG", 0x2E, 0x00, "rw"),
+    Reg("FIFO_SRC_REG", 0x2F, 0x20, "ro", "EMPTY b5"),
+    Reg("INT1_CFG", 0x30, 0x00, "rw"), Reg("INT1_SRC", 0x31, 0x00, "ro"),
+    Reg("INT1_THS", 0x32, 0x00, "rw"), Reg("INT1_DURATION", 0x33, 0x00, "rw"),
+    Reg("CLICK_CFG", 0x38, 0x00, "rw"), Reg("CLICK_SRC", 0x39, 0x00, "ro"),
+    Reg("CLICK_THS", 0x3A, 0x00, "rw"), Reg("TIME_LIMIT", 0x3B, 0x00, "rw"),
+    Reg("TIME_LATENCY", 0x3C, 0x00, "rw"), Reg("TIME_WINDOW", 0x3D, 0x00, "rw"),
+])
+
+# CTRL_REG1 ODR[7:4] -> Hz (normal / high-resolution mode; low-power differs for 9)
+ODR_HZ = {0: 0.0, 1: 1.0, 2: 10.0, 3: 25.0, 4: 50.0, 5: 100.0, 6: 200.0, 7: 400.0,
+          8: 1600.0, 9: 1344.0}
+ODR_CODE = {int(v): k for k, v in ODR_HZ.items() if v}
+FULL_SCALE_G = (2, 4, 8, 16)
+FS_CODE = {g: i for i, g in enumerate(FULL_SCALE_G)}
+# mg per digit of the right-justified value, per mode, per full scale (datasheet table 4)
+SENSITIVITY_MG = {
+    12: (1.0, 2.0, 4.0, 12.0),    # high resolution
+    10: (4.0, 8.0, 16.0, 48.0),   # normal
+    8: (16.0, 32.0, 64.0, 192.0),  # low power
+}
+_OUT = 0x28
+_STATUS = 0x27
+
+
+class LIS3DH(RegisterChip):
+    REGMAP = REGMAP
+
+    def __init__(self, clock: VirtualClock, truth: Truth, params: InertialParams, rng: np.random.Generator) -> None:
+        super().__init__()
+        self.clock = clock
+        self.truth = truth
+        self.model = InertialModel(params, rng)
+        self.timer = OdrTimer(clock)
+        self._latched = 0
+        self._unread = 0  # axis bits with data not yet read (XDA..ZDA)
+        self._overrun = 0
+        self.samples = 0
+
+    def reset(self) -> None:
+        super().reset()
+        self.timer.stop()
+        self._latched = 0
+        self._unread = 0
+        self._overrun = 0
+
+    # -- configuration -----------------------------------------------------------
+    def decode_pointer(self, byte: int) -> tuple[int, bool]:
+        return byte & 0x7F, bool(byte & 0x80)
+
+    def next_pointer(self, ptr: int, inc: bool) -> int:
+        return (ptr + 1) & 0x7F if inc else ptr
+
+    def on_write(self, addr: int, value: int) -> None:
+        if addr == 0x20:
+            rate = ODR_HZ.get(value >> 4, 0.0)
+            if value & 0x08 and value >> 4 == 9:
+                rate = 5376.0
+            self.timer.start(rate)
+            self._latched = 0
+            self.model.set_bandwidth(rate / 2.0)
+        elif addr == 0x24 and value & 0x80:  # BOOT: reload trimming; registers keep values
+            self.regs[0x24] = value & 0x7F
+
+    @property
+    def resolution_bits(self) -> int:
+        if self.regs[0x20] & 0x08:
+            return 8
+        return 12 if self.regs[0x23] & 0x08 else 10
+
+    @property
+    def full_scale_g(self) -> int:
+        return FULL_SCALE_G[(self.regs[0x23] >> 4) & 3]
+
+    @property
+    def odr_hz(self) -> float:
+        return ODR_HZ.get(self.regs[0x20] >> 4, 0.0)
+
+    # -- data ---------------------------------------------------------------------
+    def before_read(self, first: int, count: int) -> None:
+        if first <= 0x2D and first + count > _STATUS:
+            self._update()
+
+    def _update(self) -> None:
+        idx = self.timer.index()
+        if idx > self._latched:
+            self._overrun |= self._unread
+            self._latched = idx
+            self._latch_sample()
+            self._unread = 7
+        ctrl1 = self.regs[0x20]
+        u = self._unread & ctrl1 & 7
+        self.regs[_STATUS] = (self._overrun << 4) | (0x80 if self._overrun else 0) | (0x08 if u else 0) | u
+
+    def _latch_sample(self) -> None:
+        self.samples += 1
+        ax, ay, az = self.truth.specific_force_mps2()
+        g = STANDARD_GRAVITY
+        mx, my, mz = self.model.measure(ax / g, ay / g, az / g, self.truth.temperature_c(), self.clock.now_ns())
+        bits = self.resolution_bits
+        fs_i = (self.regs[0x23] >> 4) & 3
+        lsb = SENSITIVITY_MG[bits][fs_i] * 1e-3
+        fs = float(FULL_SCALE_G[fs_i])
+        hi = (1 << (bits - 1)) - 1
+        lo = -hi - 1
+        shift = 16 - bits
+        ctrl1 = self.regs[0x20]
+        ble = self.regs[0x23] & 0x40
+        regs = self.regs
+        for i, v in enumerate((mx, my, mz)):
+            if not ctrl1 & (1 << i):
+                continue  # a disabled axis keeps its last value
+            v = -fs if v < -fs else fs if v > fs else v
+            raw = (quantise(v, lsb, lo, hi) << shift) & 0xFFFF
+            a = _OUT + 2 * i
+            if ble:
+                regs[a], regs[a + 1] = raw >> 8, raw & 0xFF
+            else:
+                regs[a], regs[a + 1] = raw & 0xFF, raw >> 8
+
+    def after_read(self, addrs: Sequence[int]) -> None:
+        # reading an axis' high byte consumes its new-data flag (overrun too)
+        for a in addrs:
+            if a in (0x29, 0x2B, 0x2D):
+                bit = 1 << ((a - 0x29) // 2)
+                self._unread &= ~bit
+                self._overrun &= ~bit

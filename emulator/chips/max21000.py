@@ -1,0 +1,155 @@
+"""Maxim MAX21000 three-axis gyroscope (hardware.md section 4, MAX21000 datasheet rev 0).
+
+A banked map: 0x20-0x3F is the common bank, always visible (WHO_AM_I,
+BANK_SELECT, status, data); 0x00-0x1F shows the user bank chosen by
+BANK_SELECT. Only bank 0 (the sensor configuration) is modelled; other banks
+read 0 and ignore writes. Gyro data is big-endian; burst reads and writes
+auto-increment by default (no bit-7 rule as on the ST parts).
+
+Assumptions (A), kept small: SENSE_CFG2 holds the output rate as
+ODR = 10 kHz / (1 + code) for every code; power-up configuration is power
+down with all axes disabled; SYSTEM_STATUS is clear-on-read (bits 1:0 = 01
+new data, 10 overrun).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from emulator.chips.regmap import OdrTimer, Reg, RegisterChip, RegMap
+from emulator.clock import VirtualClock
+from emulator.interfaces import Truth
+from emulator.sensors.inertial import InertialModel, quantise
+from emulator.sensors.params import InertialParams
+
+WHO_AM_I_VALUE = 0xB1
+RAD_TO_DPS = 180.0 / math.pi
+
+REGMAP = RegMap([
+    # user bank 0
+    Reg("SENSE_CFG0", 0x00, 0x00, "rw", "FS[7:6] 00=2000 01=1000 10=500 11=250 dps, PW_MODE[5:3] 001 normal, EN Z,Y,X [2:0]"),
+    Reg("SENSE_CFG1", 0x01, 0x00, "rw", "filter configuration (not modelled)"),
+    Reg("SENSE_CFG2", 0x02, 0x63, "rw", "ODR code: 10 kHz / (1 + code) (A); reset 99 = 100 Hz"),
+    Reg("SENSE_CFG3", 0x03, 0x00, "rw", "high-pass filter (not modelled)"),
+    Reg("DR_CFG", 0x13, 0x00, "rw", "data-ready configuration"),
+    Reg("IO_CFG", 0x14, 0x00, "rw"),
+    Reg("I2C_CFG", 0x15, 0x00, "rw"),
+    # common bank
+    Reg("WHO_AM_I", 0x20, WHO_AM_I_VALUE, "ro", "identity 0xB1"),
+    Reg("BANK_SELECT", 0x21, 0x00, "rw", "user bank shown at 0x00-0x1F"),
+    Reg("SYSTEM_STATUS", 0x22, 0x00, "rc", "bits 1:0: 01 new data, 10 overrun; clear on read"),
+    Reg("GYRO_X_H", 0x23, 0x00, "ro"), Reg("GYRO_X_L", 0x24, 0x00, "ro"),
+    Reg("GYRO_Y_H", 0x25, 0x00, "ro"), Reg("GYRO_Y_L", 0x26, 0x00, "ro"),
+    Reg("GYRO_Z_H", 0x27, 0x00, "ro"), Reg("GYRO_Z_L", 0x28, 0x00, "ro"),
+    Reg("TEMP_H", 0x29, 0x00, "ro", "temperature, signed 8.8 degC (A)"),
+    Reg("TEMP_L", 0x2A, 0x00, "ro"),
+])
+
+FULL_SCALE_DPS = (2000, 1000, 500, 250)     # FS[7:6]
+LSB_PER_DPS = (15.0, 30.0, 60.0, 120.0)
+FS_CODE = {dps: i for i, dps in enumerate(FULL_SCALE_DPS)}
+PW_NORMAL = 0b001
+
+
+def odr_code_for(odr_hz: float) -> int:
+    return max(0, min(255, round(10_000.0 / odr_hz) - 1))
+
+
+class MAX21000(RegisterChip):
+    REGMAP = REGMAP
+
+    def __init__(self, clock: VirtualClock, truth: Truth, params: InertialParams, rng: np.random.Generator) -> None:
+        super().__init__()
+        self.clock = clock
+        self.truth = truth
+        self.model = InertialModel(params, rng)
+        self.timer = OdrTimer(clock)
+        self._latched = 0
+        self._unread = False
+        self._overrun = False
+        self.samples = 0
+
+    def reset(self) -> None:
+        super().reset()
+        self.timer.stop()
+        self._latched = 0
+        self._unread = False
+        self._overrun = False
+
+    def next_pointer(self, ptr: int, inc: bool) -> int:
+        return (ptr + 1) & 0x3F
+
+    def i2c_read(self, length: int) -> bytes:
+        start = self._ptr
+        out = super().i2c_read(length)
+        if self.regs[0x21] != 0:
+            # user-bank addresses of a bank other than 0 read 0 (not modelled)
+            b = bytearray(out)
+            p = start
+            for i in range(length):
+                if p < 0x20:
+                    b[i] = 0
+                p = (p + 1) & 0x3F
+            out = bytes(b)
+        return out
+
+    def on_write(self, addr: int, value: int) -> None:
+        if addr < 0x20 and self.regs[0x21] != 0:
+            self.regs[addr] = 0  # banks other than 0 are not modelled
+            return
+        if addr in (0x00, 0x02):
+            self._configure()
+
+    def _configure(self) -> None:
+        cfg0 = self.regs[0x00]
+        if (cfg0 >> 3) & 7 == PW_NORMAL:
+            rate = 10_000.0 / (1 + self.regs[0x02])
+            self.timer.start(rate)
+            self.model.set_bandwidth(rate / 2.0)
+        else:
+            self.timer.stop()
+        self._latched = 0
+
+    @property
+    def full_scale_dps(self) -> int:
+        return FULL_SCALE_DPS[self.regs[0x00] >> 6]
+
+    @property
+    def odr_hz(self) -> float:
+        return 10_000.0 / (1 + self.regs[0x02]) if self.timer.running else 0.0
+
+    def before_read(self, first: int, count: int) -> None:
+        if first <= 0x2A and first + count > 0x22:
+            idx = self.timer.index()
+            if idx > self._latched:
+                self._overrun = self._unread
+                self._latched = idx
+                self._latch_sample()
+                self._unread = True
+            self.regs[0x22] = (0x02 if self._overrun else 0) | (0x01 if self._unread else 0)
+
+    def _latch_sample(self) -> None:
+        self.samples += 1
+        wx, wy, wz = self.truth.angular_rate_rad_s()
+        temp = self.truth.temperature_c()
+        k = RAD_TO_DPS
+        mx, my, mz = self.model.measure(wx * k, wy * k, wz * k, temp, self.clock.now_ns())
+        cfg0 = self.regs[0x00]
+        lsb = 1.0 / LSB_PER_DPS[cfg0 >> 6]
+        regs = self.regs
+        for i, v in enumerate((mx, my, mz)):
+            if not cfg0 & (1 << i):
+                continue
+            raw = quantise(v, lsb, -32768, 32767) & 0xFFFF
+            regs[0x23 + 2 * i] = raw >> 8
+            regs[0x24 + 2 * i] = raw & 0xFF
+        t = round(temp * 256) & 0xFFFF
+        regs[0x29], regs[0x2A] = t >> 8, t & 0xFF
+
+    def after_read(self, addrs: Sequence[int]) -> None:
+        if 0x22 in addrs:
+            self._unread = False
+            self._overrun = False

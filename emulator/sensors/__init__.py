@@ -1,0 +1,32 @@
+"""Measurement models of the sensor module's chips: error model, noise, parameters."""
+
+from emulator.sensors.inertial import InertialModel, quantise
+from emulator.sensors.noise import NormalPool
+from emulator.sensors.params import (
+    CHIP_NAMES,
+    DigitalProximityParams,
+    InertialParams,
+    ProximityParams,
+    SensorModuleParams,
+    TemperatureParams,
+    hmc5883l_defaults,
+    l3gd20_defaults,
+    lis3dh_defaults,
+    max21000_defaults,
+)
+
+__all__ = [
+    "CHIP_NAMES",
+    "DigitalProximityParams",
+    "InertialModel",
+    "InertialParams",
+    "NormalPool",
+    "ProximityParams",
+    "SensorModuleParams",
+    "TemperatureParams",
+    "hmc5883l_defaults",
+    "l3gd20_defaults",
+    "lis3dh_defaults",
+    "max21000_defaults",
+    "quantise",
+]

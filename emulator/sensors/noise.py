@@ -1,0 +1,32 @@
+"""Fast scalar draws from a numpy Generator.
+
+Drawing one normal at a time from numpy costs microseconds; the chips need a
+few per sample. The pool draws a block at once and hands out Python floats,
+which keeps the per-sample work pure scalar math while every number still
+comes from the chip's own Generator (same seed, same bytes).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+_BLOCK = 2048
+
+
+class NormalPool:
+    """Standard normal variates, drawn in blocks from ``rng``."""
+
+    __slots__ = ("_rng", "_buf", "_i")
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self._rng = rng
+        self._buf: list[float] = []
+        self._i = 0
+
+    def take(self) -> float:
+        i = self._i
+        if i >= len(self._buf):
+            self._buf = self._rng.standard_normal(_BLOCK).tolist()
+            i = 0
+        self._i = i + 1
+        return self._buf[i]
