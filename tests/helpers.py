@@ -5,7 +5,8 @@ from __future__ import annotations
 from typing import Any
 
 import protocol
-from protocol import Command, Field
+from emulator.firmware.base import FirmwareModel
+from protocol import Command, ErrorCode, Field, Module
 
 
 def example_value(f: Field, pick: str = "hi") -> Any:
@@ -45,3 +46,36 @@ def roundtrip_command(cmd: Command, pick: str = "hi") -> None:
 
 def _strip(container: Any) -> dict[str, Any]:
     return {k: (list(v) if isinstance(v, list) else v) for k, v in container.items() if k != "_io"}
+
+
+class TestModule(FirmwareModel):
+    """Motor-shaped module whose commands answer zeros; SET_DUTY is refused when locked."""
+
+    __test__ = False
+    MODULE = Module.MOTOR
+    MODULE_ID = ord("M")
+    DEFAULT_ADDRESS = 0x10
+    BOOT_TIME_S = 0.050
+    FW_VERSION = (2, 7)
+
+    def __init__(self, clock, **kw):
+        self.calls = []
+        self.locked = False
+        super().__init__(clock, **kw)
+
+    def __getattr__(self, name):
+        if not name.startswith("cmd_"):
+            raise AttributeError(name)
+        cmd = protocol.BY_NAME[name[4:].upper()]
+
+        def handler(**fields):
+            self.calls.append((cmd.name, fields))
+            return {f.name: ([0] * f.count if f.is_array else 0) for f in cmd.response}
+
+        return handler
+
+    def cmd_set_duty(self, duties_permille):
+        if self.locked:
+            return ErrorCode.NOT_ALLOWED
+        self.calls.append(("SET_DUTY", duties_permille))
+        return None

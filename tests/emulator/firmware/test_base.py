@@ -11,39 +11,7 @@ from emulator.clock import VirtualClock
 from emulator.firmware.base import RESET_COMMAND, RESET_POWER_ON, FirmwareModel
 from emulator.smbus import SMBus
 from protocol import ErrorCode, Module
-
-
-class TestModule(FirmwareModel):
-    """Motor-shaped module whose commands answer zeros; SET_DUTY is refused when locked."""
-
-    __test__ = False
-    MODULE = Module.MOTOR
-    MODULE_ID = ord("M")
-    DEFAULT_ADDRESS = 0x10
-    BOOT_TIME_S = 0.050
-    FW_VERSION = (2, 7)
-
-    def __init__(self, clock, **kw):
-        self.calls = []
-        self.locked = False
-        super().__init__(clock, **kw)
-
-    def __getattr__(self, name):
-        if not name.startswith("cmd_"):
-            raise AttributeError(name)
-        cmd = protocol.BY_NAME[name[4:].upper()]
-
-        def handler(**fields):
-            self.calls.append((cmd.name, fields))
-            return {f.name: ([0] * f.count if f.is_array else 0) for f in cmd.response}
-
-        return handler
-
-    def cmd_set_duty(self, duties_permille):
-        if self.locked:
-            return ErrorCode.NOT_ALLOWED
-        self.calls.append(("SET_DUTY", duties_permille))
-        return None
+from tests.helpers import TestModule
 
 
 @pytest.fixture
