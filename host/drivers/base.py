@@ -1,0 +1,152 @@
+"""Common part of the two protocol modules: identity, status, and reboot detection.
+
+A module that reboots loses its configuration (gains, watchdog, IMU config).
+The driver notices a reboot when GET_STATUS shows ``uptime_ms`` behind what
+it has already seen (allowing for the 2^32 wrap) or a different
+``reset_cause`` (protocol-v1.md section 4). It checks after any NACK, when
+a timestamp the module returns goes backwards, and whenever asked. On a
+reboot it bumps ``epoch`` (so odometry knows old counts are void), runs
+``initialise()`` again and then the ``on_reboot`` hooks.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from host.clock import Clock
+from host.link import NoAcknowledge, ProtocolClient
+
+UPTIME_WRAP_MS = 1 << 32
+_WRAP_WINDOW_MS = 600_000  # a drop from the last 10 min of the range to its first 10 min is a wrap
+
+
+def uptime_went_back(new_ms: int, last_ms: int) -> bool:
+    if new_ms >= last_ms:
+        return False
+    return not (last_ms > UPTIME_WRAP_MS - _WRAP_WINDOW_MS and new_ms < _WRAP_WINDOW_MS)
+
+
+@dataclass(frozen=True)
+class ModuleStatus:
+    uptime_ms: int
+    reset_cause: int
+    state: int
+    faults: int
+    rx_frames: int
+    rx_errors: int
+
+    RESET_CAUSES = {1: "power-on", 2: "undervoltage", 3: "watchdog", 4: "reset command"}
+
+    @property
+    def reset_cause_name(self) -> str:
+        return self.RESET_CAUSES.get(self.reset_cause, f"unknown ({self.reset_cause})")
+
+
+@dataclass(frozen=True)
+class Identity:
+    module: int
+    protocol: int
+    fw_major: int
+    fw_minor: int
+    capabilities: int
+
+    @property
+    def module_name(self) -> str:
+        return {ord("M"): "motor controller", ord("S"): "sensor module"}.get(
+            self.module, f"unknown module 0x{self.module:02X}"
+        )
+
+
+class ModuleDriver:
+    EXPECTED_MODULE_ID: int = 0
+    FAULT_NAMES: dict[int, str] = {}
+
+    def __init__(self, client: ProtocolClient) -> None:
+        self.client = client
+        self.epoch = 0
+        self.reboots = 0
+        self.on_reboot: list[Callable[[ModuleDriver], None]] = []
+        self._last_status: ModuleStatus | None = None
+        self._last_uptime_ms: int | None = None
+        self._suspect = False
+
+    @property
+    def clock(self) -> Clock:
+        return self.client.clock
+
+    def call(self, name: str, **fields: Any) -> dict[str, Any]:
+        try:
+            r = self.client.call(name, **fields)
+        except NoAcknowledge:
+            self._suspect = True
+            raise
+        if self._suspect and name != "GET_STATUS":
+            self._suspect = False
+            self.check_reboot()
+        return r
+
+    # -- commands of both modules ---------------------------------------------------
+    def identify(self) -> Identity:
+        return Identity(**self.call("IDENTIFY"))
+
+    def status(self) -> ModuleStatus:
+        st = ModuleStatus(**self.call("GET_STATUS"))
+        rebooted = self._last_status is not None and (
+            st.reset_cause != self._last_status.reset_cause
+            or (self._last_uptime_ms is not None and uptime_went_back(st.uptime_ms, self._last_uptime_ms))
+        )
+        self._last_status = st
+        self._last_uptime_ms = st.uptime_ms
+        self._suspect = False
+        if rebooted:
+            self._rebooted()
+        return st
+
+    def errors(self) -> dict[str, int]:
+        return self.call("GET_ERRORS")
+
+    def reset(self) -> None:
+        """RESET: the module reboots after this answer; the next status() sees it."""
+        self.call("RESET")
+        self._suspect = True
+
+    def fault_names(self, faults: int) -> list[str]:
+        return [n for bit, n in self.FAULT_NAMES.items() if faults & (1 << bit)]
+
+    # -- reboot handling -------------------------------------------------------------
+    def observe_uptime(self, uptime_ms: int) -> None:
+        """A timestamp the module returned; one going backwards triggers a status check."""
+        last = self._last_uptime_ms
+        if last is not None and uptime_went_back(uptime_ms, last):
+            self.check_reboot()
+        else:
+            self._last_uptime_ms = uptime_ms
+
+    def check_reboot(self) -> bool:
+        before = self.reboots
+        self.status()
+        return self.reboots != before
+
+    def _rebooted(self) -> None:
+        self.epoch += 1
+        self.reboots += 1
+        self.initialise()
+        for hook in list(self.on_reboot):
+            hook(self)
+
+    def start(self) -> Identity:
+        """Identify, take the status baseline and configure the module."""
+        ident = self.identify()
+        if self.EXPECTED_MODULE_ID and ident.module != self.EXPECTED_MODULE_ID:
+            raise ValueError(
+                f"device at 0x{self.client.address:02X} is a {ident.module_name}, "
+                f"expected module id 0x{self.EXPECTED_MODULE_ID:02X}"
+            )
+        self.status()
+        self.initialise()
+        return ident
+
+    def initialise(self) -> None:
+        """Put the module's configuration in place (after start and after every reboot)."""

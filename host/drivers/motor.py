@@ -1,0 +1,115 @@
+"""Motor controller (0x10) driver; also the executor's ``Drive``."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+from host.drivers.base import ModuleDriver
+from host.link import ProtocolClient
+from host.motion.interfaces import EncoderReading
+
+MODES = {0: "COAST", 1: "BRAKE", 2: "SPEED", 3: "DUTY"}
+DEFAULT_WATCHDOG_MS = 500
+"""The spec's boot default; the host sets it explicitly so a reboot cannot change it."""
+
+
+def gain_to_q88(gain: float) -> int:
+    if not 0.0 <= gain < 256.0:
+        raise ValueError(f"gain {gain!r} does not fit unsigned Q8.8 (0 <= gain < 256)")
+    return int(round(gain * 256.0))
+
+
+def q88_to_gain(raw: int) -> float:
+    return raw / 256.0
+
+
+@dataclass(frozen=True)
+class PidGains:
+    kp: float
+    ki: float
+    kd: float
+
+
+@dataclass(frozen=True)
+class DriveState:
+    mode: int
+    alert: int
+    duties_permille: tuple[int, ...]
+    motor_supply_mv: int
+
+    @property
+    def mode_name(self) -> str:
+        return MODES.get(self.mode, f"unknown ({self.mode})")
+
+
+class MotorController(ModuleDriver):
+    EXPECTED_MODULE_ID = ord("M")
+    FAULT_NAMES = {0: "BRIDGE_ALERT", 1: "WATCHDOG", 2: "MOTOR_SUPPLY_LOW", 3: "OVERCURRENT"}
+
+    def __init__(
+        self,
+        client: ProtocolClient,
+        watchdog_ms: int = DEFAULT_WATCHDOG_MS,
+        gains: Mapping[int, PidGains] | None = None,
+    ) -> None:
+        super().__init__(client)
+        self.watchdog_ms = watchdog_ms
+        self.gains = dict(gains or {})  # wheel (0..3, 0xFF all) -> gains; empty = firmware defaults
+
+    def initialise(self) -> None:
+        self.set_watchdog(self.watchdog_ms)
+        for wheel, g in self.gains.items():
+            self.set_pid(wheel, g)
+
+    # -- commands -------------------------------------------------------------------
+    def set_speed(self, speeds_mm_s: Sequence[int]) -> None:
+        self.call("SET_SPEED", speeds_mm_s=[int(s) for s in speeds_mm_s])
+
+    def set_duty(self, duties_permille: Sequence[int]) -> None:
+        self.call("SET_DUTY", duties_permille=[int(d) for d in duties_permille])
+
+    def coast(self) -> None:
+        self.call("COAST")
+
+    def brake(self) -> None:
+        self.call("BRAKE")
+
+    def set_pid(self, wheel: int, gains: PidGains) -> None:
+        self.call(
+            "SET_PID",
+            wheel=wheel,
+            kp=gain_to_q88(gains.kp),
+            ki=gain_to_q88(gains.ki),
+            kd=gain_to_q88(gains.kd),
+        )
+
+    def get_pid(self, wheel: int) -> PidGains:
+        r = self.call("GET_PID", wheel=wheel)
+        return PidGains(q88_to_gain(r["kp"]), q88_to_gain(r["ki"]), q88_to_gain(r["kd"]))
+
+    def set_watchdog(self, timeout_ms: int) -> None:
+        self.call("SET_WATCHDOG", timeout_ms=timeout_ms)
+
+    def clear_faults(self) -> None:
+        self.call("CLEAR_FAULTS")
+
+    def encoders(self) -> tuple[int, tuple[int, int, int, int]]:
+        r = self.call("GET_ENCODERS")
+        c = r["counts"]
+        self.observe_uptime(r["timestamp_ms"])
+        return r["timestamp_ms"], (c[0], c[1], c[2], c[3])
+
+    def read_encoders(self) -> EncoderReading:
+        ts, counts = self.encoders()
+        return EncoderReading(counts, ts, self.epoch)
+
+    def speeds(self) -> list[int]:
+        return list(self.call("GET_SPEED")["speeds_mm_s"])
+
+    def currents(self) -> list[int]:
+        return list(self.call("GET_CURRENT")["currents_ma"])
+
+    def drive(self) -> DriveState:
+        r = self.call("GET_DRIVE")
+        return DriveState(r["mode"], r["alert"], tuple(r["duties_permille"]), r["motor_supply_mv"])

@@ -1,0 +1,139 @@
+"""Sensor module (0x11) driver, and ``CalibratedImu``, the executor's ``Imu``."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+from host.drivers.base import ModuleDriver
+from host.link import ProtocolClient
+from host.localization.calibration import GyroCalibration, calibrate_gyro, gyro_dps_per_digit
+from host.motion.interfaces import ImuReading
+from host.robot_constants import (
+    DEFAULT_IMU_CONFIG,
+    GYRO_CALIBRATION_SAMPLES,
+    LIS3DH_LEFT_JUSTIFY,
+    LIS3DH_MG_PER_DIGIT_12BIT,
+)
+
+TEMPERATURE_ABSENT = -0x8000  # 0x8000 as i16
+
+
+@dataclass(frozen=True)
+class ImuConfig:
+    accel_fs_g: int
+    gyro_fs_dps: int
+    odr_hz: int
+
+    @property
+    def accel_g_per_digit(self) -> float:
+        return LIS3DH_MG_PER_DIGIT_12BIT[self.accel_fs_g] / LIS3DH_LEFT_JUSTIFY / 1000.0
+
+    @property
+    def gyro_dps_per_digit(self) -> float:
+        return gyro_dps_per_digit(self.gyro_fs_dps)
+
+
+@dataclass(frozen=True)
+class RawImu:
+    seq: int
+    accel: tuple[int, int, int]
+    gyro: tuple[int, int, int]
+
+
+class SensorModule(ModuleDriver):
+    EXPECTED_MODULE_ID = ord("S")
+    FAULT_NAMES = {0: "SENSOR_MISSING", 1: "INTERNAL_BUS_ERROR", 2: "IMU_STALE"}
+
+    def __init__(self, client: ProtocolClient, imu_config: Mapping[str, int] | None = None) -> None:
+        super().__init__(client)
+        self.imu_config = ImuConfig(**(imu_config or DEFAULT_IMU_CONFIG))
+        self._last_seq: dict[int, tuple[int, float]] = {}
+
+    def initialise(self) -> None:
+        self.set_imu_config(self.imu_config)
+        self._last_seq.clear()
+
+    def set_imu_config(self, cfg: ImuConfig) -> None:
+        self.call("SET_IMU_CONFIG", accel_fs_g=cfg.accel_fs_g, gyro_fs_dps=cfg.gyro_fs_dps,
+                  odr_hz=cfg.odr_hz)
+        self.imu_config = cfg
+
+    def get_imu_config(self) -> ImuConfig:
+        return ImuConfig(**self.call("GET_IMU_CONFIG"))
+
+    def imu_raw(self, unit: int = 0) -> RawImu:
+        r = self.call("GET_IMU", unit=unit)
+        a, g = r["accel"], r["gyro"]
+        self._observe_seq(unit, r["seq"])
+        return RawImu(r["seq"], (a[0], a[1], a[2]), (g[0], g[1], g[2]))
+
+    def _observe_seq(self, unit: int, seq: int) -> None:
+        # seq counts samples since boot (u16): an advance far beyond what the ODR allows
+        # since the last read means it restarted, i.e. the module rebooted
+        now = self.clock.now()
+        last = self._last_seq.get(unit)
+        self._last_seq[unit] = (seq, now)
+        if last is None:
+            return
+        advance = (seq - last[0]) % 65536
+        allowed = (now - last[1]) * self.imu_config.odr_hz * 1.5 + 5
+        if advance > allowed:
+            self.check_reboot()
+
+    def gyro_aux_raw(self, unit: int = 0) -> tuple[int, tuple[int, int, int]]:
+        r = self.call("GET_GYRO_AUX", unit=unit)
+        g = r["gyro"]
+        return r["seq"], (g[0], g[1], g[2])
+
+    def mag_raw(self) -> tuple[int, tuple[int, int, int]]:
+        r = self.call("GET_MAG")
+        m = r["mag"]
+        return r["seq"], (m[0], m[1], m[2])
+
+    def temperature_c(self) -> tuple[float | None, float | None]:
+        r = self.call("GET_TEMPERATURE")
+
+        def conv(v: int) -> float | None:
+            return None if v == TEMPERATURE_ABSENT else v / 100.0
+
+        return conv(r["board_centi_c"]), conv(r["probe_centi_c"])
+
+    def proximity(self) -> tuple[int, list[int]]:
+        r = self.call("GET_PROXIMITY")
+        return r["valid"], list(r["counts"])
+
+    def ambient(self) -> tuple[int, list[int]]:
+        r = self.call("GET_AMBIENT")
+        return r["valid"], list(r["counts"])
+
+    def presence(self) -> int:
+        return int(self.call("GET_PRESENCE")["present"])
+
+    def digital(self) -> int:
+        return int(self.call("GET_DIGITAL")["bits"])
+
+    def calibrate_gyro(self, n: int = GYRO_CALIBRATION_SAMPLES, unit: int = 0) -> GyroCalibration:
+        """The thesis's calibration: robot at rest, n samples at the IMU's output rate."""
+        period = 1.0 / self.imu_config.odr_hz
+        return calibrate_gyro(
+            lambda: self.imu_raw(unit).gyro,
+            self.imu_config.gyro_dps_per_digit,
+            n,
+            wait=lambda: self.clock.sleep(period),
+        )
+
+
+class CalibratedImu:
+    """Physical units for the motion loop: gyro in rad/s (bias removed), accel in g."""
+
+    def __init__(self, sensors: SensorModule, calibration: GyroCalibration, unit: int = 0) -> None:
+        self.sensors = sensors
+        self.calibration = calibration
+        self.unit = unit
+
+    def read_imu(self) -> ImuReading:
+        raw = self.sensors.imu_raw(self.unit)
+        k = self.sensors.imu_config.accel_g_per_digit
+        a = raw.accel
+        return ImuReading(self.calibration.rate_rad_s(raw.gyro), (a[0] * k, a[1] * k, a[2] * k), raw.seq)
