@@ -70,8 +70,12 @@ COUNTS_PER_REV = 5760
 
 # Boot default gains, raw Q8.8 (value / 256). Tuned on the default robot on the
 # ground (tests/emulator/firmware/test_motor_closed_loop.py, docs/motor_controller.md).
-DEFAULT_KP = 512  # 2.0 per mille per mm/s
-DEFAULT_KI = 5120  # 20.0 per mille per mm
+# Ti = kp / ki = 0.1 s sits on the wheel's mechanical time constant (about 0.1 s with
+# the reflected rotor inertia), so the PI zero cancels that pole and the step is
+# nearly first order. kd is 0: the plant has no second slow pole to damp, and the
+# derivative of a measurement quantised to 6.2 mm/s per period is mostly noise.
+DEFAULT_KP = 1024  # 4.0 per mille per mm/s
+DEFAULT_KI = 10240  # 40.0 per mille per mm
 DEFAULT_KD = 0  # 0.0 per mille per mm/s^2
 
 _I32 = 1 << 32

@@ -208,13 +208,15 @@ def test_set_speed_runs_the_pid_and_drives_the_bridges(rig: Rig) -> None:
 
 
 def test_coast_clears_the_pid_state(rig: Rig) -> None:
+    rig.call("SET_PID", wheel=0xFF, kp=256, ki=2560, kd=0)  # stays below saturation here
     rig.call("SET_SPEED", speeds_mm_s=[300, 300, 300, 300])
     rig.clock.sleep(0.2)
     wound = rig.drive()["duties_permille"][0]
     rig.call("COAST")
     rig.call("SET_SPEED", speeds_mm_s=[300, 300, 300, 300])
     rig.clock.sleep(PERIOD_S)
-    assert rig.drive()["duties_permille"][0] < wound
+    assert wound > 800
+    assert rig.drive()["duties_permille"][0] == 300 + 30  # a fresh first step
 
 
 @pytest.mark.parametrize(("wheel", "changed"), [(0, [0]), (3, [3]), (0xFF, [0, 1, 2, 3])])
@@ -331,14 +333,16 @@ def test_motor_supply_reported_and_low_flag(rig: Rig, volts: float, mv: int, low
 
 
 def test_speed_mode_holds_still_while_the_motor_line_is_low(rig: Rig) -> None:
+    rig.call("SET_PID", wheel=0xFF, kp=256, ki=256, kd=0)  # 1 per mille per mm/s, per mm
     rig.supply.v = 0.0
     rig.call("SET_SPEED", speeds_mm_s=[500, 500, 500, 500])
     rig.clock.sleep(0.3)
     assert rig.drive()["duties_permille"] == [0, 0, 0, 0]
     rig.supply.v = 12.0
     rig.clock.sleep(PERIOD_S * 1.5)
-    # no wound-up integrator: the first step after the line returns is a fresh one
-    assert 0 < rig.drive()["duties_permille"][0] <= (DEFAULT_KP * 500 + DEFAULT_KI * 50) // 256 + 1
+    # no wound-up integrator: one or two fresh steps (500 + 5 per tick), where 0.3 s
+    # of integrating would have added 150
+    assert rig.drive()["duties_permille"][0] in (505, 510)
 
 
 def test_get_drive_reports_alert_bits(rig: Rig) -> None:
