@@ -10,7 +10,9 @@ Exchange (protocol-v1.md section 3), as done here:
    re-sent: the module keeps its answer until the next request, and resending
    would execute the command twice. BUSY is re-read after a short pause. A
    module that reports BAD_CHECKSUM or BAD_LENGTH received a corrupted
-   request, which changed no state, so that request is re-sent (bounded).
+   request, which changed no state, so that request is re-sent (bounded). So
+   is one answered by an error frame for *another* CODE (the request's CODE
+   byte was hit), once a re-read has shown the module really holds it.
 
 Write and read are separate ``i2c_rdwr`` calls so the host waits the ready
 time itself; that works at 100 and 400 kHz alike, where a combined write+read
@@ -97,6 +99,21 @@ class LinkStats:
 _RESEND_CODES = {protocol.ErrorCode.BAD_CHECKSUM, protocol.ErrorCode.BAD_LENGTH}
 
 
+class _GarbledRequest(ModuleError):
+    """An error response for another CODE: the request's CODE was corrupted on the wire."""
+
+
+def _foreign_error(raw: bytes, code: int) -> tuple[int, int] | None:
+    """(CODE, error) if ``raw`` is a valid error frame for some other CODE, else None."""
+    try:
+        rcode, data = protocol.decode_frame(protocol.split_read(raw))
+    except protocol.FrameError:
+        return None
+    if rcode & 0x80 and len(data) == 1 and rcode != (code | 0x80):
+        return rcode, data[0]
+    return None
+
+
 class ProtocolClient:
     def __init__(
         self,
@@ -140,14 +157,18 @@ class ProtocolClient:
             try:
                 return self._read_response(cmd, read_len)
             except ModuleError as exc:
-                if exc.code in _RESEND_CODES and resends < self.max_resends:
+                garbled = isinstance(exc, _GarbledRequest)
+                if (garbled or exc.code in _RESEND_CODES) and resends < self.max_resends:
                     resends += 1
                     self.stats.resends += 1
                     continue
+                if garbled:
+                    raise ModuleError(exc.address, exc.command, exc.code) from None
                 raise
 
     def _read_response(self, cmd: protocol.Command, read_len: int) -> dict[str, Any]:
         rereads = busy = 0
+        last_foreign: tuple[int, int] | None = None
         while True:
             msg = i2c_msg.read(self.address, read_len)
             self._rdwr(msg, cmd.name, "response")
@@ -155,6 +176,12 @@ class ProtocolClient:
             try:
                 result = protocol.parse_response(cmd.name, raw)
             except protocol.FrameError as exc:
+                foreign = _foreign_error(raw, cmd.code)
+                if foreign is not None and foreign == last_foreign:
+                    # the same well-formed error for another CODE, twice: the module really
+                    # holds it, so our request arrived garbled (and was rejected unexecuted)
+                    raise _GarbledRequest(self.address, cmd.name, foreign[1]) from None
+                last_foreign = foreign
                 # corrupted on the way back: the module still holds the answer
                 if rereads >= self.max_rereads:
                     self.stats.exhausted += 1

@@ -1,0 +1,205 @@
+"""Link layer and module drivers against the emulator's motor-controller firmware model.
+
+Faults are forced through the bus taps (emulator.faults). The firmware's own
+``rx_frames`` counter (accepted requests since boot) shows whether a command
+reached the module once, so "re-read, never re-send" is checked from the
+module's side.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import protocol
+
+fw_mod = pytest.importorskip("emulator.firmware.motor_controller", reason="motor firmware model not built")
+faults_mod = pytest.importorskip("emulator.faults", reason="emulator fault injection not built")
+
+from emulator.bus import I2CBus  # noqa: E402
+from emulator.clock import NS_PER_S, VirtualClock  # noqa: E402
+from emulator.interfaces import BridgeMode  # noqa: E402
+from emulator.smbus import SMBus  # noqa: E402
+from host.drivers import MotorController, PidGains  # noqa: E402
+from host.link import ModuleError, NoAcknowledge, ProtocolClient, RetriesExhausted  # noqa: E402
+
+ADDR = 0x10
+
+
+class _Wheel:
+    """Encoder turning at a fixed rate while the bridge drives; ADC at zero current."""
+
+    def __init__(self, clock: VirtualClock) -> None:
+        self.clock = clock
+        self.alert = False
+        self._pos = 0.0
+        self._t = 0
+        self._rate = 0.0
+
+    def set_bridge(self, mode: BridgeMode, duty_permille: int) -> None:
+        self._advance()
+        self._rate = 0.0 if mode in (BridgeMode.OFF, BridgeMode.BRAKE) else 1000.0
+
+    def clear_alert(self) -> bool:
+        return True
+
+    def read_current_adc(self) -> int:
+        return 2048
+
+    def _advance(self) -> None:
+        now = self.clock.now_ns()
+        self._pos += self._rate * (now - self._t) / NS_PER_S
+        self._t = now
+
+    def encoder_count(self) -> int:
+        self._advance()
+        return math.floor(self._pos)
+
+
+class _Supply:
+    def motor_supply_v(self) -> float:
+        return 12.0
+
+
+class Rig:
+    def __init__(self, bitrate_hz: int = 100_000) -> None:
+        self.clock = VirtualClock()
+        self.i2c = I2CBus(self.clock, bitrate_hz)
+        self.fw = fw_mod.MotorControllerFirmware(self.clock, [_Wheel(self.clock) for _ in range(4)], _Supply())
+        self.i2c.attach(ADDR, self.fw.slave)
+        self.fw.power_on()
+        self.clock.sleep(0.06)
+        self.bus = SMBus(self.i2c)
+        self.faults = faults_mod.Faults(self.clock, self.i2c, np.random.default_rng(7), modules={"motor": self.fw})
+        self.client = ProtocolClient(self.bus, ADDR, self.clock)
+        self.motor = MotorController(self.client, watchdog_ms=1500, gains={0xFF: PidGains(3.0, 1.5, 0.0)})
+
+    def rx_frames(self) -> int:
+        return int(ProtocolClient(self.bus, ADDR, self.clock).call("GET_STATUS")["rx_frames"])
+
+
+@pytest.fixture
+def rig() -> Rig:
+    return Rig()
+
+
+def test_plain_exchange_and_identity(rig: Rig) -> None:
+    ident = rig.motor.start()
+    assert (ident.module_name, ident.protocol) == ("motor controller", 1)
+    assert rig.motor.get_pid(2) == PidGains(3.0, 1.5, 0.0)
+    assert rig.client.stats.rereads == rig.client.stats.busy_retries == 0
+
+
+@pytest.mark.parametrize("rate", [0.3, 0.6])
+def test_corrupted_responses_are_reread_not_resent(rig: Rig, rate: float) -> None:
+    rig.motor.start()
+    before = rig.rx_frames()
+    rig.faults.corrupt(ADDR, direction="response", rate=rate, bits=1)
+    client = ProtocolClient(rig.bus, ADDR, rig.clock, max_rereads=20)
+    n = 40
+    for i in range(n):
+        client.call("SET_PID", wheel=i % 4, kp=256 + i, ki=0, kd=0)
+        # a single flipped bit always changes the popcount: every answer we accept is genuine
+        assert client.call("GET_PID", wheel=i % 4) == {"kp": 256 + i, "ki": 0, "kd": 0}
+    assert client.stats.rereads > 0
+    assert client.stats.resends == 0
+    rig.faults.bus.taps.clear()
+    # exactly one accepted request per call (+1 for rx_frames' own GET_STATUS)
+    assert rig.rx_frames() - before == 2 * n + 1
+
+
+def test_corrupted_requests_are_resent(rig: Rig) -> None:
+    rig.motor.start()
+    rig.faults.corrupt(ADDR, direction="request", rate=0.3, bits=1)
+    client = ProtocolClient(rig.bus, ADDR, rig.clock, max_resends=20)
+    for i in range(30):
+        client.call("SET_WATCHDOG", timeout_ms=1000 + i)
+    assert client.stats.resends > 0
+    assert rig.fw.watchdog_ms == 1029
+
+
+def test_always_corrupted_response_exhausts_rereads(rig: Rig) -> None:
+    rig.faults.corrupt(ADDR, direction="response", rate=1.0, bits=1)
+    client = ProtocolClient(rig.bus, ADDR, rig.clock, max_rereads=3)
+    with pytest.raises(RetriesExhausted, match="4 corrupted responses"):
+        client.call("GET_STATUS")
+    assert (client.stats.rereads, client.stats.exhausted) == (3, 1)
+
+
+@pytest.mark.parametrize("factor", [5.0, 30.0])
+def test_busy_is_retried(rig: Rig, factor: float) -> None:
+    rig.faults.slow_module("motor", factor=factor, at_s=rig.clock.now())
+    rig.clock.sleep(0.001)
+    client = ProtocolClient(rig.bus, ADDR, rig.clock, max_busy_retries=100)
+    assert client.call("IDENTIFY")["module"] == ord("M")
+    assert client.stats.busy_retries > 0
+
+
+def test_busy_forever_exhausts(rig: Rig) -> None:
+    rig.faults.slow_module("motor", factor=1e5, at_s=rig.clock.now())
+    rig.clock.sleep(0.001)
+    client = ProtocolClient(rig.bus, ADDR, rig.clock, max_busy_retries=5)
+    with pytest.raises(RetriesExhausted, match="BUSY"):
+        client.call("IDENTIFY")
+    assert client.stats.busy_retries == 5
+
+
+@pytest.mark.parametrize(("address", "fault"), [(0x12, False), (ADDR, True)])
+def test_nack_is_a_typed_error(rig: Rig, address: int, fault: bool) -> None:
+    if fault:
+        rig.faults.nack(ADDR, start_s=rig.clock.now())
+    client = ProtocolClient(rig.bus, address, rig.clock)
+    with pytest.raises(NoAcknowledge, match=f"0x{address:02X}"):
+        client.call("IDENTIFY")
+    assert client.stats.nacks == 1
+
+
+def test_error_response_carries_its_code(rig: Rig) -> None:
+    client = ProtocolClient(rig.bus, ADDR, rig.clock)
+    with pytest.raises(ModuleError) as err:
+        client.call("GET_IMU", unit=0)  # a sensor-module command
+    assert err.value.code == protocol.ErrorCode.UNKNOWN_COMMAND
+    assert client.stats.errors_by_code["UNKNOWN_COMMAND"] == 1
+
+
+def test_reset_mid_run_is_detected_and_reinitialised(rig: Rig) -> None:
+    rig.motor.start()
+    seen: list[int] = []
+    rig.motor.on_reboot.append(lambda m: seen.append(m.epoch))
+    rig.faults.reset_module("motor", at_s=rig.clock.now() + 0.2)
+    nacks = 0
+    for _ in range(60):  # a 100 Hz loop for 0.6 s
+        try:
+            rig.motor.set_speed([100, 100, 100, 100])
+            rig.motor.read_encoders()
+        except NoAcknowledge:
+            nacks += 1
+        rig.clock.sleep(0.01)
+    assert nacks > 0
+    assert (rig.motor.reboots, seen) == (1, [1])
+    # configuration is back: our gains and watchdog, not the firmware's defaults
+    assert rig.motor.get_pid(1) == PidGains(3.0, 1.5, 0.0)
+    assert rig.fw.watchdog_ms == 1500
+    assert rig.motor.read_encoders().epoch == 1
+
+
+def test_reset_seen_from_timestamps_without_a_nack(rig: Rig) -> None:
+    rig.motor.start()
+    rig.clock.sleep(1.0)
+    rig.motor.read_encoders()
+    rig.faults.reset_module("motor", at_s=rig.clock.now() + 0.01)
+    rig.clock.sleep(0.2)  # reboot happens while the host is not talking
+    reading = rig.motor.read_encoders()
+    assert rig.motor.reboots == 1
+    assert reading.epoch == 1
+
+
+def test_no_reboot_reported_on_a_quiet_bus(rig: Rig) -> None:
+    rig.motor.start()
+    for _ in range(20):
+        rig.motor.read_encoders()
+        rig.clock.sleep(0.05)
+    assert not rig.motor.check_reboot()
+    assert rig.motor.reboots == 0
