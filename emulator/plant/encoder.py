@@ -1,0 +1,29 @@
+"""ams AS5306 magnetic encoder on a 36-pole-pair ring, counted by the MCU in quadrature.
+
+hardware.md section 3 (T): 160 steps per pole pair x 36 pole pairs = 5760 counts per
+wheel revolution. The encoder reads the wheel's own rotation, so tyre slip appears
+as odometry error. AS5306's 12 m/s surface-speed limit is far above the wheel's
+2.5 rev/s and is not modelled.
+"""
+
+from __future__ import annotations
+
+import math
+
+POLE_PAIRS = 36               # (T)
+STEPS_PER_POLE_PAIR = 160     # (T)
+COUNTS_PER_REV = POLE_PAIRS * STEPS_PER_POLE_PAIR  # 5760
+
+
+class QuadratureEncoder:
+    """Count = floor(angle in counts + phase) - floor(phase); direction from the angle's sign."""
+
+    __slots__ = ("counts_per_rad", "_phase", "_phase0")
+
+    def __init__(self, counts_per_rev: int = COUNTS_PER_REV, phase: float = 0.5) -> None:
+        self.counts_per_rad = counts_per_rev / (2.0 * math.pi)
+        self._phase = phase % 1.0
+        self._phase0 = math.floor(self._phase)
+
+    def count(self, wheel_angle_rad: float) -> int:
+        return math.floor(wheel_angle_rad * self.counts_per_rad + self._phase) - self._phase0

@@ -1,0 +1,1 @@
+"""Power module: battery, undervoltage cutoff, host-switched module rails."""

@@ -1,0 +1,79 @@
+"""The arena: a rectangle of walls and optional axis-aligned box obstacles, for ray distances.
+
+The robot does not collide with them (A): the body passes through walls; only the
+proximity sensors see them.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+INF = math.inf
+
+
+@dataclass(frozen=True, slots=True)
+class Box:
+    """Axis-aligned rectangle in world coordinates (m)."""
+
+    x_min: float
+    y_min: float
+    x_max: float
+    y_max: float
+
+
+def _ray_box(ox: float, oy: float, dx: float, dy: float, b: Box) -> float:
+    """Distance along the ray to the box's boundary from outside (slab method), inf if none."""
+    tmin = -INF
+    tmax = INF
+    if dx != 0.0:
+        t1 = (b.x_min - ox) / dx
+        t2 = (b.x_max - ox) / dx
+        if t1 > t2:
+            t1, t2 = t2, t1
+        tmin, tmax = t1, t2
+    elif not b.x_min <= ox <= b.x_max:
+        return INF
+    if dy != 0.0:
+        t1 = (b.y_min - oy) / dy
+        t2 = (b.y_max - oy) / dy
+        if t1 > t2:
+            t1, t2 = t2, t1
+        tmin = max(tmin, t1)
+        tmax = min(tmax, t2)
+    elif not b.y_min <= oy <= b.y_max:
+        return INF
+    if tmax < tmin or tmax < 0.0:
+        return INF
+    return tmin if tmin >= 0.0 else 0.0
+
+
+class Arena:
+    def __init__(self, walls: Box | None, boxes: Sequence[Box] = ()) -> None:
+        self.walls = walls
+        self.boxes = tuple(boxes)
+
+    def ray_distance_m(self, ox: float, oy: float, angle_rad: float) -> float:
+        """Distance from (ox, oy) along world angle ``angle_rad`` to the first surface."""
+        dx = math.cos(angle_rad)
+        dy = math.sin(angle_rad)
+        best = INF
+        w = self.walls
+        if w is not None:
+            # from inside the walls the ray leaves through the nearest wall it points at
+            if dx > 0.0:
+                best = min(best, (w.x_max - ox) / dx)
+            elif dx < 0.0:
+                best = min(best, (w.x_min - ox) / dx)
+            if dy > 0.0:
+                best = min(best, (w.y_max - oy) / dy)
+            elif dy < 0.0:
+                best = min(best, (w.y_min - oy) / dy)
+            if best < 0.0:
+                best = 0.0
+        for b in self.boxes:
+            d = _ray_box(ox, oy, dx, dy, b)
+            if d < best:
+                best = d
+        return best

@@ -1,0 +1,167 @@
+"""Planar rigid body on four tyres: skid steering with longitudinal slip and lateral skid.
+
+State: pose (x, y, heading) in the world frame, velocities (vx, vy) in the body frame,
+yaw rate. Each tyre's force follows a saturating curve of its slip (A):
+
+- longitudinal: slip velocity s = omega * r - v_contact_x, slip ratio s / v_ref with
+  v_ref = max(|omega r|, |v_contact_x|, V_MIN); force = C * N * ratio, where C is the
+  slip stiffness per newton of normal load; so at a given force the slip velocity, and
+  the distance lost while accelerating or braking, grows with speed;
+- lateral: the same with the contact's sideways velocity, and a lateral friction
+  coefficient mu_y;
+- friction ellipse: (Fx / (mu_x N))^2 + (Fy / (mu_y N))^2 <= 1.
+
+The linear part is integrated implicitly per contact (force = k s / (1 + k dt / m_eff),
+the backward-Euler solution for a contact whose slip is removed by that force, with
+the previous force as a prediction of the slip the rest of the system adds), which
+keeps the very stiff low-speed tyre stable at a 1 ms step.
+
+Skid steer: in a turn in place each contact slides sideways; the torque balance of
+Coulomb tyres gives yaw rate = u b mu_x / (mu_x b^2 + mu_y a^2) for tread speed u,
+half track b and half wheelbase a, so the effective track factor is
+1 + (mu_y / mu_x) (a / b)^2. ``lateral_mu_for_track_factor`` inverts it; the scenario
+sets the factor and the body derives mu_y.
+
+Normal loads are equal (m g / 4, no load transfer) and there is no rolling
+resistance beyond the motors' friction (A).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from emulator.plant.wheel import Wheel
+
+GRAVITY_MPS2 = 9.80665       # standard gravity
+MASS_KG = 3.5                # hardware.md sec 1 (T), empty
+YAW_INERTIA_KG_M2 = 0.058    # (A) 3.5 kg box of 0.32 m x 0.31 m: m (l^2 + w^2) / 12
+MU_LONGITUDINAL = 0.8        # (A) rubber tread on a hard floor
+SLIP_STIFFNESS_PER_N = 12.0  # (A) N of force per N of load per unit slip ratio
+V_MIN_M_S = 0.05             # (A) slip-ratio reference floor near standstill
+# Share of the previous step's contact force carried into the implicit prediction: the
+# slip the rest of the system regenerates each step is about dt * inv_m * F_prev, and
+# predicting it removes the backward-Euler's artificial slip (dt * inv_m * F) from
+# steady states; < 1 keeps the contact iteration well damped (numerical, A).
+WARM_START = 0.9
+EFFECTIVE_TRACK_FACTOR = 1.6  # (A) hardware.md sec 1: 1.3 to 2 in the literature
+
+
+def lateral_mu_for_track_factor(factor: float, mu_x: float, track_m: float,
+                                wheelbase_m: float) -> float:
+    a = wheelbase_m / 2.0
+    b = track_m / 2.0
+    return mu_x * (factor - 1.0) * (b / a) ** 2
+
+
+class SkidSteerBody:
+    __slots__ = ("x_m", "y_m", "heading_rad", "vx_m_s", "vy_m_s", "yaw_rate_rad_s",
+                 "ax_mps2", "ay_mps2", "mass_kg", "yaw_inertia_kg_m2", "mu_x", "mu_y",
+                 "stiffness_x", "stiffness_y", "normal_n", "v_min", "_contacts",
+                 "gravity_mps2")
+
+    def __init__(
+        self,
+        wheels: Sequence[Wheel],
+        positions_m: Sequence[tuple[float, float]],
+        *,
+        mass_kg: float = MASS_KG,
+        yaw_inertia_kg_m2: float = YAW_INERTIA_KG_M2,
+        mu_x: float = MU_LONGITUDINAL,
+        mu_y: float = MU_LONGITUDINAL,
+        slip_stiffness_per_n: float = SLIP_STIFFNESS_PER_N,
+        v_min_m_s: float = V_MIN_M_S,
+        pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
+        gravity_mps2: float = GRAVITY_MPS2,
+    ) -> None:
+        self.x_m, self.y_m, self.heading_rad = pose
+        self.vx_m_s = self.vy_m_s = self.yaw_rate_rad_s = 0.0
+        self.ax_mps2 = self.ay_mps2 = 0.0
+        self.mass_kg = mass_kg
+        self.yaw_inertia_kg_m2 = yaw_inertia_kg_m2
+        self.gravity_mps2 = gravity_mps2
+        n = len(wheels)
+        self.normal_n = mass_kg * gravity_mps2 / n
+        self.mu_x = mu_x
+        self.mu_y = mu_y
+        self.stiffness_x = slip_stiffness_per_n * self.normal_n
+        self.stiffness_y = slip_stiffness_per_n * self.normal_n * (mu_y / mu_x)
+        self.v_min = v_min_m_s
+        contacts = []
+        for w, (px, py) in zip(wheels, positions_m, strict=True):
+            r = w.radius_m
+            # inverse effective masses for the implicit contact step: the wheel's
+            # rotation, and the body's share (1/n of it) incl. rotation about the centre
+            inv_mx = r * r / w.inertia_kg_m2 + n * (1.0 / mass_kg + py * py / yaw_inertia_kg_m2)
+            inv_my = n * (1.0 / mass_kg + px * px / yaw_inertia_kg_m2)
+            contacts.append([w, px, py, inv_mx, inv_my, 0.0, 0.0])
+        self._contacts = contacts
+
+    @property
+    def pose(self) -> tuple[float, float, float]:
+        return (self.x_m, self.y_m, self.heading_rad)
+
+    def step(self, dt_s: float) -> None:
+        vx = self.vx_m_s
+        vy = self.vy_m_s
+        wz = self.yaw_rate_rad_s
+        kx0 = self.stiffness_x
+        ky0 = self.stiffness_y
+        fmax_x = self.mu_x * self.normal_n
+        fmax_y = self.mu_y * self.normal_n
+        vmin = self.v_min
+        fx_sum = fy_sum = mz = 0.0
+        g = WARM_START
+        for c in self._contacts:
+            w, px, py, inv_mx, inv_my, fx0, fy0 = c
+            r = w.radius_m
+            omega = w.omega_rad_s
+            u = omega * r
+            vcx = vx - wz * py
+            vcy = vy + wz * px
+            vref = abs(u)
+            avx = abs(vcx)
+            if avx > vref:
+                vref = avx
+            if vref < vmin:
+                vref = vmin
+            kx = kx0 / vref
+            ky = ky0 / vref
+            bx = kx * dt_s * inv_mx
+            by = ky * dt_s * inv_my
+            fx = (kx * (u - vcx) + g * bx * fx0) / (1.0 + bx)
+            fy = (g * by * fy0 - ky * vcy) / (1.0 + by)
+            ex = fx / fmax_x
+            ey = fy / fmax_y
+            e2 = ex * ex + ey * ey
+            if e2 > 1.0:
+                k = 1.0 / math.sqrt(e2)
+                fx *= k
+                fy *= k
+            c[5] = fx
+            c[6] = fy
+            # tyre reaction on the wheel, then the wheel's own rotation
+            omega += dt_s * (w.torque_nm - fx * r) / w.inertia_kg_m2
+            w.omega_rad_s = omega
+            w.angle_rad += omega * dt_s
+            fx_sum += fx
+            fy_sum += fy
+            mz += px * fy - py * fx
+        m = self.mass_kg
+        ax = fx_sum / m
+        ay = fy_sum / m
+        self.ax_mps2 = ax
+        self.ay_mps2 = ay
+        # body-frame velocity: dv/dt = a - omega x v
+        vx += dt_s * (ax + wz * vy)
+        vy += dt_s * (ay - wz * vx)
+        wz += dt_s * mz / self.yaw_inertia_kg_m2
+        self.vx_m_s = vx
+        self.vy_m_s = vy
+        self.yaw_rate_rad_s = wz
+        h = self.heading_rad
+        c = math.cos(h)
+        s = math.sin(h)
+        self.x_m += dt_s * (vx * c - vy * s)
+        self.y_m += dt_s * (vx * s + vy * c)
+        self.heading_rad = h + dt_s * wz
