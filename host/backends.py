@@ -1,0 +1,51 @@
+"""The seam through which ``robot-host --emulated`` gets an emulated robot.
+
+The host imports nothing of the emulator. A backend is a callable
+``factory(scenario: str | None, seed: int | None) -> (bus, clock, gpio)``
+found by name, first among those registered in-process with ``register()``
+(tests), then in the entry-point group ``robot_fil.backends`` of the
+installed distributions (the emulator declares itself there).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from importlib import metadata
+from typing import Any
+
+from host.errors import HostError
+
+ENTRY_POINT_GROUP = "robot_fil.backends"
+
+Backend = tuple[Any, Any, Any]  # (smbus2-compatible bus, clock, power switches or None)
+BackendFactory = Callable[[str | None, int | None], Backend]
+
+_registry: dict[str, BackendFactory] = {}
+
+
+class BackendUnavailable(HostError):
+    pass
+
+
+def register(name: str, factory: BackendFactory) -> None:
+    _registry[name] = factory
+
+
+def unregister(name: str) -> None:
+    _registry.pop(name, None)
+
+
+def find(name: str = "emulated") -> BackendFactory:
+    if name in _registry:
+        return _registry[name]
+    for ep in metadata.entry_points(group=ENTRY_POINT_GROUP):
+        if ep.name == name:
+            try:
+                factory: BackendFactory = ep.load()
+            except Exception as exc:  # a broken plug-in must not look like a host bug
+                raise BackendUnavailable(f"backend {name!r} ({ep.value}) failed to load: {exc}") from exc
+            return factory
+    raise BackendUnavailable(
+        f"no {name!r} backend is installed (entry point group {ENTRY_POINT_GROUP!r}); "
+        "install the emulator package, or use --bus N for a real bus"
+    )
