@@ -20,11 +20,17 @@ class _BranchProxy(I2CDevice):
         self.addr = addr
         self.members: list[tuple[int, int, I2CDevice]] = []  # (switch, branch, device)
         self._active: list[I2CDevice] = []
+        self._cache: dict[tuple[int, ...], list[I2CDevice]] = {}
         self.collisions = 0
 
     def i2c_address(self, read: bool) -> bool:
         switches = self.owner.switches
-        connected = [d for sw, br, d in self.members if switches[sw].branch_closed(br)]
+        # which devices are on the bus depends only on the switch states: cache by them
+        key = tuple(sw.switches | sw.stuck_closed for sw in switches.values())
+        connected = self._cache.get(key)
+        if connected is None:
+            connected = [d for sw, br, d in self.members if switches[sw].branch_closed(br)]
+            self._cache[key] = connected
         self._active = [d for d in connected if d.i2c_address(read)]
         if len(self._active) > 1:
             self.collisions += 1
@@ -70,6 +76,7 @@ class BranchBus:
             self._proxies[addr] = proxy
             self.bus.attach(addr, proxy)
         proxy.members.append((switch, branch, device))
+        proxy._cache.clear()
 
     def closed_populated_branches(self, addr: int) -> list[tuple[int, int]]:
         proxy = self._proxies.get(addr)

@@ -44,6 +44,8 @@ _ORDER = (0, 2, 1)  # register pair k holds axis _ORDER[k]: X, Z, Y
 
 class HMC5883L(RegisterChip):
     REGMAP = REGMAP
+    LINEAR_START = 0x00
+    LINEAR_END = 0x09
 
     def __init__(self, clock: VirtualClock, truth: Truth, params: InertialParams, rng: np.random.Generator) -> None:
         super().__init__()

@@ -64,6 +64,8 @@ def dr_code_for(odr_hz: float) -> int:
 
 class L3GD20(RegisterChip):
     REGMAP = REGMAP
+    LINEAR_START = 0x00
+    LINEAR_END = 0x80
 
     def __init__(self, clock: VirtualClock, truth: Truth, params: InertialParams, rng: np.random.Generator) -> None:
         super().__init__()

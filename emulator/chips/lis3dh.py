@@ -67,6 +67,8 @@ _STATUS = 0x27
 
 class LIS3DH(RegisterChip):
     REGMAP = REGMAP
+    LINEAR_START = 0x00
+    LINEAR_END = 0x80
 
     def __init__(self, clock: VirtualClock, truth: Truth, params: InertialParams, rng: np.random.Generator) -> None:
         super().__init__()

@@ -60,6 +60,8 @@ def odr_code_for(odr_hz: float) -> int:
 
 class MAX21000(RegisterChip):
     REGMAP = REGMAP
+    LINEAR_START = 0x00
+    LINEAR_END = 0x40
 
     def __init__(self, clock: VirtualClock, truth: Truth, params: InertialParams, rng: np.random.Generator) -> None:
         super().__init__()

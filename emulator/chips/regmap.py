@@ -13,7 +13,7 @@ hooks that refresh computed registers before a read and react to writes.
 from __future__ import annotations
 
 import zlib
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -65,6 +65,7 @@ class RegMap:
         for r in self.regs:
             self.writable[r.addr] = r.access in ("rw", "wo")
             self.readable[r.addr] = r.access != "wo"
+        self.has_write_only = any(r.access == "wo" for r in self.regs)
 
     def addr(self, name: str) -> int:
         return self.by_name[name].addr
@@ -75,7 +76,7 @@ class RegMap:
             img[r.addr] = r.reset
         return img
 
-    def __iter__(self):  # type: ignore[no-untyped-def]
+    def __iter__(self) -> Iterator[Reg]:
         return iter(self.regs)
 
     def __len__(self) -> int:
@@ -90,6 +91,10 @@ class RegisterChip(I2CDevice):
     """
 
     REGMAP: RegMap = RegMap(())
+    # addresses [LINEAR_START, LINEAR_END) where an incrementing pointer just adds 1;
+    # a chip whose pointer wraps or jumps inside that region must narrow it
+    LINEAR_START = 0
+    LINEAR_END = 0
 
     def __init__(self) -> None:
         self.regs = self.REGMAP.reset_image()
@@ -148,6 +153,17 @@ class RegisterChip(I2CDevice):
 
     def i2c_read(self, length: int) -> bytes:
         ptr, inc = self._ptr, self._inc
+        if inc and ptr + length <= self.LINEAR_END and ptr >= self.LINEAR_START:
+            # fast path: a burst inside the plain +1 region is a slice of the file
+            self.before_read(ptr, length)
+            end = ptr + length
+            out = bytes(self.regs[ptr:end])
+            if self.REGMAP.has_write_only:
+                readable = self.REGMAP.readable
+                out = bytes(b if readable[ptr + i] else 0 for i, b in enumerate(out))
+            self._ptr = self.next_pointer(end - 1, True)
+            self.after_read(range(ptr, end))
+            return out
         addrs = []
         for _ in range(length):
             addrs.append(ptr)
@@ -174,7 +190,9 @@ def child_rng(rng: np.random.Generator, name: str) -> np.random.Generator:
     Deriving by name (not by spawn order) keeps a chip's random stream the same
     when other chips are added or removed from a scenario.
     """
-    ss = rng.bit_generator.seed_seq  # type: ignore[attr-defined]
+    ss = rng.bit_generator.seed_seq
+    if not isinstance(ss, np.random.SeedSequence):
+        raise TypeError("child_rng needs a Generator seeded from a SeedSequence")
     key = zlib.crc32(name.encode())
     child = np.random.SeedSequence(entropy=ss.entropy, spawn_key=(*ss.spawn_key, key))
     return np.random.default_rng(child)

@@ -52,6 +52,8 @@ ALS_OD_CONVERSION_S = 0.1  # (A) one on-demand ALS conversion with default avera
 
 class VCNL4020(RegisterChip):
     REGMAP = REGMAP
+    LINEAR_START = 0x80
+    LINEAR_END = 0x91
 
     def __init__(self, clock: VirtualClock, truth: Truth, index: int, params: ProximityParams, rng: np.random.Generator) -> None:
         super().__init__()
