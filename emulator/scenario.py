@@ -445,7 +445,11 @@ def _build(cls: type[T], data: Mapping[str, Any], prefix: str, file: str) -> T:
     for name, (f, tp) in known.items():
         if name in data:
             kwargs[name] = _convert(data[name], tp, f.metadata, _key(prefix, name), file)
-    obj = cls(**kwargs)
+    try:
+        obj = cls(**kwargs)
+    except (ValueError, TypeError) as e:
+        # a section's own __post_init__ validation: name at least the section
+        raise ScenarioError(prefix, str(e), file) from e
     check = getattr(obj, "check", None)
     if check is not None:
         try:
