@@ -41,6 +41,7 @@ from emulator.clock import PRIORITY_FIRMWARE, Event, VirtualClock
 from emulator.firmware.base import FirmwareModel
 from emulator.firmware.pid import Pid
 from emulator.interfaces import BridgeMode, MotorSupply, WheelIO
+from emulator.scenario import ParamError, param, register_section
 from protocol import ErrorCode, Module
 
 
@@ -91,55 +92,62 @@ def _sat16(x: int) -> int:
     return 32767 if x > 32767 else (-32768 if x < -32768 else x)
 
 
+@register_section("motor_controller")
 @dataclass
 class MotorControllerParams:
-    """The motor controller's scenario section: firmware settings and the MCU's analog front end.
+    """Motor-controller firmware (protocol-v1.md sections 5, 7; docs/motor_controller.md)."""
 
-    Gains are raw Q8.8 as on the wire. The analog front-end values describe
-    the board (hardware.md section 3, docs/plant.md) and must match the plant.
-    """
-
-    control_period_s: float = 0.010
-    kp: int = DEFAULT_KP
-    ki: int = DEFAULT_KI
-    kd: int = DEFAULT_KD
-    watchdog_ms: int = 500  # protocol-v1.md section 5 boot default
-    # OVERCURRENT: filtered |current| of any wheel above this. 3 A is the bridge
-    # pair's continuous rating (two TB6569FG in parallel, 1.5 A average each).
-    overcurrent_ma: int = 3000
-    # current filter: first-order IIR, new = old + (sample - old) / 2^shift per tick
-    # (shift 3 at 10 ms: about 80 ms time constant, so start-up peaks do not trip it)
-    overcurrent_filter_shift: int = 3
-    supply_low_mv: int = 10_000  # TB6569FG minimum operating voltage
-    wheel_diameter_mm: float = NOMINAL_WHEEL_DIAMETER_MM
-    counts_per_rev: int = COUNTS_PER_REV
-    # The board's current-sense chain (docs/plant.md, emulator/plant/adc.py): ACS712ELCTR-05B
+    control_period_s: float = param(
+        0.010, unit="s", min=0.001, max=0.1,
+        doc="control tick: encoder latch, speed, PID, bridge write; a whole number of us")
+    kp: int = param(DEFAULT_KP, min=0, max=0xFFFF, doc="boot kp, raw Q8.8 per mille per mm/s")
+    ki: int = param(DEFAULT_KI, min=0, max=0xFFFF, doc="boot ki, raw Q8.8 per mille per mm")
+    kd: int = param(DEFAULT_KD, min=0, max=0xFFFF, doc="boot kd, raw Q8.8 per mille per mm/s^2")
+    watchdog_ms: int = param(500, unit="ms", min=0, max=0xFFFF,
+                             doc="boot watchdog timeout (protocol: 500 ms), 0 = off")
+    overcurrent_ma: int = param(
+        3000, unit="mA", min=1, max=30000,
+        doc="OVERCURRENT above this filtered |current|: the bridge pair's continuous "
+            "rating, 2 x 1.5 A")
+    overcurrent_filter_shift: int = param(
+        3, min=0, max=8,
+        doc="current filter y += (x - y) / 2^shift per tick (3 at 10 ms: about 80 ms)")
+    supply_low_mv: int = param(10_000, unit="mV", min=0, max=0xFFFF,
+                               doc="MOTOR_SUPPLY_LOW below this (TB6569FG minimum)")
+    wheel_diameter_mm: float = param(NOMINAL_WHEEL_DIAMETER_MM, unit="mm", gt=0.0,
+                                     doc="firmware's wheel for speed (hardware.md 1: 114 mm)")
+    counts_per_rev: int = param(COUNTS_PER_REV, min=1,
+                                doc="encoder counts per wheel revolution (hardware.md 3)")
+    # The board's current-sense chain (emulator/plant/adc.py, acs712.py): ACS712ELCTR-05B
     # (185 mV/A, zero at Vcc/2 = 2.5 V) -> 10k/20k divider (2/3) -> Kinetis L ADC in
-    # 12-bit single-ended mode, VREFH = 3.3 V. One code is 6.5 mA.
-    adc_bits: int = 12
-    adc_vref_v: float = 3.3
-    acs712_sensitivity_mv_per_a: float = 185.0
-    acs712_zero_v: float = 2.5
-    acs712_divider: float = 2.0 / 3.0  # ADC pin voltage / sensor output voltage
-    # boot-time auto-zero of the current channels: samples per channel, and how far
-    # (ADC codes) the measured zero may sit from nominal before it is distrusted
-    # (100 codes = 0.65 A: a channel reading that at boot is broken, not offset)
-    current_zero_samples: int = 16
-    current_zero_tolerance_codes: int = 100
+    # 12-bit single-ended mode, VREFH = 3.3 V. One code is 6.5 mA. Firmware constants:
+    # they describe the board the firmware was built for and must match the plant.
+    adc_bits: int = param(12, min=8, max=16, doc="MCU ADC resolution the firmware assumes")
+    adc_vref_v: float = param(3.3, unit="V", gt=0.0, doc="MCU ADC reference")
+    acs712_sensitivity_mv_per_a: float = param(185.0, unit="mV/A", gt=0.0,
+                                               doc="ACS712 nominal sensitivity")
+    acs712_zero_v: float = param(2.5, unit="V", gt=0.0, doc="ACS712 nominal zero-current output")
+    acs712_divider: float = param(2.0 / 3.0, gt=0.0, max=1.0,
+                                  doc="ADC pin voltage / ACS712 output voltage")
+    current_zero_samples: int = param(16, min=1, max=256,
+                                      doc="ADC samples per channel for the boot auto-zero")
+    current_zero_tolerance_codes: int = param(
+        100, min=0, doc="a boot zero further than this from nominal is distrusted")
+    boot_time_s: float = param(0.050, unit="s", min=0.0, doc="power/reset to first ACK (section 7)")
+    ready_time_scale: float = param(1.0, gt=0.0,
+                                    doc="multiplies every ready time (section 7: 50 us)")
 
-    def __post_init__(self) -> None:
-        for name in ("kp", "ki", "kd"):
+    def check(self) -> None:
+        """Cross-field rules the loader's bounds cannot express (ParamError names the field)."""
+        us = self.control_period_s * 1e6
+        if abs(us - round(us)) > 1e-6:
+            raise ParamError("control_period_s", f"must be a whole number of us, got {self.control_period_s!r} s")
+        for name in ("kp", "ki", "kd", "watchdog_ms"):
             v = getattr(self, name)
             if not 0 <= v <= 0xFFFF:
-                raise ValueError(f"motor_controller.{name} must be a raw Q8.8 u16, got {v}")
-        if not 0 <= self.watchdog_ms <= 0xFFFF:
-            raise ValueError(f"motor_controller.watchdog_ms must be 0..65535, got {self.watchdog_ms}")
-        period_us = round(self.control_period_s * 1e6)
-        if period_us <= 0 or abs(period_us - self.control_period_s * 1e6) > 1e-6:
-            raise ValueError(
-                f"motor_controller.control_period_s must be a positive whole number of us, "
-                f"got {self.control_period_s!r}"
-            )
+                raise ParamError(name, f"must be 0..65535, got {v}")
+        if not 0.001 <= self.control_period_s <= 0.1:
+            raise ParamError("control_period_s", f"must be 1..100 ms, got {self.control_period_s!r} s")
 
 
 class MotorControllerFirmware(FirmwareModel):
@@ -166,6 +174,9 @@ class MotorControllerFirmware(FirmwareModel):
         self.supply = supply
         self.params = params if params is not None else MotorControllerParams()
         p = self.params
+        p.check()
+        base_kwargs.setdefault("boot_time_s", p.boot_time_s)
+        base_kwargs.setdefault("ready_time_scale", p.ready_time_scale)
         self.period_s = p.control_period_s
         self.period_us = round(p.control_period_s * 1e6)
         # speed [mm/s] = counts * (pi D / CPR) / T, as one integer ratio: counts * num / den

@@ -599,13 +599,35 @@ def test_power_loss_wipes_state_and_coasts(rig: Rig, cause: int) -> None:
     _assert_fresh(rig, reset_cause=cause)
 
 
-def test_params_are_validated() -> None:
+@pytest.mark.parametrize("bad", [
+    {"kp": 70000}, {"control_period_s": 0.0}, {"control_period_s": 0.0100005},
+    {"watchdog_ms": -1}])
+def test_params_are_validated(bad: dict[str, Any]) -> None:
     with pytest.raises(ValueError):
-        MotorControllerParams(kp=70000)
-    with pytest.raises(ValueError):
-        MotorControllerParams(control_period_s=0.0)
-    with pytest.raises(ValueError):
-        MotorControllerParams(watchdog_ms=-1)
+        MotorControllerFirmware(VirtualClock(), [FakeWheel(VirtualClock()) for _ in range(4)],
+                                FakeSupply(), MotorControllerParams(**bad))
+
+
+def test_scenario_section_reaches_the_firmware() -> None:
+    from emulator.scenario import ScenarioError, load_scenario
+
+    sc = load_scenario({"motor_controller": {"kp": 300, "watchdog_ms": 0}})
+    assert sc.motor_controller.kp == 300
+    assert sc.motor_controller.ki == DEFAULT_KI
+    with pytest.raises(ScenarioError, match="motor_controller.control_period_s"):
+        load_scenario({"motor_controller": {"control_period_s": 0.0100005}})
+    with pytest.raises(ScenarioError, match="motor_controller.kp"):
+        load_scenario({"motor_controller": {"kp": 70000}})
+
+
+def test_boot_and_ready_time_from_params() -> None:
+    r = Rig(MotorControllerParams(boot_time_s=0.02, ready_time_scale=4.0))
+    assert r.fw.boot_time_s == 0.02
+    r.bus.write(ADDR, protocol.request("GET_SPEED"))
+    # the read's START + address come 110 us after the STOP: past 50 us, not past 200 us
+    assert r.bus.read(ADDR, 4)[2] == ErrorCode.BUSY
+    r.clock.sleep(200e-6)
+    assert protocol.parse_response("GET_SPEED", r.bus.read(ADDR, 11))
 
 
 def test_scenario_control_period_is_used() -> None:
