@@ -11,8 +11,10 @@ from __future__ import annotations
 
 import dataclasses
 import typing
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, TypeVar
+
+from emulator.scenario import param, register_section, section
 
 T = TypeVar("T")
 
@@ -21,108 +23,129 @@ Vec3 = tuple[float, float, float]
 
 @dataclass
 class InertialParams:
-    """Error model of a three-axis sensor, in its natural unit (g, dps or gauss)."""
+    """Error model of a three-axis sensor, in its natural unit (g, dps or gauss); all zero = ideal."""
 
-    bias: Vec3 = (0.0, 0.0, 0.0)           # fixed bias added to every chip of this kind
-    bias_sigma: float = 0.0                 # turn-on bias drawn per chip and axis
-    scale_error: Vec3 = (0.0, 0.0, 0.0)     # fixed sensitivity error (fraction)
-    scale_sigma: float = 0.0                # drawn per chip and axis (fraction)
-    cross_axis_sigma: float = 0.0           # off-diagonal terms drawn per chip (fraction)
-    noise_density: float = 0.0              # white noise, unit/sqrt(Hz)
-    bias_instability: float = 0.0           # Gauss-Markov stationary sigma, unit
-    bias_tau_s: float = 100.0               # Gauss-Markov correlation time
-    bias_tempco: Vec3 = (0.0, 0.0, 0.0)     # fixed bias change per degC
-    bias_tempco_sigma: float = 0.0          # drawn per chip and axis, unit/degC
-    scale_tempco: float = 0.0               # sensitivity change per degC (fraction)
-    t_ref_c: float = 25.0                   # temperature of zero temperature error
+    bias: Vec3 = param((0.0, 0.0, 0.0), unit="unit", doc="fixed bias added to every chip of this kind")
+    bias_sigma: float = param(0.0, unit="unit", min=0.0, doc="turn-on bias drawn per chip and axis")
+    scale_error: Vec3 = param((0.0, 0.0, 0.0), unit="", doc="fixed sensitivity error (fraction)")
+    scale_sigma: float = param(0.0, unit="", min=0.0, doc="sensitivity error drawn per chip and axis")
+    cross_axis_sigma: float = param(0.0, unit="", min=0.0, doc="off-diagonal coupling drawn per chip")
+    noise_density: float = param(0.0, unit="unit/sqrt(Hz)", min=0.0, doc="white noise density")
+    bias_instability: float = param(0.0, unit="unit", min=0.0, doc="Gauss-Markov bias, stationary sigma")
+    bias_tau_s: float = param(100.0, unit="s", gt=0.0, doc="Gauss-Markov correlation time")
+    bias_tempco: Vec3 = param((0.0, 0.0, 0.0), unit="unit/degC", doc="fixed bias temperature coefficient")
+    bias_tempco_sigma: float = param(0.0, unit="unit/degC", min=0.0, doc="bias tempco drawn per chip and axis")
+    scale_tempco: float = param(0.0, unit="1/degC", doc="sensitivity change per degC")
+    t_ref_c: float = param(25.0, unit="degC", doc="temperature without temperature error")
 
     @classmethod
     def ideal(cls) -> InertialParams:
         """No error at all: tests of formats and scale factors use it."""
-        return cls()
+        return InertialParams()
+
+
+@dataclass
+class LIS3DHParams(InertialParams):
+    """LIS3DH error model, in g (docs/sensors.md)."""
+
+    bias_sigma: float = param(0.020, unit="g", min=0.0, doc="(T) zero-g offset about +-40 mg, as 2 sigma")
+    scale_sigma: float = param(0.01, unit="", min=0.0, doc="(A)")
+    cross_axis_sigma: float = param(0.005, unit="", min=0.0, doc="(A)")
+    noise_density: float = param(400e-6, unit="g/sqrt(Hz)", min=0.0,
+                                 doc="(T) about +-8 mg at 100 Hz, 2 g, HR as 3 sigma")
+    bias_instability: float = param(0.0005, unit="g", min=0.0, doc="(A)")
+    bias_tempco_sigma: float = param(0.0005, unit="g/degC", min=0.0, doc="(T) +-0.5 mg/degC")
+    scale_tempco: float = param(0.0001, unit="1/degC", doc="(T) 0.01 %/degC")
+
+
+@dataclass
+class L3GD20Params(InertialParams):
+    """L3GD20 error model, in dps (docs/sensors.md)."""
+
+    bias_sigma: float = param(3.0, unit="dps", min=0.0, doc="(A) zero-rate level, inside the +-10 dps of (T)")
+    scale_sigma: float = param(0.01, unit="", min=0.0, doc="(A)")
+    cross_axis_sigma: float = param(0.01, unit="", min=0.0, doc="(A)")
+    noise_density: float = param(0.03, unit="dps/sqrt(Hz)", min=0.0, doc="(D) 0.03 dps/sqrt(Hz)")
+    bias_instability: float = param(0.01, unit="dps", min=0.0, doc="(A) to tune against the drift table")
+    bias_tau_s: float = param(100.0, unit="s", gt=0.0, doc="(A)")
+    bias_tempco_sigma: float = param(0.035, unit="dps/degC", min=0.0, doc="(T) +-0.03..0.04 dps/degC")
+    scale_tempco: float = param(0.0002, unit="1/degC", doc="(D) 0.02 %/degC (the thesis's 2 %/degC reads as a typo)")
+
+
+@dataclass
+class MAX21000Params(InertialParams):
+    """MAX21000 error model, in dps (docs/sensors.md)."""
+
+    bias_sigma: float = param(0.25, unit="dps", min=0.0, doc="(T) offset +-0.5 dps, as 2 sigma")
+    scale_sigma: float = param(0.01, unit="", min=0.0, doc="(A)")
+    cross_axis_sigma: float = param(0.01, unit="", min=0.0, doc="(A)")
+    noise_density: float = param(0.009, unit="dps/sqrt(Hz)", min=0.0, doc="(D) 9 mdps/sqrt(Hz)")
+    bias_instability: float = param(0.005, unit="dps", min=0.0, doc="(A)")
+    bias_tau_s: float = param(100.0, unit="s", gt=0.0, doc="(A)")
+    bias_tempco_sigma: float = param(0.016, unit="dps/degC", min=0.0, doc="(T) up to +-2 dps over -40..85 degC")
+    scale_tempco: float = param(0.0002, unit="1/degC", doc="(A)")
+
+
+@dataclass
+class HMC5883LParams(InertialParams):
+    """HMC5883L error model, in gauss (docs/sensors.md)."""
+
+    bias_sigma: float = param(0.01, unit="gauss", min=0.0, doc="(A) residual offset / board hard iron")
+    scale_sigma: float = param(0.02, unit="", min=0.0, doc="(A)")
+    cross_axis_sigma: float = param(0.01, unit="", min=0.0, doc="(A)")
+    noise_density: float = param(0.0007, unit="gauss/sqrt(Hz)", min=0.0, doc="(D) noise floor about 2 mG at 15 Hz")
+    bias_tempco_sigma: float = param(0.0001, unit="gauss/degC", min=0.0, doc="(A)")
+    scale_tempco: float = param(-0.003, unit="1/degC", doc="(A) uncompensated gain drift")
 
 
 def lis3dh_defaults() -> InertialParams:
-    return InertialParams(
-        bias_sigma=0.020,            # (T) zero-g offset about +-40 mg, taken as 2 sigma
-        scale_sigma=0.01,            # (A)
-        cross_axis_sigma=0.005,      # (A)
-        noise_density=400e-6,        # (T) about +-8 mg at 100 Hz, 2 g, HR ~ 3 sigma of 2.8 mg
-        bias_instability=0.0005,     # (A)
-        bias_tempco_sigma=0.0005,    # (T) +-0.5 mg/degC
-        scale_tempco=0.0001,         # (T) 0.01 %/degC
-    )
+    return LIS3DHParams()
 
 
 def l3gd20_defaults() -> InertialParams:
-    return InertialParams(
-        bias_sigma=3.0,              # (A) zero-rate level, within the +-10 dps of (T)
-        scale_sigma=0.01,            # (A)
-        cross_axis_sigma=0.01,       # (A)
-        noise_density=0.03,          # (D) 0.03 dps/sqrt(Hz)
-        bias_instability=0.01,       # (A) tuned later against the thesis's drift table
-        bias_tau_s=100.0,            # (A)
-        bias_tempco_sigma=0.035,     # (T) +-0.03..0.04 dps/degC
-        scale_tempco=0.0002,         # (D) 0.02 %/degC; the thesis's "2 %/degC" reads as a typo
-    )
+    return L3GD20Params()
 
 
 def max21000_defaults() -> InertialParams:
-    return InertialParams(
-        bias_sigma=0.25,             # (T) offset +-0.5 dps, taken as 2 sigma
-        scale_sigma=0.01,            # (A)
-        cross_axis_sigma=0.01,       # (A)
-        noise_density=0.009,         # (D) 9 mdps/sqrt(Hz)
-        bias_instability=0.005,      # (A)
-        bias_tau_s=100.0,            # (A)
-        bias_tempco_sigma=0.016,     # (T) up to +-2 dps over -40..85 degC
-        scale_tempco=0.0002,         # (A)
-    )
+    return MAX21000Params()
 
 
 def hmc5883l_defaults() -> InertialParams:
-    return InertialParams(
-        bias_sigma=0.01,             # (A) residual offset / hard iron of the board, gauss
-        scale_sigma=0.02,            # (A)
-        cross_axis_sigma=0.01,       # (A)
-        noise_density=0.0007,        # (D) noise floor about 2 mG at 15 Hz
-        bias_tempco_sigma=0.0001,    # (A)
-        scale_tempco=-0.003,         # (A) uncompensated gain drift, about -0.3 %/degC
-    )
+    return HMC5883LParams()
 
 
 @dataclass
 class ProximityParams:
-    """VCNL4020 proximity and ambient light (hardware.md fit, per-sensor offset)."""
+    """VCNL4020 proximity (hardware.md fit, per-sensor offset) and ambient light."""
 
-    fit_a: float = 0.943             # (T-fit) counts * m^2
-    fit_angle_k: float = 1.24        # (T-fit) cos(k * theta)
-    fit_c: float = -16.0             # (T-fit) counts
-    led_ref_ma: int = 200            # (A) LED current the fit was made at; counts scale with current
-    noise_var: float = 21.0          # (T-fit) counts^2
-    offset_mean: float = 30.0        # (A) per-sensor offset (cover crosstalk), counts
-    offset_sigma: float = 10.0       # (A) drawn per sensor
-    ambient_lux: float = 100.0       # scenario ambient light
-    als_noise_frac: float = 0.01     # (A) relative ALS noise
-    od_conversion_s: float = 0.0005  # (A) an on-demand proximity measurement's duration
+    fit_a: float = param(0.943, unit="counts m^2", doc="(T-fit) counts = a cos(k theta) / d^2 + c")
+    fit_angle_k: float = param(1.24, unit="", doc="(T-fit) k")
+    fit_c: float = param(-16.0, unit="counts", doc="(T-fit) c")
+    led_ref_ma: int = param(200, unit="mA", min=10, max=200, doc="(A) LED current of the fit; counts scale with current")
+    noise_var: float = param(21.0, unit="counts^2", min=0.0, doc="(T-fit) measurement variance")
+    offset_mean: float = param(30.0, unit="counts", doc="(A) per-sensor offset (cover crosstalk), mean")
+    offset_sigma: float = param(10.0, unit="counts", min=0.0, doc="(A) per-sensor offset, sigma")
+    ambient_lux: float = param(100.0, unit="lux", min=0.0, doc="scenario ambient light")
+    als_noise_frac: float = param(0.01, unit="", min=0.0, doc="(A) relative ALS noise")
+    od_conversion_s: float = param(0.0005, unit="s", gt=0.0, doc="(A) duration of an on-demand measurement")
 
 
 @dataclass
 class TemperatureParams:
     """TMP421 local (board) and remote-diode (probe) channels."""
 
-    local_offset_c: float = 0.0      # (A)
-    remote_offset_c: float = 0.0     # (A) n-factor / series resistance error
-    noise_c: float = 0.03            # (A) per conversion
-    probe_connected: bool = True     # False: remote channel reports OPEN
+    local_offset_c: float = param(0.0, unit="degC", doc="(A) local channel error")
+    remote_offset_c: float = param(0.0, unit="degC", doc="(A) remote channel error (n-factor, series R)")
+    noise_c: float = param(0.03, unit="degC", min=0.0, doc="(A) per conversion")
+    probe_connected: bool = param(True, doc="False: the remote channel reports OPEN, GET_TEMPERATURE probe absent")
 
 
 @dataclass
 class DigitalProximityParams:
     """Sharp GP2Y0D340K detectors."""
 
-    detect_m: float = 0.40           # (T) detection within 40 cm
-    hysteresis_m: float = 0.01       # (A) release 1 cm further out
+    detect_m: float = param(0.40, unit="m", gt=0.0, doc="(T) detection within 40 cm")
+    hysteresis_m: float = param(0.01, unit="m", min=0.0, doc="(A) release this much further out")
 
 
 CHIP_NAMES: tuple[str, ...] = (
@@ -134,28 +157,31 @@ CHIP_NAMES: tuple[str, ...] = (
 )
 
 
+@register_section("sensor_module")
 @dataclass
 class SensorModuleParams:
-    """The ``sensor_module`` scenario section."""
+    """Sensor module (0x11): its chips, their error models and the firmware's choices (docs/sensors.md)."""
 
-    absent: list[str] = field(default_factory=list)          # chips not fitted (CHIP_NAMES)
-    stuck_closed: list[int] = field(default_factory=list)    # sensor indices whose branch switch is stuck closed
-    internal_bus_hz: int = 100_000                           # (A) internal I2C clock
-    accel_fs_g: int = 2                                      # boot IMU configuration (issue 5)
-    gyro_fs_dps: int = 250
-    odr_hz: int = 100
-    mag_odr_hz: float = 15.0                                 # HMC5883L rate used by the firmware (D default)
-    temp_period_s: float = 0.5                               # (A) temperature read period
-    sweep_pause_s: float = 0.0                               # (A) idle time between proximity sweeps
-    vcnl_prox_rate: int = 7                                  # PROX_RATE code: 7 = 250 measurements/s
-    vcnl_led_ma: int = 200                                   # (A) IR LED current the firmware sets
-    lis3dh: InertialParams = field(default_factory=lis3dh_defaults)
-    l3gd20: InertialParams = field(default_factory=l3gd20_defaults)
-    max21000: InertialParams = field(default_factory=max21000_defaults)
-    hmc5883l: InertialParams = field(default_factory=hmc5883l_defaults)
-    vcnl4020: ProximityParams = field(default_factory=ProximityParams)
-    tmp421: TemperatureParams = field(default_factory=TemperatureParams)
-    gp2y0d340k: DigitalProximityParams = field(default_factory=DigitalProximityParams)
+    absent: list[str] = param([], doc="chips not fitted, by name: lis3dh_0/1, l3gd20_0/1, max21000_0/1, "
+                              "hmc5883l, tmp421, max4562_0..3, vcnl4020_0..11, gp2y0d340k_0/1")
+    stuck_closed: list[int] = param([], doc="fault: proximity sensor indices whose branch switch is stuck closed")
+    internal_bus_hz: int = param(100_000, unit="Hz", min=1000, max=1_000_000, doc="(A) internal I2C clock")
+    accel_fs_g: int = param(2, unit="g", choices=(2, 4, 8, 16), doc="boot IMU configuration")
+    gyro_fs_dps: int = param(250, unit="dps", choices=(250, 500, 2000), doc="boot IMU configuration")
+    odr_hz: int = param(100, unit="Hz", choices=(50, 100, 200, 400), doc="boot IMU configuration")
+    mag_odr_hz: float = param(15.0, unit="Hz", choices=(0.75, 1.5, 3.0, 7.5, 15.0, 30.0, 75.0),
+                              doc="(D) HMC5883L output rate the firmware uses")
+    temp_period_s: float = param(0.5, unit="s", gt=0.0, doc="(A) temperature read period")
+    sweep_pause_s: float = param(0.0, unit="s", min=0.0, doc="(A) idle time between proximity sweeps")
+    vcnl_prox_rate: int = param(7, unit="code", min=0, max=7, doc="PROX_RATE code, 7 = 250 measurements/s")
+    vcnl_led_ma: int = param(200, unit="mA", min=10, max=200, doc="(A) IR LED current the firmware sets")
+    lis3dh: LIS3DHParams = section(LIS3DHParams)
+    l3gd20: L3GD20Params = section(L3GD20Params)
+    max21000: MAX21000Params = section(MAX21000Params)
+    hmc5883l: HMC5883LParams = section(HMC5883LParams)
+    vcnl4020: ProximityParams = section(ProximityParams)
+    tmp421: TemperatureParams = section(TemperatureParams)
+    gp2y0d340k: DigitalProximityParams = section(DigitalProximityParams)
 
     def __post_init__(self) -> None:
         unknown = [n for n in self.absent if n not in CHIP_NAMES]
