@@ -168,13 +168,12 @@ def _ident_text(d: dict[str, Any]) -> str:
 def identify(s: Session) -> None:
     """IDENTIFY both modules."""
     robot = s.robot()
-    if robot.power is not None:
-        robot.power.power_up()
+    robot.powered()
     out: dict[str, Any] = {}
     missing = []
     for name, drv in (("motor", robot.motor), ("sensor", robot.sensors)):
         try:
-            ident = drv.identify()
+            ident = robot.wait_identify(drv)
             out[name] = {**asdict(ident), "module_name": ident.module_name,
                          "address": f"0x{drv.client.address:02X}"}
         except NoAcknowledge as exc:
@@ -206,12 +205,12 @@ def _status_text(d: dict[str, Any]) -> str:
 def status(s: Session) -> None:
     """GET_STATUS of both modules, and the power switches."""
     robot = s.robot()
-    if robot.power is not None:
-        robot.power.power_up()
+    robot.powered()
     out: dict[str, Any] = {}
     missing = []
     for name, drv in (("motor", robot.motor), ("sensor", robot.sensors)):
         try:
+            robot.wait_identify(drv)
             st = drv.status()
             out[name] = {**asdict(st), "reset_cause_name": st.reset_cause_name,
                          "fault_names": drv.fault_names(st.faults)}

@@ -10,6 +10,7 @@ from host.drivers import (
     BatteryMonitor,
     CalibratedImu,
     Identity,
+    ModuleDriver,
     MotorController,
     PidGains,
     PowerControl,
@@ -54,22 +55,30 @@ class Robot:
     def link_stats(self) -> dict[str, LinkStats]:
         return {"motor": self.motor.client.stats, "sensor": self.sensors.client.stats}
 
-    def start(self, modules: Iterable[str] = ("motor", "sensor"), boot_wait_s: float = 0.5) -> dict[str, Identity]:
-        """Power the modules, wait until they answer (boot takes 50 / 200 ms), configure them."""
+    def powered(self) -> None:
         if self.power is not None:
             self.power.power_up()
+
+    def wait_identify(self, drv: ModuleDriver, boot_wait_s: float = 0.5) -> Identity:
+        """IDENTIFY, polling while the address is not acknowledged (a module boots in
+        50 / 200 ms after power or reset) for up to ``boot_wait_s``."""
+        deadline = self.clock.now() + boot_wait_s
+        while True:
+            try:
+                return drv.identify()
+            except NoAcknowledge:
+                if self.clock.now() >= deadline:
+                    raise
+                self.clock.sleep(BOOT_POLL_S)
+
+    def start(self, modules: Iterable[str] = ("motor", "sensor"), boot_wait_s: float = 0.5) -> dict[str, Identity]:
+        """Power the modules, wait until they answer, configure them."""
+        self.powered()
         out: dict[str, Identity] = {}
         for name in modules:
-            drv = self.motor if name == "motor" else self.sensors
-            deadline = self.clock.now() + boot_wait_s
-            while True:
-                try:
-                    out[name] = drv.start()
-                    break
-                except NoAcknowledge:
-                    if self.clock.now() >= deadline:
-                        raise
-                    self.clock.sleep(BOOT_POLL_S)
+            drv: ModuleDriver = self.motor if name == "motor" else self.sensors
+            self.wait_identify(drv, boot_wait_s)
+            out[name] = drv.start()
         return out
 
     def calibrate(self, n: int = GYRO_CALIBRATION_SAMPLES) -> GyroCalibration:
