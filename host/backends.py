@@ -1,7 +1,9 @@
 """The seam through which ``robot-host --emulated`` gets an emulated robot.
 
 The host imports nothing of the emulator. A backend is a callable
-``factory(scenario: str | None, seed: int | None) -> (bus, clock, gpio)``
+``factory(scenario=..., seed=...)`` (keywords; either may be None) that
+returns ``(bus, clock, gpio)`` or an object with ``.bus``, ``.clock`` and
+``.gpio`` attributes (so ``emulator.emulator:Emulator`` itself qualifies),
 found by name, first among those registered in-process with ``register()``
 (tests), then in the entry-point group ``robot_fil.backends`` of the
 installed distributions (the emulator declares itself there).
@@ -18,7 +20,7 @@ from host.errors import HostError
 ENTRY_POINT_GROUP = "robot_fil.backends"
 
 Backend = tuple[Any, Any, Any]  # (smbus2-compatible bus, clock, power switches or None)
-BackendFactory = Callable[[str | None, int | None], Backend]
+BackendFactory = Callable[..., Any]
 
 _registry: dict[str, BackendFactory] = {}
 
@@ -49,3 +51,20 @@ def find(name: str = "emulated") -> BackendFactory:
         f"no {name!r} backend is installed (entry point group {ENTRY_POINT_GROUP!r}); "
         "install the emulator package, or use --bus N for a real bus"
     )
+
+
+def open_backend(name: str, scenario: str | None, seed: int | None) -> Backend:
+    """Build the robot of backend ``name``: (bus, clock, gpio or None)."""
+    factory = find(name)
+    try:
+        made = factory(scenario=scenario, seed=seed)
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise BackendUnavailable(f"{name} backend could not build the robot: {exc}") from exc
+    if isinstance(made, tuple):
+        if len(made) != 3:
+            raise BackendUnavailable(f"{name} backend returned {len(made)} items, expected (bus, clock, gpio)")
+        return made
+    try:
+        return made.bus, made.clock, getattr(made, "gpio", None)
+    except AttributeError:
+        raise BackendUnavailable(f"{name} backend returned {type(made).__name__}, which has no bus/clock") from None

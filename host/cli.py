@@ -18,7 +18,7 @@ from typing import Any, NoReturn
 
 import click
 
-from host.backends import BackendUnavailable, find
+from host.backends import BackendUnavailable, open_backend
 from host.clock import SystemClock
 from host.errors import HostError
 from host.gpio import GpiodPowerSwitches, GpioUnavailable, PowerSwitches, adapt_power_switches
@@ -60,7 +60,7 @@ class Session:
             return self._robot
         switches: PowerSwitches | None
         if self.emulated:
-            bus, clock, gpio = find("emulated")(self.scenario, self.seed)
+            bus, clock, gpio = open_backend("emulated", self.scenario, self.seed)
             switches = adapt_power_switches(gpio) if gpio is not None else None
         else:
             import smbus2

@@ -35,10 +35,10 @@ def emulated() -> Iterator[list[Any]]:
     emu_mod = pytest.importorskip("emulator.emulator", reason="emulator.Emulator not built yet")
     made: list[Any] = []
 
-    def factory(scenario: str | None, seed: int | None) -> tuple[Any, Any, Any]:
+    def factory(*, scenario: str | None, seed: int | None) -> Any:
         emu = emu_mod.Emulator(scenario, seed=seed)
         made.append(emu)
-        return emu.bus, emu.clock, emu.gpio
+        return emu  # an object with .bus/.clock/.gpio is accepted, like a 3-tuple
 
     backends.register("emulated", factory)
     yield made
@@ -116,3 +116,25 @@ def test_emulated_run_then_pose(state: Path, tmp_path: Path, emulated: list[Any]
     r = invoke(state, "pose")
     assert r.exit_code == 0
     assert r.stdout.startswith(f"x {out['x_mm']:.1f} mm")
+
+
+def test_backend_returning_a_tuple_and_a_broken_backend(state: Path, tmp_path: Path) -> None:
+    emu_mod = pytest.importorskip("emulator.emulator", reason="emulator.Emulator not built yet")
+
+    def as_tuple(*, scenario: str | None, seed: int | None) -> tuple[Any, Any, Any]:
+        emu = emu_mod.Emulator(seed=seed)
+        return emu.bus, emu.clock, emu.gpio
+
+    def broken(*, scenario: str | None, seed: int | None) -> Any:
+        raise FileNotFoundError(f"no scenario file {scenario}")
+
+    try:
+        backends.register("emulated", as_tuple)
+        assert invoke(state, "--emulated", "identify").exit_code == 0
+        backends.register("emulated", broken)
+        r = invoke(state, "--emulated", "--scenario", "nope.toml", "status")
+        assert r.exit_code == 1
+        assert r.stderr.strip() == (
+            "robot-host: error: emulated backend could not build the robot: no scenario file nope.toml")
+    finally:
+        backends.unregister("emulated")
