@@ -66,7 +66,10 @@ class Emulator:
         scenario: str | Path | Mapping[str, Any] | Scenario | None = None,
         *,
         seed: int | None = None,
+        attach_firmware: bool = True,
     ) -> None:
+        """``attach_firmware=False`` leaves the bus to the AS1540 alone, so a test can drive
+        the plant (``emu.wheels``) without a motor controller overriding its bridges."""
         sc = load_scenario(scenario, seed=seed)
         self.scenario = sc
         self.seed = sc.seed
@@ -146,7 +149,8 @@ class Emulator:
 
         # -- firmware modules -------------------------------------------------------
         self.modules: dict[str, Any] = {}
-        self._attach_firmware()
+        if attach_firmware:
+            self._attach_firmware()
         self.power.start()
 
         self._dt_s = sc.physics.step_s

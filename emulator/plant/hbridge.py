@@ -16,8 +16,10 @@ Model choices (A):
   resistance is chosen so that exactly the 1.5 A average rating settles at the shutdown
   temperature. A locked wheel at full duty and 12 V (about 2.25 A per bridge) trips
   after about 0.6 * THERMAL_TAU_S = 1.8 s.
-- Undervoltage (VM < 10 V): outputs off, not latched. Losing VM completely resets the
-  latch (the bridges' own power-on reset).
+- Undervoltage (VM < 10 V): outputs off, not latched; they come back once VM has been
+  above 10.3 V for 10 ms. Without that hysteresis a weak pack that sags below 10 V
+  under starting current would toggle the outputs every physics step. Losing VM
+  completely resets the latch (the bridges' own power-on reset).
 """
 
 from __future__ import annotations
@@ -30,6 +32,8 @@ BRIDGES_PER_MOTOR = 2           # hardware.md sec 3 (T)
 PEAK_CURRENT_A = 4.5            # per bridge, hardware.md sec 3 (T/D)
 AVERAGE_CURRENT_A = 1.5         # per bridge, hardware.md sec 3 (T/D)
 UNDERVOLTAGE_V = 10.0           # VM minimum, hardware.md sec 3 (D)
+UVLO_HYSTERESIS_V = 0.3         # (A) release this far above the threshold
+UVLO_RESTART_S = 0.010          # (A) VM must stay above the release level this long
 RON_OHM = 0.5                   # per bridge, upper + lower (A, order of the datasheet figure)
 THERMAL_SHUTDOWN_C = 160.0      # (A) typical TSD of Toshiba drivers
 THERMAL_HYSTERESIS_C = 20.0     # (A) must cool this far below TSD before ALERT can be cleared
@@ -61,7 +65,8 @@ class BridgePair:
 
     __slots__ = ("mode", "duty", "series_r_ohm", "oc_limit_a", "oc_time_s", "_oc_acc_s",
                  "tj_c", "ambient_c", "_rth_k_per_w", "_ron", "_tau_s", "tsd_c", "tsd_release_c",
-                 "uvlo_v", "alert_cause", "undervoltage", "peak_current_a")
+                 "uvlo_v", "uvlo_release_v", "uvlo_restart_s", "_uv_ok_s", "alert_cause",
+                 "undervoltage", "peak_current_a")
 
     def __init__(self, c: BridgeConstants = BridgeConstants()) -> None:
         self.mode = BridgeMode.OFF
@@ -81,6 +86,9 @@ class BridgePair:
         self.tsd_c = c.thermal_shutdown_c
         self.tsd_release_c = c.thermal_shutdown_c - c.thermal_hysteresis_c
         self.uvlo_v = c.undervoltage_v
+        self.uvlo_release_v = c.undervoltage_v + UVLO_HYSTERESIS_V
+        self.uvlo_restart_s = UVLO_RESTART_S
+        self._uv_ok_s = 0.0
         self.alert_cause = ALERT_NONE
         self.undervoltage = True
 
@@ -105,6 +113,20 @@ class BridgePair:
         """VM gone: the bridges' logic resets, latch included; junction keeps its heat."""
         self.alert_cause = ALERT_NONE
         self._oc_acc_s = 0.0
+
+    def update_supply(self, line_v: float, dt_s: float) -> bool:
+        """Undervoltage lockout with hysteresis and restart delay; True while locked out."""
+        if self.undervoltage:
+            if line_v >= self.uvlo_release_v:
+                self._uv_ok_s += dt_s
+                if self._uv_ok_s >= self.uvlo_restart_s - 1e-12:
+                    self.undervoltage = False
+            else:
+                self._uv_ok_s = 0.0
+        elif line_v < self.uvlo_v:
+            self.undervoltage = True
+            self._uv_ok_s = 0.0
+        return self.undervoltage
 
     def update_protection(self, motor_current_a: float, dt_s: float) -> None:
         """Advance thermal state and overcurrent filter by one step with this current."""

@@ -88,8 +88,7 @@ class Wheel:
         m = self.motor
         omega = self.omega_rad_s
         mode = b.mode
-        b.undervoltage = line_v < b.uvlo_v
-        if b.undervoltage or b.alert_cause != ALERT_NONE or mode == BridgeMode.OFF:
+        if b.update_supply(line_v, dt_s) or b.alert_cause != ALERT_NONE or mode == BridgeMode.OFF:
             # outputs high impedance: no armature current (body diodes ignored)
             i = 0.0
             self.battery_current_a = 0.0

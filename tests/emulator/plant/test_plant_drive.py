@@ -110,15 +110,27 @@ def test_off_means_no_armature_current() -> None:
     assert w.omega_rad_s > 0.0
 
 
-@pytest.mark.parametrize(("line_v", "drives"), [(9.9, False), (10.0, True), (12.0, True)])
-def test_bridge_undervoltage_turns_outputs_off_without_latching(line_v: float, drives: bool) -> None:
+@pytest.mark.parametrize(("line_v", "drives"), [(9.9, False), (10.2, False), (10.4, True), (12.0, True)])
+def test_bridge_outputs_need_the_motor_line_above_10_v(line_v: float, drives: bool) -> None:
     w = lifted_wheel()
     w.set_bridge(BridgeMode.FORWARD, 1000)
-    spin(w, line_v, 0.01, locked=True)
+    spin(w, line_v, 0.02, locked=True)
     assert (w.current_a > 1.0) is drives
     assert w.bridge.undervoltage is not drives
-    assert not w.alert
-    spin(w, 12.0, 0.01, locked=True)
+
+
+def test_bridge_undervoltage_is_not_latched_and_has_hysteresis() -> None:
+    w = lifted_wheel()
+    w.set_bridge(BridgeMode.FORWARD, 1000)
+    spin(w, 12.0, 0.02, locked=True)
+    assert w.current_a > 1.0
+    spin(w, 9.9, 0.001, locked=True)
+    assert w.current_a == 0.0 and w.bridge.undervoltage and not w.alert
+    spin(w, 10.1, 0.05, locked=True)       # inside the hysteresis: still off
+    assert w.current_a == 0.0
+    spin(w, 11.0, 0.005, locked=True)      # restart delay not yet over
+    assert w.current_a == 0.0
+    spin(w, 11.0, 0.01, locked=True)
     assert w.current_a > 1.0
 
 

@@ -1,0 +1,149 @@
+"""Scenario loading: defaults, TOML files and dicts, errors that name key and file, docs."""
+
+from __future__ import annotations
+
+import dataclasses
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from emulator import scenario as scn
+from emulator.scenario import ScenarioError, load_scenario, param, register_section
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_defaults_come_from_the_dataclasses() -> None:
+    sc = load_scenario(None)
+    assert sc.wheels.diameters_mm == (113.3, 114.1, 114.3, 114.3)
+    assert sc.robot.track_mm == 255.0
+    assert sc.power.cutoff_off_v == 9.3 and sc.power.cutoff_on_v == 9.6
+    assert sc.physics.step_s == 0.001
+    assert sc.source.endswith("default.toml")
+
+
+@pytest.mark.parametrize(
+    ("data", "check"),
+    [
+        ({"wheels": {"diameters_mm": [114, 114, 114, 114]}},
+         lambda s: s.wheels.diameters_mm == (114.0, 114.0, 114.0, 114.0)),
+        ({"tyre": {"effective_track_factor": 1.3}}, lambda s: s.tyre.effective_track_factor == 1.3),
+        ({"robot": {"payload_kg": 3}}, lambda s: s.robot.payload_kg == 3.0),
+        ({"seed": 7}, lambda s: s.seed == 7),
+        ({"mcu_adc": {"bits": 16}}, lambda s: s.mcu_adc.bits == 16),
+        ({"power": {"motor_power": False}}, lambda s: s.power.motor_power is False),
+        ({"arena": {"boxes": [{"x_min_m": 0.5, "y_min_m": -0.1, "x_max_m": 0.6, "y_max_m": 0.1}]}},
+         lambda s: s.arena.boxes[0].x_max_m == 0.6),
+        ({}, lambda s: s.battery.initial_soc == 0.9),
+    ],
+)
+def test_good_input(data: dict[str, Any], check: Any) -> None:
+    assert check(load_scenario(data))
+
+
+BAD = [
+    ({"wheel": {}}, "wheel", "unknown key"),
+    ({"wheels": {"diameter_mm": 114}}, "wheels.diameter_mm", "unknown key"),
+    ({"wheels": {"diameters_mm": [114, 114, 114]}}, "wheels.diameters_mm", "4 elements"),
+    ({"wheels": {"diameters_mm": [114, 114, "x", 114]}}, "wheels.diameters_mm[2]", "number"),
+    ({"wheels": {"diameters_mm": [114, 114, 114, 5]}}, "wheels.diameters_mm[3]", ">= 50"),
+    ({"wheels": {"diameters_mm": 114}}, "wheels.diameters_mm", "array"),
+    ({"robot": {"mass_kg": 0}}, "robot.mass_kg", "> 0"),
+    ({"robot": {"mass_kg": "heavy"}}, "robot.mass_kg", "number"),
+    ({"robot": {"mass_kg": True}}, "robot.mass_kg", "number"),
+    ({"robot": 3}, "robot", "table"),
+    ({"encoder": {"counts_per_rev": 5760.0}}, "encoder.counts_per_rev", "integer"),
+    ({"mcu_adc": {"bits": 14}}, "mcu_adc.bits", "one of"),
+    ({"power": {"sensor_power": 1}}, "power.sensor_power", "boolean"),
+    ({"power": {"cutoff_on_v": 9.0}}, "power.cutoff_on_v", "above"),
+    ({"tyre": {"effective_track_factor": 0.5}}, "tyre.effective_track_factor", ">= 1"),
+    ({"physics": {"step_s": 0.1}}, "physics.step_s", "<= 0.005"),
+    ({"arena": {"boxes": [{"x_min_m": 1.0, "x_max_m": 0.5}]}}, "arena.boxes[0].x_max_m", "greater"),
+    ({"arena": {"boxes": [{"z": 1.0}]}}, "arena.boxes[0].z", "unknown key"),
+    ({"seed": -1}, "seed", ">= 0"),
+]
+
+
+@pytest.mark.parametrize(("data", "key", "reason"), BAD)
+def test_bad_dict_names_the_key(data: dict[str, Any], key: str, reason: str) -> None:
+    with pytest.raises(ScenarioError) as ei:
+        load_scenario(data)
+    assert ei.value.key == key
+    assert reason in str(ei.value)
+    assert "<dict>" in str(ei.value)
+
+
+@pytest.mark.parametrize(
+    ("text", "key"),
+    [
+        ("[wheels]\ndiameters_mm = [114, 114, 114]\n", "wheels.diameters_mm"),
+        ("[motor]\nresistance_ohm = -1.0\n", "motor.resistance_ohm"),
+        ("[robot]\nnonsense = 1\n", "robot.nonsense"),
+    ],
+)
+def test_bad_file_names_the_key_and_the_file(tmp_path: Path, text: str, key: str) -> None:
+    path = tmp_path / "robot.toml"
+    path.write_text(text)
+    with pytest.raises(ScenarioError) as ei:
+        load_scenario(path)
+    assert ei.value.key == key
+    assert str(path) in str(ei.value) and key in str(ei.value)
+
+
+def test_invalid_toml_and_missing_file_name_the_file(tmp_path: Path) -> None:
+    path = tmp_path / "broken.toml"
+    path.write_text("[robot\n")
+    with pytest.raises(ScenarioError, match="broken.toml"):
+        load_scenario(path)
+    with pytest.raises(ScenarioError, match="absent.toml"):
+        load_scenario(tmp_path / "absent.toml")
+
+
+def test_file_and_dict_give_the_same_scenario(tmp_path: Path) -> None:
+    path = tmp_path / "robot.toml"
+    path.write_text("seed = 3\n[tyre]\neffective_track_factor = 1.8\n")
+    a = load_scenario(path)
+    b = load_scenario({"seed": 3, "tyre": {"effective_track_factor": 1.8}})
+    assert a.tyre == b.tyre and a.seed == b.seed == 3
+
+
+def test_seed_argument_overrides_the_file() -> None:
+    assert load_scenario({"seed": 3}, seed=5).seed == 5
+
+
+def test_registered_section_is_loaded_validated_and_documented() -> None:
+    @register_section("test_only_section")
+    @dataclasses.dataclass
+    class TestOnlyParams:
+        """A section for this test."""
+
+        period_s: float = param(0.01, unit="s", gt=0.0, doc="a period")
+
+    try:
+        sc = load_scenario({"test_only_section": {"period_s": 0.02}})
+        assert sc.test_only_section.period_s == 0.02
+        assert sc.section("test_only_section").period_s == 0.02
+        assert load_scenario({}).test_only_section.period_s == 0.01
+        with pytest.raises(ScenarioError) as ei:
+            load_scenario({"test_only_section": {"period_s": 0}})
+        assert ei.value.key == "test_only_section.period_s"
+        assert "`test_only_section.period_s`" in scn.scenario_markdown()
+    finally:
+        del scn._REGISTRY["test_only_section"]
+
+
+def test_docs_scenario_md_is_up_to_date() -> None:
+    r = subprocess.run([sys.executable, str(ROOT / "docs" / "gen_scenario_md.py"), "--check"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+
+
+def test_docs_list_every_key_with_unit_and_default() -> None:
+    text = (ROOT / "docs" / "scenario.md").read_text()
+    for key in ("wheels.diameters_mm", "tyre.effective_track_factor", "power.cutoff_on_v",
+                "as1540.dividers", "physics.step_s", "arena.boxes"):
+        assert f"`{key}`" in text
+    assert "| `power.cutoff_off_v` | float | V | 9.3 |" in text
