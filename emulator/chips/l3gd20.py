@@ -120,7 +120,8 @@ class L3GD20(RegisterChip):
     def _update(self) -> None:
         idx = self.timer.index()
         if idx > self._latched:
-            self._overrun |= self._unread
+            # a sample nobody read was overwritten: the one still flagged, or one in between
+            self._overrun |= 7 if idx > self._latched + 1 else self._unread
             self._latched = idx
             self._latch_sample()
             self._unread = 7

@@ -128,7 +128,8 @@ class LIS3DH(RegisterChip):
     def _update(self) -> None:
         idx = self.timer.index()
         if idx > self._latched:
-            self._overrun |= self._unread
+            # a sample nobody read was overwritten: the one still flagged, or one in between
+            self._overrun |= 7 if idx > self._latched + 1 else self._unread
             self._latched = idx
             self._latch_sample()
             self._unread = 7
@@ -144,7 +145,9 @@ class LIS3DH(RegisterChip):
         bits = self.resolution_bits
         fs_i = (self.regs[0x23] >> 4) & 3
         lsb = SENSITIVITY_MG[bits][fs_i] * 1e-3
-        fs = float(FULL_SCALE_G[fs_i])
+        # the sensing element saturates a little beyond full scale (the code range
+        # of 2/4/8 g is +-2.048/4.096/8.192 g); at 16 g the code range is wider
+        fs = FULL_SCALE_G[fs_i] * 1.024
         hi = (1 << (bits - 1)) - 1
         lo = -hi - 1
         shift = 16 - bits

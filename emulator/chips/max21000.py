@@ -127,7 +127,7 @@ class MAX21000(RegisterChip):
         if first <= 0x2A and first + count > 0x22:
             idx = self.timer.index()
             if idx > self._latched:
-                self._overrun = self._unread
+                self._overrun = self._unread or idx > self._latched + 1
                 self._latched = idx
                 self._latch_sample()
                 self._unread = True
