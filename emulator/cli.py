@@ -27,5 +27,13 @@ def commands_cmd(module: str) -> None:
         )
 
 
+# serve / exec / ctl: the emulated /dev/i2c-1 and the control channel (docs/devnode.md)
+from emulator.devnode.cli import ctl_cmd, exec_cmd, serve_cmd  # noqa: E402
+
+main.add_command(serve_cmd)
+main.add_command(exec_cmd)
+main.add_command(ctl_cmd)
+
+
 if __name__ == "__main__":
     main()

@@ -160,7 +160,10 @@ class Controller:
         return {"volts": float(volts)}
 
     def _pose(self, req: dict[str, Any]) -> Any:
-        return self._need("truth").pose
+        pose = self._need("truth").pose
+        if isinstance(pose, tuple) and len(pose) == 3:  # WorldTruth.pose: (x_m, y_m, heading_rad)
+            return {"x_m": pose[0], "y_m": pose[1], "heading_rad": pose[2]}
+        return pose
 
     def _faultlog(self, req: dict[str, Any]) -> Any:
         entries = self._need("faults").log
