@@ -13,6 +13,7 @@ import os
 import sys
 from collections.abc import Callable
 from dataclasses import asdict
+from importlib import resources
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -262,6 +263,16 @@ def _pose_text(d: dict[str, Any]) -> str:
             f"   ({d.get('method', '?')} method)")
 
 
+def _resolve_script(path: Path) -> Path:
+    """A path that does not exist may name a script shipped with the host (e.g. square.txt)."""
+    if path.exists() or path.parent != Path("."):
+        return path
+    shipped = resources.files("host").joinpath("scripts", path.name)
+    if shipped.is_file():
+        return Path(str(shipped))
+    return path
+
+
 @main.command()
 @click.argument("script", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--method", type=click.Choice([m.value for m in PoseMethod]), default="thesis",
@@ -273,8 +284,11 @@ def _pose_text(d: dict[str, Any]) -> str:
 @click.pass_obj
 @guarded
 def run(s: Session, script: Path, method: str, correction: float, calibration_samples: int) -> None:
-    """Execute a motion script (checked completely before anything moves)."""
-    lines = load_script(script)
+    """Execute a motion script (checked completely before anything moves).
+
+    SCRIPT is a file; a bare name that is not a file here is looked up among the
+    scripts shipped with the host (square.txt)."""
+    lines = load_script(_resolve_script(script))
     robot = s.robot()
     _calibrate(robot, calibration_samples)
     pose = robot.run(lines, method=method, correction_factor=correction)

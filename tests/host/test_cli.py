@@ -138,3 +138,13 @@ def test_backend_returning_a_tuple_and_a_broken_backend(state: Path, tmp_path: P
             "robot-host: error: emulated backend could not build the robot: no scenario file nope.toml")
     finally:
         backends.unregister("emulated")
+
+
+def test_shipped_square_script_is_found_by_name(state: Path, monkeypatch: pytest.MonkeyPatch,
+                                                tmp_path: Path, no_plugins: None) -> None:
+    # the script resolves and parses; the missing backend is the first failure
+    monkeypatch.chdir(tmp_path)
+    r = invoke(state, "--emulated", "run", "square.txt")
+    assert r.exit_code == 1 and "no 'emulated' backend" in r.stderr
+    r = invoke(state, "--emulated", "run", "nosuch.txt")
+    assert r.exit_code == 3 and "nosuch.txt:0: cannot read script" in r.stderr
