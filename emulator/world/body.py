@@ -54,6 +54,19 @@ def lateral_mu_for_track_factor(factor: float, mu_x: float, track_m: float,
     return mu_x * (factor - 1.0) * (b / a) ** 2
 
 
+class _Contact:
+    __slots__ = ("wheel", "px", "py", "inv_mx", "inv_my", "fx", "fy")
+
+    def __init__(self, wheel: Wheel, px: float, py: float, inv_mx: float, inv_my: float) -> None:
+        self.wheel = wheel
+        self.px = px
+        self.py = py
+        self.inv_mx = inv_mx
+        self.inv_my = inv_my
+        self.fx = 0.0   # last step's force, the prediction for the next
+        self.fy = 0.0
+
+
 class SkidSteerBody:
     __slots__ = ("x_m", "y_m", "heading_rad", "vx_m_s", "vy_m_s", "yaw_rate_rad_s",
                  "ax_mps2", "ay_mps2", "mass_kg", "yaw_inertia_kg_m2", "mu_x", "mu_y",
@@ -94,8 +107,8 @@ class SkidSteerBody:
             # rotation, and the body's share (1/n of it) incl. rotation about the centre
             inv_mx = r * r / w.inertia_kg_m2 + n * (1.0 / mass_kg + py * py / yaw_inertia_kg_m2)
             inv_my = n * (1.0 / mass_kg + px * px / yaw_inertia_kg_m2)
-            contacts.append([w, px, py, inv_mx, inv_my, 0.0, 0.0])
-        self._contacts = contacts
+            contacts.append(_Contact(w, px, py, inv_mx, inv_my))
+        self._contacts = tuple(contacts)
 
     @property
     def pose(self) -> tuple[float, float, float]:
@@ -113,7 +126,11 @@ class SkidSteerBody:
         fx_sum = fy_sum = mz = 0.0
         g = WARM_START
         for c in self._contacts:
-            w, px, py, inv_mx, inv_my, fx0, fy0 = c
+            w = c.wheel
+            px = c.px
+            py = c.py
+            inv_mx = c.inv_mx
+            inv_my = c.inv_my
             r = w.radius_m
             omega = w.omega_rad_s
             u = omega * r
@@ -129,8 +146,8 @@ class SkidSteerBody:
             ky = ky0 / vref
             bx = kx * dt_s * inv_mx
             by = ky * dt_s * inv_my
-            fx = (kx * (u - vcx) + g * bx * fx0) / (1.0 + bx)
-            fy = (g * by * fy0 - ky * vcy) / (1.0 + by)
+            fx = (kx * (u - vcx) + g * bx * c.fx) / (1.0 + bx)
+            fy = (g * by * c.fy - ky * vcy) / (1.0 + by)
             ex = fx / fmax_x
             ey = fy / fmax_y
             e2 = ex * ex + ey * ey
@@ -138,8 +155,8 @@ class SkidSteerBody:
                 k = 1.0 / math.sqrt(e2)
                 fx *= k
                 fy *= k
-            c[5] = fx
-            c[6] = fy
+            c.fx = fx
+            c.fy = fy
             # tyre reaction on the wheel, then the wheel's own rotation
             omega += dt_s * (w.torque_nm - fx * r) / w.inertia_kg_m2
             w.omega_rad_s = omega
@@ -160,8 +177,8 @@ class SkidSteerBody:
         self.vy_m_s = vy
         self.yaw_rate_rad_s = wz
         h = self.heading_rad
-        c = math.cos(h)
-        s = math.sin(h)
-        self.x_m += dt_s * (vx * c - vy * s)
-        self.y_m += dt_s * (vx * s + vy * c)
+        cos_h = math.cos(h)
+        sin_h = math.sin(h)
+        self.x_m += dt_s * (vx * cos_h - vy * sin_h)
+        self.y_m += dt_s * (vx * sin_h + vy * cos_h)
         self.heading_rad = h + dt_s * wz

@@ -18,7 +18,6 @@ from emulator.power.rails import Power
 sys.path.insert(0, str(Path(__file__).parent))
 from fake_module import FakeModule  # noqa: E402
 
-
 # -- battery ------------------------------------------------------------------------
 
 def test_ocv_curve_spans_the_pack_range_and_inverts() -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 import pytest
@@ -160,7 +161,7 @@ def test_open_floor_sees_nothing() -> None:
 
 # -- truth ------------------------------------------------------------------------
 
-def make_truth(pose: tuple[float, float, float] = (0.0, 0.0, 0.0), **kw: float) -> WorldTruth:
+def make_truth(pose: tuple[float, float, float] = (0.0, 0.0, 0.0), **kw: Any) -> WorldTruth:
     r = Robot()
     r.body.x_m, r.body.y_m, r.body.heading_rad = pose
     return WorldTruth(r.body, Arena(Box(-2, -2, 2, 2)), **kw)
