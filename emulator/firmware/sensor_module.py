@@ -218,6 +218,7 @@ class SensorModuleFirmware(FirmwareModel):
         self._bus_free_ns = 0
         self._last_imu_ns = 0
         self._imu_task: Any = None
+        self.boot_wire_time_ns = 0
         self._imu_plan: list[tuple[str, int, int, int]] = []
         self._imu_msgs: list[I2CMessage] = []
 
@@ -235,6 +236,10 @@ class SensorModuleFirmware(FirmwareModel):
         if self.present & (1 << PRESENT_TMP421):
             self.every(self.params.temp_period_s, self._temp_task, start_s=self.clock.now() + 0.130)
         self._state = STATE_RUNNING
+        # the probe and configuration traffic belongs to the 200 ms boot window
+        # (protocol-v1.md section 7); the measured wire time fits in it (docs/sensors.md)
+        self.boot_wire_time_ns = self._bus_free_ns - self.clock.now_ns()
+        self._bus_free_ns = self.clock.now_ns()
         self._schedule_sweep()
 
     def faults(self) -> int:
