@@ -1,0 +1,65 @@
+"""Regenerate the command table of docs/wireshark/robot_fil.lua from protocol.COMMANDS.
+
+    python3 docs/gen_dissector.py           # rewrite the generated block in place
+    python3 docs/gen_dissector.py --check   # exit 1 if the file is stale (CI, tests)
+
+Only the block between the BEGIN/END GENERATED markers is written; the rest
+of the dissector is hand-written Lua.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import protocol
+
+LUA = Path(__file__).resolve().parent / "wireshark" / "robot_fil.lua"
+BEGIN = "-- BEGIN GENERATED COMMANDS (docs/gen_dissector.py; do not edit)"
+END = "-- END GENERATED COMMANDS"
+
+
+def _fields(fields: tuple[protocol.Field, ...]) -> str:
+    return "{" + ", ".join(f'{{"{f.name}", "{f.type}", {f.count}}}' for f in fields) + "}"
+
+
+def generated_block() -> str:
+    lines = [BEGIN, "local COMMANDS = {"]
+    for c in protocol.COMMANDS:
+        mods = "/".join(sorted(m.value for m in c.modules))
+        lines.append(
+            f'  [0x{c.code:02X}] = {{ name = "{c.name}", modules = "{mods}",\n'
+            f"    request = {_fields(c.request)},\n"
+            f"    response = {_fields(c.response)} }},"
+        )
+    lines.append("}")
+    lines.append("local ERRORS = {")
+    for e in protocol.ErrorCode:
+        lines.append(f'  [0x{int(e):02X}] = "{e.name}",')
+    lines.append("}")
+    lines.append(f"local NO_CODE = 0x{protocol.frame.NO_CODE:02X}")
+    lines.append(END)
+    return "\n".join(lines)
+
+
+def render(text: str) -> str:
+    """``text`` with its generated block replaced by the current one."""
+    start = text.index(BEGIN)
+    stop = text.index(END, start) + len(END)
+    return text[:start] + generated_block() + text[stop:]
+
+
+def main(argv: list[str]) -> int:
+    text = LUA.read_text()
+    new = render(text)
+    if "--check" in argv:
+        if new != text:
+            print(f"{LUA} is stale: run python3 docs/gen_dissector.py", file=sys.stderr)
+            return 1
+        return 0
+    LUA.write_text(new)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
