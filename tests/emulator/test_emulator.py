@@ -220,3 +220,30 @@ def test_named_streams_are_independent_of_consumers() -> None:
     e1, e2 = Emulator(seed=9), Emulator(seed=9)
     e2.rng("some.new.consumer").standard_normal(100)
     assert e1.rng("wheel.left_front").integers(1 << 30) == e2.rng("wheel.left_front").integers(1 << 30)
+
+
+def _bus_trace(seed: int) -> list[bytes]:
+    """Bytes on the host bus from every attached module and the AS1540, firmware included."""
+    import protocol
+
+    emu = Emulator(seed=seed)
+    emu.run_for(0.3)
+    out: list[bytes] = []
+    for _ in range(3):
+        for name, mod in sorted(emu.modules.items()):
+            if name == "sensor_module":
+                req = protocol.request("GET_IMU", unit=0)
+                size = protocol.command("GET_IMU").response_frame_size
+            else:
+                req = protocol.request("GET_STATUS")
+                size = protocol.command("GET_STATUS").response_frame_size
+            emu.i2c.write(mod.address, req)
+            emu.run_for(0.001)
+            out.append(emu.i2c.read(mod.address, size))
+        out.append(bytes(emu.bus.read_i2c_block_data(0x48, command_byte(2), 2)))
+        emu.run_for(0.05)
+    return out
+
+
+def test_same_seed_same_bus_bytes_with_the_firmware_attached() -> None:
+    assert _bus_trace(5) == _bus_trace(5)
