@@ -30,11 +30,21 @@ the wire allows at the internal bus clock. See docs/sensors.md.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
-from emulator.bus import I2CBus, I2CMessage
+from emulator.bus import (
+    BITS_BYTE,
+    BITS_START,
+    BITS_STOP,
+    I2C_RDWR_IOCTL_MAX_MSGS,
+    I2CBus,
+    I2CDevice,
+    I2CMessage,
+    nack_error,
+)
 from emulator.chips import l3gd20 as l3g
 from emulator.chips import lis3dh as lis
 from emulator.chips import max21000 as mx
@@ -89,6 +99,57 @@ _VCNL_COMMAND = 0x07    # self-timed, proximity and ALS periodic
 _VCNL_READ_LEN = 11     # COMMAND 0x80 .. LOW_THRESHOLD_H 0x8A
 
 
+class InternalBus(I2CBus):
+    """The module's internal bus: an ``I2CBus`` that accounts wire time without moving the clock.
+
+    With no taps attached (no capture, no fault injection on this bus) a
+    transaction takes a shorter path with the same semantics as
+    ``I2CBus.transfer``: the same device calls in the same order (address,
+    write/read, STOP or repeated START per the BCM2835 rule), NACK raises
+    EREMOTEIO after STOP, and the same wire time is accounted, summed once per
+    transaction instead of phase by phase. The sensor module runs six chip
+    reads every 10 ms, so this is where its CPU time goes.
+    """
+
+    def transfer(self, msgs: Sequence[I2CMessage]) -> list[bytes]:
+        n = len(msgs)
+        if self.taps or self.advance_clock or n == 0 or n > I2C_RDWR_IOCTL_MAX_MSGS:
+            return super().transfer(msgs)
+        self.transactions += 1
+        devices = self._devices
+        results: list[bytes] = []
+        active: I2CDevice | None = None
+        repeated = False
+        bits = 0
+        try:
+            for i, m in enumerate(msgs):
+                bits += BITS_START + BITS_BYTE
+                dev = devices.get(m.addr)
+                if repeated and active is not None and active is not dev:
+                    active.i2c_stop()
+                    active = None
+                if dev is None or not dev.i2c_address(m.read):
+                    if active is not None:
+                        active.i2c_stop()
+                    bits += BITS_STOP
+                    raise nack_error()
+                active = dev
+                if m.read:
+                    results.append(dev.i2c_read(m.length) if m.length else b"")
+                    bits += BITS_BYTE * m.length
+                else:
+                    bits += BITS_BYTE * len(m.data)
+                    dev.i2c_write(m.data)
+                repeated = i != n - 1 and not m.read and m.length == 1 and msgs[i + 1].read
+                if not repeated:
+                    bits += BITS_STOP
+                    dev.i2c_stop()
+                    active = None
+        finally:
+            self.wire_time_ns += bits * self.bit_time_ns
+        return results
+
+
 def prox_tag(index: int) -> int:
     """Per-sensor tag: low nibble i, high nibble ~i; the AND of two different tags is no tag."""
     return (index & 0x0F) | ((~index & 0x0F) << 4)
@@ -123,8 +184,8 @@ class SensorModuleFirmware(FirmwareModel):
         self.params = params if params is not None else SensorModuleParams()
         self._reset_firmware_state()
         super().__init__(clock, rng=rng, **base_kwargs)
-        self.internal_bus = I2CBus(clock, self.params.internal_bus_hz, advance_clock=False,
-                                   name="sensor-internal")
+        self.internal_bus = InternalBus(clock, self.params.internal_bus_hz, advance_clock=False,
+                                        name="sensor-internal")
         self._build_hardware()
 
     # -- the board ---------------------------------------------------------------
@@ -219,6 +280,7 @@ class SensorModuleFirmware(FirmwareModel):
         self._last_imu_ns = 0
         self._imu_task: Any = None
         self.boot_wire_time_ns = 0
+        self.imu_ticks_dropped = 0
         self._imu_plan: list[tuple[str, int, int, int]] = []
         self._imu_msgs: list[I2CMessage] = []
 
@@ -392,6 +454,12 @@ class SensorModuleFirmware(FirmwareModel):
     def _imu_task_run(self) -> None:
         plan = self._imu_plan
         if not plan:
+            return
+        now = self.clock.now_ns()
+        if self._bus_free_ns - now > self._imu_period_ns():
+            # the last period's reads are still on the wire: the bus cannot keep up
+            # with this rate (e.g. 400 Hz at 100 kHz); this tick's reads are dropped
+            self.imu_ticks_dropped += 1
             return
         # the MCU's driver queues the reads back to back: one bus transaction
         res: list[bytes | None] | None = self._transfer(self._imu_msgs, count_error=False)  # type: ignore[assignment]
