@@ -1,0 +1,266 @@
+"""Unchanged programs on the emulated /dev/i2c-1 (umockdev), and robot-emu serve/exec/ctl.
+
+The issue's acceptance checks: i2cdetect, i2ctransfer, a fortified C client,
+smbus2 scripts and robot-host, each as a separate process on the emulated bus.
+"""
+
+from __future__ import annotations
+
+import errno
+import json
+import logging
+import os
+import re
+import shlex
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+import protocol
+
+from .conftest import BLOCK, BLOCK_REG, REG_ADDR, needs_binary, needs_umockdev
+
+try:
+    import emulator.emulator  # noqa: F401
+
+    EMULATOR_MISSING = None
+except ImportError as e:  # only while the Emulator is being built
+    EMULATOR_MISSING = f"emulator.emulator is not there yet ({e})"
+needs_emulator = pytest.mark.skipif(EMULATOR_MISSING is not None, reason=EMULATOR_MISSING or "")
+
+pytestmark = needs_umockdev
+
+ROBOT_EMU = [sys.executable, "-m", "emulator.cli"]
+ROBOT_HOST = [sys.executable, "-m", "host.cli"]
+REPO = Path(__file__).resolve().parents[3]
+
+
+def robot_exec(*command: str, timeout: float = 60, extra: tuple[str, ...] = ()) -> subprocess.CompletedProcess:
+    return subprocess.run([*ROBOT_EMU, "exec", *extra, "--", *command], capture_output=True, text=True,
+                          timeout=timeout, cwd=REPO)
+
+
+def run_client(robot, code: str, timeout: float = 30) -> subprocess.CompletedProcess:
+    """A Python client process (smbus2) on the served bus."""
+    return subprocess.run([sys.executable, "-c", code], env=robot.env(), capture_output=True,
+                          text=True, timeout=timeout)
+
+
+# -- the i2c-dev interface through umockdev, on a small rig ----------------------------------------
+SMBUS2_SCRIPT = f"""
+import json, smbus2
+out = []
+with smbus2.SMBus(1) as b:
+    out.append(b.read_byte_data({REG_ADDR}, 0x10))
+    b.write_byte_data({REG_ADDR}, 0x60, 0x99)
+    out.append(b.read_byte_data({REG_ADDR}, 0x60))
+    out.append(b.read_word_data({REG_ADDR}, 0x10))
+    out.append(b.read_block_data({REG_ADDR}, {BLOCK_REG}))
+    out.append(b.read_i2c_block_data({REG_ADDR}, 0x10, 8))
+    b.write_i2c_block_data({REG_ADDR}, 0x70, [1, 2, 3])
+    out.append(b.read_i2c_block_data({REG_ADDR}, 0x70, 3))
+    w, r = smbus2.i2c_msg.write(0x10, [1, 0, 1]), smbus2.i2c_msg.read(0x10, 9)
+    b.i2c_rdwr(w, r)
+    out.append(list(r))
+    for addr in (0x20, 0x10):
+        try:
+            b.write_quick(addr)
+            out.append("ack")
+        except OSError as e:
+            out.append(e.errno)
+    try:
+        b.i2c_rdwr(*[smbus2.i2c_msg.write({REG_ADDR}, [0])] * 43)
+    except OSError as e:
+        out.append(e.errno)
+print(json.dumps(out))
+"""
+
+
+def test_smbus2_script_sees_the_rig(served):
+    robot, _ = served
+    proc = run_client(robot, SMBUS2_SCRIPT)
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    identify = bytes(out[6])
+    assert out[:6] == [0x10, 0x99, 0x10 | 0x11 << 8, list(BLOCK), list(range(0x10, 0x18)), [1, 2, 3]]
+    assert protocol.parse_response("IDENTIFY", identify)["fw_major"] == 2
+    assert out[7:] == [errno.EREMOTEIO, "ack", errno.EINVAL]
+
+
+def test_clients_see_time_pass(served):
+    robot, _ = served
+    before = robot.clock.now()
+    proc = run_client(robot, "import smbus2; smbus2.SMBus(1).write_quick(0x10)")
+    assert proc.returncode == 0, proc.stderr
+    assert robot.clock.now() > before  # paced: the robot lived while the client ran
+
+
+def test_a_handler_failure_is_eio_and_logged(served, caplog):
+    robot, _ = served
+
+    def broken(msgs):
+        raise RuntimeError("model bug")
+
+    robot.devnode.engine.transfer = broken
+    with caplog.at_level(logging.ERROR, logger="emulator.devnode.server"):
+        proc = run_client(robot, "import smbus2\ntry:\n    smbus2.SMBus(1).read_byte(0x10)\n"
+                                 "except OSError as e:\n    print(e.errno)")
+    assert proc.stdout.strip() == str(errno.EIO), proc.stderr
+    assert robot.devnode.errors == 1
+    assert "model bug" in caplog.text
+
+
+# -- the issue's acceptance tests, against the real Emulator via robot-emu exec -------------------
+@needs_emulator
+@needs_binary("i2cdetect")
+def test_i2cdetect_shows_exactly_the_three_devices():
+    proc = robot_exec("i2cdetect", "-y", "1")
+    assert proc.returncode == 0, proc.stderr
+    found = set()
+    for line in proc.stdout.splitlines()[1:]:
+        _row, _, cells = line.partition(":")
+        found.update(int(tok, 16) for tok in re.findall(r"\b[0-9a-f]{2}\b", cells))
+    assert found == {0x10, 0x11, 0x48}, proc.stdout
+
+
+@needs_emulator
+@needs_binary("i2ctransfer")
+def test_i2ctransfer_identify():
+    proc = robot_exec("i2ctransfer", "-y", "1", "w3@0x10", "0x01", "0x00", "0x01", "r9@0x10")
+    assert proc.returncode == 0, proc.stderr
+    raw = bytes(int(t, 16) for t in proc.stdout.split())
+    assert len(raw) == 9
+    fields = protocol.parse_response("IDENTIFY", raw)  # checks CODE, LEN and CHK
+    assert (fields["module"], fields["protocol"], fields["capabilities"]) == (0x4D, 1, 0)
+
+
+C_CLIENT = r"""
+#include <errno.h>
+#include <fcntl.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <sys/ioctl.h>
+#include <unistd.h>
+#include <linux/i2c-dev.h>
+
+/* IDENTIFY through write() + read(); the read count comes from argv so that the
+   fortified build cannot prove it safe and calls __read_chk. */
+static void identify(int fd, size_t n)
+{
+    unsigned char req[3] = {0x01, 0x00, 0x01};
+    unsigned char buf[64];
+    if (write(fd, req, sizeof req) != (ssize_t)sizeof req) {
+        printf("write errno %d\n", errno);
+        return;
+    }
+    ssize_t got = read(fd, buf, n);
+    printf("read %zd:", got);
+    for (ssize_t i = 0; i < got; i++)
+        printf(" %02x", buf[i]);
+    printf("\n");
+}
+
+int main(int argc, char **argv)
+{
+    size_t n = argc > 1 ? (size_t)atoi(argv[1]) : 9;
+    int motor = open("/dev/i2c-1", O_RDWR), sensor = open("/dev/i2c-1", O_RDWR), none = open("/dev/i2c-1", O_RDWR);
+    if (motor < 0 || sensor < 0 || none < 0 || ioctl(motor, I2C_SLAVE, 0x10) < 0
+        || ioctl(sensor, I2C_SLAVE, 0x11) < 0 || ioctl(none, I2C_SLAVE, 0x20) < 0) {
+        printf("setup errno %d\n", errno);
+        return 2;
+    }
+    identify(motor, n);   /* each file keeps its own address */
+    identify(sensor, n);
+    identify(none, n);
+    return 0;
+}
+"""
+
+
+@needs_emulator
+def test_fortified_c_client(tmp_path):
+    src, exe = tmp_path / "client.c", tmp_path / "client"
+    src.write_text(C_CLIENT)
+    subprocess.run(["gcc", "-O2", "-D_FORTIFY_SOURCE=2", "-o", str(exe), str(src)], check=True)
+    symbols = subprocess.run(["nm", "-D", str(exe)], capture_output=True, text=True).stdout
+    assert "__read_chk" in symbols  # the test exercises the wrapper, not plain read()
+    proc = robot_exec(str(exe), "9")
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    assert len(lines) == 3, proc.stdout
+    modules = []
+    for line in lines[:2]:
+        count, _, hexbytes = line.removeprefix("read ").partition(":")
+        assert count == "9", line
+        modules.append(protocol.parse_response("IDENTIFY", bytes.fromhex(hexbytes))["module"])
+    assert modules == [0x4D, 0x53]
+    assert lines[2] == f"write errno {errno.EREMOTEIO}"
+
+
+@needs_emulator
+def test_robot_host_identify():
+    proc = robot_exec(*ROBOT_HOST, "--bus", "1", "identify")
+    assert proc.returncode == 0, proc.stderr
+    assert "motor controller" in proc.stdout and "sensor module" in proc.stdout
+
+
+@needs_emulator
+def test_robot_host_run_moves_the_robot(tmp_path):
+    script = tmp_path / "forward.txt"
+    script.write_text("FORWARD(100, 100)\nSTOP()\n")
+    host = shlex.join([*ROBOT_HOST, "--bus", "1", "run", str(script), "--calibration-samples", "50"])
+    ctl = shlex.join([*ROBOT_EMU, "ctl", "pose"])
+    proc = robot_exec("sh", "-c", f"{host} >&2 && {ctl}", timeout=90)
+    assert proc.returncode == 0, proc.stderr
+    pose = json.loads(proc.stdout)
+    assert 0.08 < pose["x_m"] < 0.12, pose  # truth, not the host's estimate
+    assert abs(pose["y_m"]) < 0.02
+
+
+@needs_emulator
+@pytest.mark.parametrize("status", [0, 3])
+def test_exec_exits_with_the_commands_status(status):
+    assert robot_exec("sh", "-c", f"exit {status}").returncode == status
+
+
+@needs_emulator
+def test_exec_without_a_command_is_a_usage_error():
+    proc = subprocess.run([*ROBOT_EMU, "exec"], capture_output=True, text=True, cwd=REPO, timeout=30)
+    assert proc.returncode == 2 and "--" in proc.stderr
+
+
+@needs_emulator
+def test_serve_then_clients_and_ctl(tmp_path):
+    env_file = tmp_path / "env.sh"
+    capture = tmp_path / "serve.pcap"
+    server = subprocess.Popen([*ROBOT_EMU, "serve", "--env-file", str(env_file), "--capture", str(capture)],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, cwd=REPO)
+    try:
+        for _ in range(300):  # wait for the env file (written once serving), not for a time
+            if env_file.exists() or server.poll() is not None:
+                break
+            time.sleep(0.05)
+        assert env_file.exists(), server.stderr.read() if server.poll() is not None else "no env file"
+        env = dict(os.environ)
+        for line in env_file.read_text().splitlines():
+            key, _, value = line.removeprefix("export ").partition("=")
+            env[key] = shlex.split(value)[0]
+        host = subprocess.run([*ROBOT_HOST, "--bus", "1", "identify"], env=env, capture_output=True,
+                              text=True, timeout=30)
+        assert host.returncode == 0, host.stderr
+        status = subprocess.run([*ROBOT_EMU, "ctl", "status"], env=env, capture_output=True, text=True,
+                                timeout=30)
+        assert json.loads(status.stdout)["addresses"] == [0x10, 0x11, 0x48]
+    finally:
+        server.send_signal(signal.SIGTERM)
+        server.wait(timeout=30)
+    assert server.returncode == 0
+    from emulator.capture import read_pcap
+
+    records = read_pcap(capture.read_bytes())
+    assert {msg[0] >> 1 for _, _, _, msg in records} >= {0x10, 0x11}
+
