@@ -13,6 +13,7 @@ Public API (tests outside the project rely on these names)::
     emu.gpio           # set(name, on) / get(name) for sensor_power, motor_logic_power, motor_power
     emu.wheels         # the four WheelIO objects, protocol order (LF, LR, RF, RR)
     emu.modules        # name -> attached firmware module
+    emu.faults         # fault injection (emulator/faults.py, docs/faults.md)
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ import numpy as np
 from emulator.bus import I2CBus
 from emulator.chips.as1540 import AS1540
 from emulator.clock import PRIORITY_PHYSICS, VirtualClock
+from emulator.faults import FaultError, Faults
 from emulator.plant.adc import KinetisADC
 from emulator.plant.drivetrain import WHEEL_NAMES, Drivetrain, wheel_positions_m
 from emulator.plant.hbridge import BridgeConstants, BridgePair
@@ -37,7 +39,7 @@ from emulator.power.battery import Battery
 from emulator.power.cutoff import UndervoltageCutoff
 from emulator.power.gpio import SWITCH_NAMES, EmulatedGPIO
 from emulator.power.rails import Power, PoweredModule
-from emulator.scenario import Scenario, load_scenario
+from emulator.scenario import Scenario, ScenarioError, load_scenario
 from emulator.smbus import SMBus
 from emulator.world.arena import Arena, Box
 from emulator.world.body import SkidSteerBody, lateral_mu_for_track_factor
@@ -156,6 +158,23 @@ class Emulator:
         self._dt_s = sc.physics.step_s
         self._physics_event = self.clock.schedule_every(
             self._dt_s, self._physics_step, priority=PRIORITY_PHYSICS)
+
+        # -- fault injection ----------------------------------------------------------
+        short = {"motor_controller": "motor", "sensor_module": "sensor"}
+        self.faults = Faults(
+            self.clock, self.i2c, self.rng("faults"),
+            modules={short.get(k, k): v for k, v in self.modules.items()},
+            set_battery_voltage=self.power.set_battery_voltage)
+        self.faults.attach_plant(self.wheels, WHEEL_NAMES)
+        for module in self.modules.values():
+            hook = getattr(module, "fault_kinds", None)
+            if hook is not None:  # a module offers faults of its own chips
+                self.faults.extra.update(hook(self.faults))
+        for i, (kind, params) in enumerate(sc.faults):
+            try:
+                self.faults.apply(kind, params)
+            except FaultError as e:
+                raise ScenarioError(f"faults[{i}]", str(e), sc.source) from None
 
     # -- assembly ------------------------------------------------------------------
     def _attach_firmware(self) -> None:

@@ -214,6 +214,112 @@ class Faults:
 
         self._at(at_s, fire)
 
+    # -- plant faults (need the wheels: see attach_plant) ------------------------------
+    def attach_plant(self, wheels: Sequence[Any], wheel_names: Sequence[str]) -> None:
+        """Give the injector the drive train, enabling the wheel, encoder and bridge faults."""
+        self._wheels = list(wheels)
+        self._wheel_names = list(wheel_names)
+        self.extra.update({
+            "wheel_slip": self.wheel_slip,
+            "lock_wheel": self.lock_wheel,
+            "encoder_dropout": self.encoder_dropout,
+            "encoder_glitch": self.encoder_glitch,
+            "bridge_alert": self.bridge_alert,
+        })
+
+    def _wheel(self, wheel: int | str) -> tuple[str, Any]:
+        names = getattr(self, "_wheel_names", [])
+        if not names:
+            raise FaultError("this emulator has no drive train attached")
+        if isinstance(wheel, int) and not isinstance(wheel, bool) and 0 <= wheel < len(names):
+            return names[wheel], self._wheels[wheel]
+        if isinstance(wheel, str) and wheel in names:
+            return wheel, self._wheels[names.index(wheel)]
+        raise FaultError(f"wheel must be 0..{len(names) - 1} or one of {names}, got {wheel!r}")
+
+    def _during(self, kind: str, target: str, start_s: float, duration_s: float | None,
+                begin: Callable[[], None], end: Callable[[], None], **detail: Any) -> None:
+        if duration_s is not None and duration_s < 0:
+            raise FaultError(f"duration_s must be >= 0, got {duration_s!r}")
+
+        def fire() -> None:
+            begin()
+            self._record(kind, target, **detail)
+
+        def finish() -> None:
+            end()
+            self._record(kind + ":end", target)
+
+        self._at(start_s, fire)
+        if duration_s is not None:
+            self._at(start_s + duration_s, finish)
+
+    def wheel_slip(self, wheel: int | str, grip: float = 0.3, start_s: float = 0.0,
+                   duration_s: float | None = None) -> None:
+        """The wheel's tyre keeps only ``grip`` (0 < grip <= 1) of its friction (oil, dust, a bump)."""
+        name, w = self._wheel(wheel)
+        if not 0.0 < grip <= 1.0:
+            raise FaultError(f"grip must be within (0, 1], got {grip!r}")
+
+        def begin() -> None:
+            w.grip = grip
+
+        def end() -> None:
+            w.grip = 1.0
+
+        self._during("wheel_slip", name, start_s, duration_s, begin, end, grip=grip)
+
+    def lock_wheel(self, wheel: int | str, start_s: float = 0.0,
+                   duration_s: float | None = None) -> None:
+        """The wheel jams (a stone in the gearbox): it stops turning, its motor stalls."""
+        name, w = self._wheel(wheel)
+
+        def begin() -> None:
+            w.locked = True
+
+        def end() -> None:
+            w.locked = False
+
+        self._during("lock_wheel", name, start_s, duration_s, begin, end)
+
+    def encoder_dropout(self, wheel: int | str, start_s: float = 0.0,
+                        duration_s: float | None = 0.5) -> None:
+        """The encoder's signal is lost: the MCU's count freezes; rotation meanwhile is never counted."""
+        name, w = self._wheel(wheel)
+        self._during("encoder_dropout", name, start_s, duration_s,
+                     lambda: w.encoder.drop_out(w.angle_rad), lambda: w.encoder.restore(w.angle_rad))
+
+    def encoder_glitch(self, wheel: int | str, counts: int = 100, at_s: float = 0.0) -> None:
+        """Spurious edges: the MCU's count jumps by ``counts`` (signed) at ``at_s``."""
+        name, w = self._wheel(wheel)
+        if not isinstance(counts, int) or isinstance(counts, bool):
+            raise FaultError(f"counts must be a whole number, got {counts!r}")
+
+        def fire() -> None:
+            w.encoder.offset += counts
+            self._record("encoder_glitch", name, counts=counts)
+
+        self._at(at_s, fire)
+
+    def bridge_alert(self, wheel: int | str, cause: str = "overcurrent", at_s: float = 0.0) -> None:
+        """The wheel's bridge pair trips its protection: ALERT latches (thermal: until it cools)."""
+        from emulator.plant.hbridge import ALERT_OVERCURRENT, ALERT_THERMAL
+
+        name, w = self._wheel(wheel)
+        if cause not in ("overcurrent", "thermal"):
+            raise FaultError(f"cause must be 'overcurrent' or 'thermal', got {cause!r}")
+
+        def fire() -> None:
+            b = w.bridge
+            if cause == "thermal":
+                b.tj_c = b.tsd_c  # junction at shutdown: the latch holds until it cools down
+                b.alert_cause = ALERT_THERMAL
+            else:
+                b.alert_cause = ALERT_OVERCURRENT
+            self._record("bridge_alert", name, cause=cause)
+
+        self._at(at_s, fire)
+
     # -- power faults -------------------------------------------------------------
     def battery_profile(self, points: Sequence[Sequence[float]], step_s: float = 0.01) -> None:
         """Open-circuit volts over time, linear between ``(t_s, volts)`` points, held after the last."""

@@ -356,6 +356,9 @@ class Scenario:
     environment: EnvironmentParams = section(EnvironmentParams)
     # registered sections (not a scenario key)
     extra: dict[str, Any] = field(default_factory=dict, metadata={"internal": True})
+    # [[faults]] tables: (kind, params), applied by the Emulator (docs/faults.md)
+    faults: list[tuple[str, dict[str, Any]]] = field(default_factory=list,
+                                                     metadata={"internal": True})
     source: str = field(default="<defaults>", metadata={"internal": True})
 
     def section(self, name: str) -> Any:
@@ -416,7 +419,9 @@ def from_dict(data: Mapping[str, Any], *, file: str = "<dict>") -> Scenario:
     sections = registered_sections()
     data = dict(data)
     extra_data = {k: data.pop(k) for k in list(data) if k in sections}
+    fault_tables = data.pop("faults", [])
     sc = _build(Scenario, data, "", file)
+    sc.faults = _fault_tables(fault_tables, file)
     for name, cls in sections.items():
         raw = extra_data.get(name, {})
         if not isinstance(raw, Mapping):
@@ -424,6 +429,21 @@ def from_dict(data: Mapping[str, Any], *, file: str = "<dict>") -> Scenario:
         sc.extra[name] = _build(cls, raw, name, file)
     sc.source = file
     return sc
+
+
+def _fault_tables(raw: Any, file: str) -> list[tuple[str, dict[str, Any]]]:
+    from emulator.faults import FaultError, scenario_fault
+
+    if not isinstance(raw, list):
+        raise ScenarioError("faults", f"must be an array of tables ([[faults]]), got {_tname(raw)}",
+                            file)
+    out = []
+    for i, entry in enumerate(raw):
+        try:
+            out.append(scenario_fault(entry, f"faults[{i}]"))
+        except FaultError as e:
+            raise ScenarioError(f"faults[{i}]", str(e), file) from None
+    return out
 
 
 def _key(prefix: str, name: str) -> str:

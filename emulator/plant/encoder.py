@@ -18,12 +18,32 @@ COUNTS_PER_REV = POLE_PAIRS * STEPS_PER_POLE_PAIR  # 5760
 class QuadratureEncoder:
     """Count = floor(angle in counts + phase) - floor(phase); direction from the angle's sign."""
 
-    __slots__ = ("counts_per_rad", "_phase", "_phase0")
+    __slots__ = ("counts_per_rad", "_phase", "_phase0", "offset", "frozen_at")
 
     def __init__(self, counts_per_rev: int = COUNTS_PER_REV, phase: float = 0.5) -> None:
         self.counts_per_rad = counts_per_rev / (2.0 * math.pi)
         self._phase = phase % 1.0
         self._phase0 = math.floor(self._phase)
+        # fault injection: counts lost or gained (glitch), and a dropout's frozen count
+        self.offset = 0
+        self.frozen_at: int | None = None
 
     def count(self, wheel_angle_rad: float) -> int:
-        return math.floor(wheel_angle_rad * self.counts_per_rad + self._phase) - self._phase0
+        if self.frozen_at is not None:
+            return self.frozen_at
+        return (
+            math.floor(wheel_angle_rad * self.counts_per_rad + self._phase) - self._phase0
+            + self.offset
+        )
+
+    def drop_out(self, wheel_angle_rad: float) -> None:
+        """Signal lost (magnet gap, broken wire): the MCU's counter stops where it is."""
+        self.frozen_at = self.count(wheel_angle_rad)
+
+    def restore(self, wheel_angle_rad: float) -> None:
+        """Signal back: counting resumes from the frozen value; the rotation meanwhile is lost."""
+        if self.frozen_at is None:
+            return
+        frozen = self.frozen_at
+        self.frozen_at = None
+        self.offset += frozen - self.count(wheel_angle_rad)

@@ -30,7 +30,7 @@ _BRAKE = BridgeMode.BRAKE
 class Wheel:
     __slots__ = ("name", "motor", "bridge", "acs712", "adc", "encoder", "radius_m",
                  "diameter_m", "inertia_kg_m2", "omega_rad_s", "angle_rad", "current_a",
-                 "torque_nm", "battery_current_a", "motor_v")
+                 "torque_nm", "battery_current_a", "motor_v", "locked", "grip")
 
     def __init__(
         self,
@@ -58,6 +58,9 @@ class Wheel:
         self.torque_nm = 0.0
         self.battery_current_a = 0.0
         self.motor_v = 0.0
+        # fault injection: a jammed wheel, and the tyre's grip as a fraction of normal
+        self.locked = False
+        self.grip = 1.0
 
     # -- WheelIO -----------------------------------------------------------------
     def set_bridge(self, mode: BridgeMode, duty_permille: int) -> None:

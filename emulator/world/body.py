@@ -148,8 +148,9 @@ class SkidSteerBody:
             by = ky * dt_s * inv_my
             fx = (kx * (u - vcx) + g * bx * c.fx) / (1.0 + bx)
             fy = (g * by * c.fy - ky * vcy) / (1.0 + by)
-            ex = fx / fmax_x
-            ey = fy / fmax_y
+            grip = w.grip
+            ex = fx / (fmax_x * grip)
+            ey = fy / (fmax_y * grip)
             e2 = ex * ex + ey * ey
             if e2 > 1.0:
                 k = 1.0 / math.sqrt(e2)
@@ -158,7 +159,10 @@ class SkidSteerBody:
             c.fx = fx
             c.fy = fy
             # tyre reaction on the wheel, then the wheel's own rotation
-            omega += dt_s * (w.torque_nm - fx * r) / w.inertia_kg_m2
+            if w.locked:
+                omega = 0.0
+            else:
+                omega += dt_s * (w.torque_nm - fx * r) / w.inertia_kg_m2
             w.omega_rad_s = omega
             w.angle_rad += omega * dt_s
             fx_sum += fx
