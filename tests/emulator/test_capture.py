@@ -1,0 +1,161 @@
+"""pcap capture (LINKTYPE_I2C_LINUX) and the Wireshark dissector for the frame protocol."""
+
+from __future__ import annotations
+
+import importlib.util
+import shutil
+import struct
+import subprocess
+from pathlib import Path
+
+import pytest
+from smbus2 import i2c_msg
+
+import protocol
+from emulator.bus import I2CBus, MessageRecord
+from emulator.capture import (
+    FLAG_NACK,
+    FLAG_RD,
+    FLAG_REPEATED_START,
+    PcapCapture,
+    encode_record,
+    read_pcap,
+)
+from emulator.clock import VirtualClock
+from emulator.smbus import SMBus
+
+REPO = Path(__file__).resolve().parents[2]
+LUA = REPO / "docs" / "wireshark" / "robot_fil.lua"
+needs_tshark = pytest.mark.skipif(shutil.which("tshark") is None, reason="tshark not installed (.ci/run installs it)")
+
+
+@pytest.mark.parametrize("read,acked,repeated,flags", [
+    (False, True, False, 0),
+    (True, True, False, FLAG_RD),
+    (False, False, False, FLAG_NACK),
+    (True, True, True, FLAG_RD | FLAG_REPEATED_START),
+])
+def test_record_layout(read, acked, repeated, flags):
+    data = b"\x01\x00\x01" if acked else b""
+    rec = MessageRecord(1_500_000_007, 1_500_400_000, 0x10, read, data, acked, repeated)
+    raw = encode_record(rec, bus_number=1)
+    body = bytes([1]) + struct.pack(">I", flags) + bytes([0x20 | int(read)]) + data
+    assert raw == struct.pack("<IIII", 1, 500_000_007, len(body), len(body)) + body
+
+
+def test_file_header_is_nanosecond_pcap_of_link_type_209(tmp_path):
+    path = tmp_path / "x.pcap"
+    PcapCapture(path).close()
+    magic, major, minor, _tz, _sig, snaplen, link = struct.unpack("<IHHiIII", path.read_bytes())
+    assert (magic, major, minor, snaplen, link) == (0xA1B23C4D, 2, 4, 65535, 209)
+
+
+def _emulator(seed: int):
+    if importlib.util.find_spec("emulator.emulator") is None:
+        pytest.skip("emulator.emulator is not there yet")
+    from emulator.emulator import Emulator
+
+    return Emulator(seed=seed)
+
+
+def _session(bus: SMBus, clock) -> None:
+    """A short host-like session: identify both modules, then poll sensors for a while."""
+    def xfer(addr: int, name: str, n: int, **fields) -> None:
+        w, r = i2c_msg.write(addr, protocol.request(name, **fields)), i2c_msg.read(addr, n)
+        bus.i2c_rdwr(w)
+        clock.sleep(0.002)
+        bus.i2c_rdwr(r)
+
+    clock.sleep(0.3)  # boot
+    for addr in (0x10, 0x11):
+        xfer(addr, "IDENTIFY", 9)
+    for _ in range(20):
+        xfer(0x11, "GET_IMU", 32, unit=0)
+        xfer(0x10, "GET_ENCODERS", 32)
+        clock.sleep(0.01)
+    try:
+        bus.write_quick(0x22)  # an absent address: a NACK record
+    except OSError:
+        pass
+
+
+def _capture_of(seed: int, path: Path) -> bytes:
+    emu = _emulator(seed)
+    with PcapCapture(path).attach(emu.bus.i2c_bus):
+        _session(emu.bus, emu.clock)
+    return path.read_bytes()
+
+
+def test_same_seed_same_bytes(tmp_path):
+    a = _capture_of(7, tmp_path / "a.pcap")
+    b = _capture_of(7, tmp_path / "b.pcap")
+    c = _capture_of(8, tmp_path / "c.pcap")
+    assert len(read_pcap(a)) > 80
+    assert a == b
+    assert a != c  # sensor noise follows the seed, so the test can tell
+
+
+def test_records_follow_the_bus_in_virtual_time(tmp_path):
+    clock = VirtualClock()
+    bus = I2CBus(clock)
+    path = tmp_path / "t.pcap"
+    with PcapCapture(path).attach(bus):
+        clock.sleep(1.0)
+        with pytest.raises(OSError):
+            bus.write(0x10, b"\x01\x00\x01")
+    [(ts, busno, flags, msg)] = read_pcap(path.read_bytes())
+    assert (ts, busno, flags, msg) == (1_000_000_000, 1, FLAG_NACK, b"\x20")
+
+
+# -- tshark ---------------------------------------------------------------------------------------
+def _tshark(*args: str) -> list[str]:
+    out = subprocess.run(["tshark", *args], capture_output=True, text=True, timeout=60, check=True)
+    return out.stdout.splitlines()
+
+
+@pytest.fixture(scope="module")
+def capture_file(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("cap") / "robot.pcap"
+    _capture_of(3, path)
+    return path
+
+
+@needs_tshark
+def test_tshark_reads_the_modules_traffic(capture_file):
+    rows = [line.split("\t") for line in _tshark("-r", str(capture_file), "-T", "fields", "-e", "i2c.addr")]
+    assert {int(r[0], 16) for r in rows} == {0x10, 0x11, 0x22}
+
+
+@needs_tshark
+def test_dissector_names_the_commands(capture_file):
+    lines = _tshark("-X", f"lua_script:{LUA}", "-r", str(capture_file), "-T", "fields", "-e", "robot_fil.cmd")
+    names = [name for name in lines if name]
+    assert names[:4] == ["IDENTIFY"] * 4
+    assert {"GET_IMU", "GET_ENCODERS"} <= set(names)
+
+
+@needs_tshark
+def test_dissector_checks_the_checksum(tmp_path):
+    emu = _emulator(1)
+    path = tmp_path / "bad.pcap"
+    with PcapCapture(path).attach(emu.bus.i2c_bus):
+        emu.clock.sleep(0.3)
+        emu.bus.i2c_rdwr(i2c_msg.write(0x10, [0x01, 0x00, 0x02]))  # CHK should be 1
+        emu.clock.sleep(0.002)
+        emu.bus.i2c_rdwr(i2c_msg.read(0x10, 4))  # the BAD_CHECKSUM error response
+    lines = _tshark("-X", f"lua_script:{LUA}", "-r", str(path), "-T", "fields",
+                    "-e", "frame.number", "-e", "robot_fil.checksum_ok", "-e", "robot_fil.error")
+    rows = [line.split("\t") for line in lines]
+    assert rows[0][:2] == ["1", "False"] or rows[0][:2] == ["1", "0"]
+    assert rows[1][1] in ("True", "1") and int(rows[1][2], 16) == protocol.ErrorCode.BAD_CHECKSUM
+
+
+def test_dissector_command_table_is_fresh():
+    spec = importlib.util.spec_from_file_location("gen_dissector", REPO / "docs" / "gen_dissector.py")
+    assert spec is not None and spec.loader is not None
+    gen = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(gen)
+    text = LUA.read_text()
+    assert gen.render(text) == text, "run python3 docs/gen_dissector.py"
+    for c in protocol.COMMANDS:
+        assert f'name = "{c.name}"' in text
