@@ -108,12 +108,15 @@ class InternalBus(I2CBus):
     write/read, STOP or repeated START per the BCM2835 rule), NACK raises
     EREMOTEIO after STOP, and the same wire time is accounted, summed once per
     transaction instead of phase by phase. The sensor module runs six chip
-    reads every 10 ms, so this is where its CPU time goes.
+    reads every 10 ms, so this is where its CPU time goes. SMBus block reads
+    (``recv_len``) and anything unusual take the general path;
+    tests/emulator/firmware/test_sensor_module.py checks both paths agree.
     """
 
     def transfer(self, msgs: Sequence[I2CMessage]) -> list[bytes]:
         n = len(msgs)
-        if self.taps or self.advance_clock or n == 0 or n > I2C_RDWR_IOCTL_MAX_MSGS:
+        if (self.taps or self.advance_clock or n == 0 or n > I2C_RDWR_IOCTL_MAX_MSGS
+                or any(m.recv_len for m in msgs)):
             return super().transfer(msgs)
         self.transactions += 1
         devices = self._devices
@@ -135,9 +138,10 @@ class InternalBus(I2CBus):
                     raise nack_error()
                 active = dev
                 if m.read:
-                    results.append(dev.i2c_read(m.length) if m.length else b"")
-                    bits += BITS_BYTE * m.length
-                else:
+                    data = dev.i2c_read(m.length) if m.length else b""
+                    bits += BITS_BYTE * len(data)
+                    results.append(data)
+                elif m.data:  # a quick write (address probe) has no data phase
                     bits += BITS_BYTE * len(m.data)
                     dev.i2c_write(m.data)
                 repeated = i != n - 1 and not m.read and m.length == 1 and msgs[i + 1].read

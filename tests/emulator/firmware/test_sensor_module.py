@@ -14,13 +14,14 @@ import numpy as np
 import pytest
 
 import protocol
-from emulator.bus import I2CBus
+from emulator.bus import I2CBus, I2CDevice, I2CMessage
 from emulator.clock import VirtualClock
 from emulator.firmware.sensor_module import (
     ALL_PRESENT,
     FAULT_IMU_STALE,
     FAULT_INTERNAL_BUS_ERROR,
     FAULT_SENSOR_MISSING,
+    InternalBus,
     SensorModuleFirmware,
 )
 from emulator.sensors.params import (
@@ -280,6 +281,17 @@ def test_sweep_rate_follows_internal_bus_clock(bus_hz: int, low: float, high: fl
     assert low < rig.fw.sweep_rate_hz() < high
 
 
+def test_imu_rate_limited_by_a_100khz_internal_bus() -> None:
+    rig = Rig(SensorModuleParams(odr_hz=400))
+    rig.clock.sleep(0.2)
+    s0 = rig.call("GET_IMU", unit=0)["seq"]
+    rig.clock.sleep(1.0)
+    delivered = rig.call("GET_IMU", unit=0)["seq"] - s0
+    assert 100 < delivered < 200                      # 6 x 0.93 ms of reads do not fit in 2.5 ms
+    assert rig.fw.imu_ticks_dropped > 0
+    assert rig.fw.sweeps > 5                          # the sweep still gets bus time
+
+
 def test_get_digital_sharp_detectors() -> None:
     rig = Rig()
     assert rig.call("GET_DIGITAL")["bits"] == 0
@@ -290,7 +302,7 @@ def test_get_digital_sharp_detectors() -> None:
 
 
 def test_set_imu_config_busy_then_rescaled_counts() -> None:
-    rig = Rig(ideal())
+    rig = Rig(ideal(internal_bus_hz=400_000))   # 200 Hz needs more than 100 kHz can carry
     rig.truth.force = (0.0, 0.0, G)
     rig.truth.rate = (0.0, 0.0, math.radians(100.0))
     rig.clock.sleep(0.05)
@@ -368,3 +380,49 @@ def test_same_seed_same_bytes() -> None:
 
     assert run(3) == run(3)
     assert run(3) != run(4)
+
+
+class _Recorder(I2CDevice):
+    """Logs every bus event; answers reads with a counter."""
+
+    def __init__(self, log: list[tuple[Any, ...]], name: str, ack_read: bool = True) -> None:
+        self.log, self.name, self.ack_read, self.n = log, name, ack_read, 0
+
+    def i2c_address(self, read: bool) -> bool:
+        self.log.append((self.name, "addr", read))
+        return self.ack_read or not read
+
+    def i2c_write(self, data: bytes) -> None:
+        self.log.append((self.name, "write", data))
+
+    def i2c_read(self, length: int) -> bytes:
+        self.n += 1
+        self.log.append((self.name, "read", length))
+        return bytes([self.n]) * length
+
+    def i2c_stop(self) -> None:
+        self.log.append((self.name, "stop"))
+
+
+@pytest.mark.parametrize("msgs", [
+    [I2CMessage.write_msg(0x20, b"\x01"), I2CMessage.read_msg(0x20, 3)],               # repeated start
+    [I2CMessage.write_msg(0x20, b"\x01\x02"), I2CMessage.read_msg(0x20, 2)],           # STOP between
+    [I2CMessage.write_msg(0x20, b"\x05"), I2CMessage.read_msg(0x21, 1), I2CMessage.write_msg(0x20, b"")],
+    [I2CMessage.write_msg(0x20, b"\x01"), I2CMessage.read_msg(0x22, 1)],               # NACK: no device
+    [I2CMessage.write_msg(0x21, b"\x01"), I2CMessage.read_msg(0x21, 1)],               # NACK: read refused
+])
+def test_internal_bus_fast_path_matches_i2cbus(msgs: list[I2CMessage]) -> None:
+    outcomes = []
+    for cls in (I2CBus, InternalBus):
+        log: list[tuple[Any, ...]] = []
+        bus = cls(VirtualClock(), 100_000, advance_clock=False)
+        bus.attach(0x20, _Recorder(log, "a"))
+        # device b refuses reads in the last case only
+        b_reads = not (len(msgs) == 2 and msgs[1].addr == 0x21)
+        bus.attach(0x21, _Recorder(log, "b", ack_read=b_reads))
+        try:
+            result: Any = bus.transfer(msgs)
+        except OSError as e:
+            result = e.errno
+        outcomes.append((result, bus.wire_time_ns, log))
+    assert outcomes[0] == outcomes[1]
