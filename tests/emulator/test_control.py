@@ -1,0 +1,231 @@
+"""Control channel of a served robot: requests, malformed input, the socket, pause/resume."""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+import json
+import os
+import socket
+import stat
+
+import pytest
+
+from emulator.clock import VirtualClock
+from emulator.control import ControlClient, ControlError, Controller, ControlServer
+from emulator.devnode.pacing import Pacer
+
+
+@dataclasses.dataclass
+class Record:
+    t_s: float
+    kind: str
+
+
+class FakeFaults:
+    def __init__(self) -> None:
+        self.calls: list[tuple[str, dict]] = []
+        self.log = [Record(0.5, "nack")]
+
+    def nack(self, address: int, start_s: float = 0.0, duration_s: float | None = None) -> None:
+        self.calls.append(("nack", {"address": address, "start_s": start_s, "duration_s": duration_s}))
+
+    def _private(self) -> None:
+        raise AssertionError("never reachable over the channel")
+
+
+class FakePower:
+    def __init__(self) -> None:
+        self.volts: list[float] = []
+
+    def set_battery_voltage(self, v: float) -> None:
+        if v < 0:
+            raise ValueError("negative voltage")
+        self.volts.append(v)
+
+
+class FakeTruth:
+    pose = (1.0, 2.0, 0.5)
+
+
+class FakeEmu:
+    def __init__(self) -> None:
+        self.faults, self.power, self.truth = FakeFaults(), FakePower(), FakeTruth()
+
+
+class FakeWall:
+    def __init__(self) -> None:
+        self.t = 100.0
+
+    def __call__(self) -> float:
+        return self.t
+
+
+@pytest.fixture
+def ctl():
+    emu, clock, wall = FakeEmu(), VirtualClock(), FakeWall()
+    pacer = Pacer(clock, wall=wall, max_catch_up_s=10.0)
+    return Controller(emu, clock, pacer=pacer), emu, clock, wall
+
+
+GOOD = [
+    ({"cmd": "pose"}, {"x_m": 1.0, "y_m": 2.0, "heading_rad": 0.5}),
+    ({"cmd": "battery", "volts": 10.5}, {"volts": 10.5}),
+    ({"cmd": "battery", "volts": 11}, {"volts": 11.0}),
+    ({"cmd": "fault", "name": "nack", "args": {"address": 16, "duration_s": 0.2}}, None),
+    ({"cmd": "faultlog"}, [{"t_s": 0.5, "kind": "nack"}]),
+    ({"cmd": "status"}, {"time_s": 0.0, "time_ns": 0, "paused": False}),
+]
+
+
+@pytest.mark.parametrize("req,result", GOOD, ids=[json.dumps(g[0]) for g in GOOD])
+def test_good_requests(ctl, req, result):
+    controller, emu, _, _ = ctl
+    reply = json.loads(controller.handle_line(json.dumps(req)))
+    assert reply == {"ok": True, "result": result}
+
+
+def test_fault_forwards_kwargs_and_battery_reaches_power(ctl):
+    controller, emu, _, _ = ctl
+    controller.handle({"cmd": "fault", "name": "nack", "args": {"address": 17}})
+    controller.handle({"cmd": "battery", "volts": 9.4})
+    assert emu.faults.calls == [("nack", {"address": 17, "start_s": 0.0, "duration_s": None})]
+    assert emu.power.volts == [9.4]
+
+
+BAD = [
+    (b"not json", "malformed JSON"),
+    (b"\xff\xfe", "malformed JSON"),
+    (b"[1, 2]", "JSON object"),
+    (b'{"cmd": 5}', "unknown command"),
+    (b'{"nocmd": 1}', "unknown command"),
+    (b'{"cmd": "explode"}', "unknown command"),
+    (b'{"cmd": "fault"}', "needs 'name'"),
+    (b'{"cmd": "fault", "name": "_private"}', "needs 'name'"),
+    (b'{"cmd": "fault", "name": "missing"}', "no method 'missing'"),
+    (b'{"cmd": "fault", "name": "nack", "args": [16]}', "keyword arguments"),
+    (b'{"cmd": "fault", "name": "nack", "args": {"bogus": 1}}', "TypeError"),
+    (b'{"cmd": "battery"}', "a number"),
+    (b'{"cmd": "battery", "volts": "12"}', "a number"),
+    (b'{"cmd": "battery", "volts": true}', "a number"),
+    (b'{"cmd": "battery", "volts": -1}', "negative voltage"),
+]
+
+
+@pytest.mark.parametrize("line,message", BAD, ids=[b[0].decode("latin-1") for b in BAD])
+def test_malformed_requests_get_an_error_reply(ctl, line, message):
+    controller, emu, _, _ = ctl
+    reply = json.loads(controller.handle_line(line))
+    assert reply["ok"] is False and message in reply["error"]
+    assert emu.faults.calls == [] and emu.power.volts == []
+
+
+@pytest.mark.parametrize("cmd", ["pose", "faultlog", "battery", "fault"])
+def test_a_robot_without_the_part_says_so(cmd):
+    controller = Controller(object(), VirtualClock())
+    reply = controller.handle({"cmd": cmd, "volts": 10.0, "name": "nack"})
+    assert reply["ok"] is False and "has no" in reply["error"]
+
+
+def test_a_non_finite_result_is_an_error_not_invalid_json(ctl):
+    controller, emu, _, _ = ctl
+    emu.truth = type("T", (), {"pose": (float("nan"), 0.0, 0.0)})()
+    line = controller.handle_line('{"cmd": "pose"}')
+    assert json.loads(line)["ok"] is False
+
+
+def test_pause_freezes_virtual_time_and_resume_does_not_jump(ctl):
+    controller, _, clock, wall = ctl
+    pacer = controller.pacer
+    wall.t += 0.5
+    pacer.sync()
+    assert clock.now_ns() == 500_000_000
+    assert controller.handle({"cmd": "pause"})["result"]["paused"] is True
+    wall.t += 2.0
+    pacer.sync()
+    assert clock.now_ns() == 500_000_000
+    assert controller.handle({"cmd": "status"})["result"]["paused"] is True
+    controller.handle({"cmd": "resume"})
+    wall.t += 0.25
+    pacer.sync()
+    assert clock.now_ns() == 750_000_000
+
+
+def test_one_sync_runs_a_bounded_slice_so_clients_are_not_starved():
+    clock, wall = VirtualClock(), FakeWall()
+    pacer = Pacer(clock, wall=wall, max_catch_up_s=0.05)
+    wall.t += 0.5
+    pacer.sync()
+    assert clock.now_ns() == 50_000_000
+    for _ in range(20):
+        pacer.sync()
+    assert clock.now_ns() == 500_000_000  # caught up, never past the wall clock
+
+
+def test_pause_without_pacer_is_an_error():
+    reply = Controller(FakeEmu(), VirtualClock()).handle({"cmd": "pause"})
+    assert reply["ok"] is False
+
+
+# -- the socket -------------------------------------------------------------------------------------
+@pytest.fixture
+def server(ctl):
+    controller, emu, _, _ = ctl
+    with ControlServer(controller) as srv:
+        yield srv, emu
+
+
+def test_socket_is_private(server):
+    srv, _ = server
+    assert stat.S_IMODE(os.stat(srv.path).st_mode) == 0o600
+    assert stat.S_IMODE(os.stat(srv.path.parent).st_mode) == 0o700
+    assert os.stat(srv.path).st_uid == os.getuid()
+
+
+def test_client_round_trip_and_errors_keep_the_connection(server):
+    srv, emu = server
+    with ControlClient(srv.path) as client:
+        assert client.request_raw(b"{broken\n")["ok"] is False
+        assert client.call("pose") == {"x_m": 1.0, "y_m": 2.0, "heading_rad": 0.5}
+        with pytest.raises(ControlError, match="unknown command"):
+            client.call("explode")
+        client.call("fault", name="nack", args={"address": 16})
+    assert emu.faults.calls[0][1]["address"] == 16
+
+
+def test_an_overlong_line_is_refused_and_the_server_stays_up(server):
+    srv, _ = server
+    with ControlClient(srv.path) as client:
+        reply = client.request_raw(b"x" * (70 * 1024))
+        assert reply["ok"] is False and "too long" in reply["error"]
+    s = socket.socket(socket.AF_UNIX)
+    s.connect(str(srv.path))
+    s.sendall(b'{"cmd": "po')  # a client that vanishes mid-request
+    s.close()
+    with ControlClient(srv.path) as client:
+        assert client.call("status")["paused"] is False
+
+
+def test_client_without_socket_says_how_to_find_one(monkeypatch):
+    monkeypatch.delenv("ROBOT_EMU_CONTROL", raising=False)
+    with pytest.raises(ControlError, match="ROBOT_EMU_CONTROL"):
+        ControlClient()
+
+
+def test_close_removes_socket_and_directory(ctl):
+    srv = ControlServer(ctl[0]).start()
+    path = srv.path
+    srv.close()
+    assert not path.exists() and not path.parent.exists()
+
+
+def test_real_emulator_pose_and_battery():
+    if importlib.util.find_spec("emulator.emulator") is None:
+        pytest.skip("emulator.emulator is not there yet")
+    from emulator.emulator import Emulator
+
+    emu = Emulator(seed=1)
+    controller = Controller(emu, emu.clock)
+    pose = controller.handle({"cmd": "pose"})
+    assert pose["ok"] and set(pose["result"]) == {"x_m", "y_m", "heading_rad"}
+    assert controller.handle({"cmd": "battery", "volts": 10.0})["ok"]
