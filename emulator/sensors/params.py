@@ -17,6 +17,7 @@ from typing import Any, TypeVar
 from emulator.scenario import param, register_section, section
 
 T = TypeVar("T")
+P = TypeVar("P", bound="InertialParams")
 
 Vec3 = tuple[float, float, float]
 
@@ -39,9 +40,10 @@ class InertialParams:
     t_ref_c: float = param(25.0, unit="degC", doc="temperature without temperature error")
 
     @classmethod
-    def ideal(cls) -> InertialParams:
-        """No error at all: tests of formats and scale factors use it."""
-        return InertialParams()
+    def ideal(cls: type[P]) -> P:
+        """No error at all (of this chip's parameter class): tests of formats and scales use it."""
+        base = InertialParams()
+        return cls(**{f.name: getattr(base, f.name) for f in dataclasses.fields(InertialParams)})
 
 
 @dataclass

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import pytest
 
@@ -43,7 +44,7 @@ def test_l3gd20_identity_and_reset_values(rig: Rig, reg: int, value: int) -> Non
 
 
 @pytest.mark.parametrize("make, addr", [(make_lis, A_ADDR), (make_l3g, G_ADDR)])
-def test_st_auto_increment_only_with_bit7(rig: Rig, make, addr: int) -> None:  # type: ignore[no-untyped-def]
+def test_st_auto_increment_only_with_bit7(rig: Rig, make: Callable[[Rig], object], addr: int) -> None:
     make(rig)
     rig.write(addr, 0xA0, 0x11, 0x22, 0x33, 0x44)     # bit 7: CTRL_REG1..4 in one burst
     assert rig.read(addr, 0xA0, 4) == bytes((0x11, 0x22, 0x33, 0x44))

@@ -26,7 +26,9 @@ from emulator.firmware.sensor_module import (
 )
 from emulator.sensors.params import (
     HMC5883LParams,
-    InertialParams,
+    L3GD20Params,
+    LIS3DHParams,
+    MAX21000Params,
     ProximityParams,
     SensorModuleParams,
     TemperatureParams,
@@ -99,11 +101,10 @@ class Rig:
 
 def ideal(**kw: Any) -> SensorModuleParams:
     """Error-free chips: raw values are exact functions of the truth."""
-    zero = InertialParams.ideal()
-    return SensorModuleParams(lis3dh=zero, l3gd20=zero, max21000=zero, hmc5883l=HMC5883LParams(
-        bias_sigma=0, scale_sigma=0, cross_axis_sigma=0, noise_density=0, bias_tempco_sigma=0, scale_tempco=0),
-        vcnl4020=ProximityParams(noise_var=0.0, offset_sigma=0.0), tmp421=TemperatureParams(noise_c=0.0),
-        **kw)  # type: ignore[arg-type]
+    return SensorModuleParams(
+        lis3dh=LIS3DHParams.ideal(), l3gd20=L3GD20Params.ideal(), max21000=MAX21000Params.ideal(),
+        hmc5883l=HMC5883LParams.ideal(), vcnl4020=ProximityParams(noise_var=0.0, offset_sigma=0.0),
+        tmp421=TemperatureParams(noise_c=0.0), **kw)
 
 
 def frame(code: int, data: bytes = b"") -> bytes:
