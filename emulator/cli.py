@@ -34,6 +34,11 @@ main.add_command(serve_cmd)
 main.add_command(exec_cmd)
 main.add_command(ctl_cmd)
 
+# run / experiment: the host software on the emulated robot (emulator/experiments)
+from emulator.experiments.cli import run_cmd  # noqa: E402
+
+main.add_command(run_cmd)
+
 
 if __name__ == "__main__":
     main()

@@ -1,0 +1,1 @@
+"""The thesis's experiments, run by the host software on the emulated robot."""

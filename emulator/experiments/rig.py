@@ -1,0 +1,120 @@
+"""The host software driving one emulated robot, with the truth recorded beside its estimate.
+
+Everything the host does goes through ``emu.bus``, ``emu.clock`` and ``emu.gpio``
+exactly as on the robot; only the recording of the truth reaches into the
+emulator, and the host never sees it.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from emulator.emulator import Emulator
+from emulator.experiments.metrics import Sample
+from host.gpio import adapt_power_switches
+from host.localization import Pose
+from host.motion import ScriptLine, TickRecord
+from host.motion.script import load_script
+from host.robot import Robot
+from host.robot_constants import GYRO_CALIBRATION_SAMPLES, MADGWICK_BETA, TURN_CORRECTION_FACTOR
+
+FaultSpec = tuple[str, dict[str, Any]]
+
+
+def shipped_script(name: str = "square.txt") -> Path:
+    import importlib.resources
+
+    return Path(str(importlib.resources.files("host.scripts").joinpath(name)))
+
+
+@dataclass
+class RigOptions:
+    method: str = "thesis"
+    correction_factor: float = TURN_CORRECTION_FACTOR
+    beta: float = MADGWICK_BETA
+    calibration_samples: int = GYRO_CALIBRATION_SAMPLES
+    sample_every_s: float = 0.1
+
+
+@dataclass
+class RunRecord:
+    samples: list[Sample] = field(default_factory=list)
+    start_pose: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    sim_start_s: float = 0.0
+    sim_end_s: float = 0.0
+    wall_s: float = 0.0
+
+
+class HostRig:
+    """One emulated robot plus the host software, started and calibrated."""
+
+    def __init__(
+        self,
+        scenario: Any = None,
+        *,
+        seed: int = 0,
+        faults: Sequence[FaultSpec] = (),
+        options: RigOptions | None = None,
+    ) -> None:
+        self.options = options or RigOptions()
+        self.emu = Emulator(scenario, seed=seed)
+        for kind, params in faults:
+            self.emu.faults.apply(kind, params)
+        self.robot = Robot(self.emu.bus, self.emu.clock, adapt_power_switches(self.emu.gpio))
+        self.started = False
+
+    def start(self) -> None:
+        self.robot.start()
+        self.robot.calibrate(self.options.calibration_samples)
+        self.started = True
+
+    def truth_pose(self) -> tuple[float, float, float]:
+        x, y, h = self.emu.truth.pose
+        return float(x), float(y), float(h)
+
+    def run_script(
+        self,
+        lines: Iterable[ScriptLine] | Path | str,
+        *,
+        on_line: Callable[[int], None] | None = None,
+    ) -> RunRecord:
+        """Run a motion script; the estimate is mapped into the world frame at the run's start."""
+        if not self.started:
+            self.start()
+        script = load_script(Path(lines)) if isinstance(lines, (str, Path)) else list(lines)
+        rec = RunRecord(start_pose=self.truth_pose(), sim_start_s=self.emu.clock.now())
+        x0, y0, h0 = rec.start_pose
+        c0, s0 = math.cos(h0), math.sin(h0)
+        every = self.options.sample_every_s
+        last_line = [-1]
+
+        def world(p: Pose) -> tuple[float, float, float]:
+            ex, ey = p.x_mm / 1000.0, p.y_mm / 1000.0
+            return x0 + c0 * ex - s0 * ey, y0 + s0 * ex + c0 * ey, h0 + p.heading_rad
+
+        def on_tick(tr: TickRecord) -> None:
+            if not rec.samples or tr.t_s - rec.samples[-1].t_s >= every - 1e-9:
+                rec.samples.append(Sample(tr.t_s, *world(tr.pose), *self.truth_pose()))
+            if on_line is not None and tr.line != last_line[0]:
+                last_line[0] = tr.line
+                on_line(tr.line)
+
+        t0 = time.perf_counter()
+        pose = self.robot.run(script, method=self.options.method,
+                              correction_factor=self.options.correction_factor,
+                              beta=self.options.beta, on_tick=on_tick)
+        rec.wall_s = time.perf_counter() - t0
+        rec.sim_end_s = self.emu.clock.now()
+        rec.samples.append(Sample(rec.sim_end_s, *world(pose), *self.truth_pose()))
+        return rec
+
+    def link_counters(self) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for name, drv in (("motor", self.robot.motor), ("sensor", self.robot.sensors)):
+            out[name] = {**drv.client.stats.as_dict(), "reboots_recovered": drv.reboots}
+        return out

@@ -1,0 +1,121 @@
+"""``robot-emu run``: the host's motion script on the emulated robot, and what came of it."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from emulator.experiments import thesis
+from emulator.experiments.metrics import final_error, window_errors, wrap_deg
+from emulator.experiments.rig import FaultSpec, HostRig, RigOptions, RunRecord, shipped_script
+from host.motion.script import load_script
+
+
+def _pose(x_m: float, y_m: float, h_rad: float) -> dict[str, float]:
+    import math
+
+    return {"x_m": round(x_m, 6), "y_m": round(y_m, 6),
+            "heading_deg": round(wrap_deg(math.degrees(h_rad)), 4)}
+
+
+def run_job(
+    scenario: Any = None,
+    *,
+    seed: int = 0,
+    script: Path | None = None,
+    faults: Sequence[FaultSpec] = (),
+    options: RigOptions | None = None,
+    capture: Path | None = None,
+    on_line: Callable[[int, int], None] | None = None,
+) -> tuple[dict[str, Any], RunRecord]:
+    """Build the robot, start the host, run the script; return the report and the record."""
+    script_path = script or shipped_script()
+    lines = load_script(script_path)  # a bad script is rejected before anything is built
+    wall0 = time.perf_counter()
+    rig = HostRig(scenario, seed=seed, faults=faults, options=options)
+    cap = None
+    if capture is not None:
+        from emulator.capture import PcapCapture
+
+        cap = PcapCapture(capture).attach(rig.emu.i2c)
+    try:
+        rig.start()
+        total = len(lines)
+        rec = rig.run_script(lines, on_line=(lambda i: on_line(i, total)) if on_line else None)
+    finally:
+        if cap is not None:
+            cap.close()
+    wall = time.perf_counter() - wall0
+    last = rec.samples[-1]
+    pos_err, head_err = final_error(last)
+    win_h, win_p = window_errors(rec.samples, thesis.GOAL_WINDOW_S)
+    sim = rig.emu.clock.now()
+    report: dict[str, Any] = {
+        "scenario": getattr(rig.emu.scenario, "source", "<defaults>"),
+        "seed": seed,
+        "script": str(script_path),
+        "commands": len(lines),
+        "method": rig.options.method,
+        "sim_time_s": round(sim, 6),
+        "run_time_s": round(rec.sim_end_s - rec.sim_start_s, 6),
+        "wall_time_s": round(wall, 3),
+        "realtime_factor": round(sim / wall, 2) if wall > 0 else None,
+        "truth": _pose(last.true_x_m, last.true_y_m, last.true_heading_rad),
+        "estimate": _pose(last.est_x_m, last.est_y_m, last.est_heading_rad),
+        "error": {"position_m": round(pos_err, 6), "heading_deg": round(head_err, 4)},
+        "goal": {
+            "window_s": thesis.GOAL_WINDOW_S,
+            "heading_deg": round(win_h, 4),
+            "position_m": round(win_p, 6),
+            "heading_limit_deg": thesis.GOAL_HEADING_DEG,
+            "position_limit_m": thesis.GOAL_POSITION_M,
+            "met": win_h <= thesis.GOAL_HEADING_DEG and win_p <= thesis.GOAL_POSITION_M,
+        },
+        "faults": [r.as_dict() for r in rig.emu.faults.log],
+        "link": rig.link_counters(),
+    }
+    if capture is not None:
+        report["capture"] = str(capture)
+    return report, rec
+
+
+def report_text(r: dict[str, Any]) -> str:
+    t, e, err, g = r["truth"], r["estimate"], r["error"], r["goal"]
+    lines = [
+        f"robot-emu run: {r['script']} ({r['commands']} commands), scenario {r['scenario']}, "
+        f"seed {r['seed']}, pose method {r['method']}",
+        f"simulated {r['sim_time_s']:.1f} s (run {r['run_time_s']:.1f} s) in {r['wall_time_s']:.1f} s "
+        f"wall: {r['realtime_factor']}x real time",
+        "",
+        "             x [m]     y [m]   heading [deg]",
+        f"truth     {t['x_m']:8.4f}  {t['y_m']:8.4f}  {t['heading_deg']:10.2f}",
+        f"estimate  {e['x_m']:8.4f}  {e['y_m']:8.4f}  {e['heading_deg']:10.2f}",
+        f"error     position {err['position_m']:.4f} m, heading {err['heading_deg']:.2f} deg (at the end)",
+        "",
+        f"thesis goal, worst error gathered in any {g['window_s']:g} s: heading "
+        f"{g['heading_deg']:.2f} deg (limit {g['heading_limit_deg']:g}), position "
+        f"{g['position_m']:.4f} m (limit {g['position_limit_m']:g}): "
+        + ("met" if g["met"] else "NOT met"),
+    ]
+    hits = [f for f in r["faults"] if not f["kind"].endswith(":armed")]
+    armed = [f for f in r["faults"] if f["kind"].endswith(":armed")]
+    lines.append("")
+    if r["faults"]:
+        kinds: dict[str, int] = {}
+        for f in hits:
+            kinds[f["kind"]] = kinds.get(f["kind"], 0) + 1
+        lines.append(f"faults: {len(armed)} armed; hits: "
+                     + (", ".join(f"{k} x{n}" for k, n in sorted(kinds.items())) or "none"))
+    else:
+        lines.append("faults: none injected")
+    for name, c in r["link"].items():
+        lines.append(
+            f"host link {name}: {c['calls']} calls, {c['rereads']} re-reads (checksum caught), "
+            f"{c['busy_retries']} BUSY retries, {c['resends']} resends, {c['nacks']} NACKs, "
+            f"{c['module_errors']} module errors, {c['reboots_recovered']} reboots recovered"
+        )
+    if "capture" in r:
+        lines.append(f"capture: {r['capture']}")
+    return "\n".join(lines)
