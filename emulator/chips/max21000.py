@@ -98,10 +98,12 @@ class MAX21000(RegisterChip):
             out = bytes(b)
         return out
 
+    def accept_write(self, addr: int) -> bool:
+        # the user-bank window shows bank 0 only while BANK_SELECT is 0; other
+        # banks are not modelled and their writes are dropped
+        return addr >= 0x20 or self.regs[0x21] == 0
+
     def on_write(self, addr: int, value: int) -> None:
-        if addr < 0x20 and self.regs[0x21] != 0:
-            self.regs[addr] = 0  # banks other than 0 are not modelled
-            return
         if addr in (0x00, 0x02):
             self._configure()
 

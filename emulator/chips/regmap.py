@@ -117,6 +117,10 @@ class RegisterChip(I2CDevice):
     def after_read(self, addrs: Sequence[int]) -> None:
         """Clear-on-read effects of the bytes just read."""
 
+    def accept_write(self, addr: int) -> bool:
+        """False drops a write to a writable register (a hidden bank, a locked state)."""
+        return True
+
     def on_write(self, addr: int, value: int) -> None:
         """A byte written to a writable register (already stored)."""
 
@@ -145,7 +149,7 @@ class RegisterChip(I2CDevice):
         regs = self.regs
         ptr, inc = self._ptr, self._inc
         for b in data[i:]:
-            if writable[ptr]:
+            if writable[ptr] and self.accept_write(ptr):
                 regs[ptr] = b
                 self.on_write(ptr, b)
             ptr = self.next_pointer(ptr, inc)

@@ -71,6 +71,8 @@ class VCNL4020(RegisterChip):
         self._prox_od_at: int | None = None
         self._als_od_at: int | None = None
         self._int_status = 0
+        self._cmd = 0      # COMMAND bits 4:0 as written
+        self._ready = 0    # COMMAND b6 ALS ready, b5 proximity ready
         self.measurements = 0
 
     def reset(self) -> None:
@@ -80,6 +82,8 @@ class VCNL4020(RegisterChip):
         self._prox_od_at = None
         self._als_od_at = None
         self._int_status = 0
+        self._cmd = 0
+        self._ready = 0
 
     def next_pointer(self, ptr: int, inc: bool) -> int:
         return ptr + 1 if ptr < 0x90 else 0x80
@@ -87,8 +91,9 @@ class VCNL4020(RegisterChip):
     def on_write(self, addr: int, value: int) -> None:
         regs = self.regs
         if addr == 0x80:
-            # b7 reads 1, b6/b5 are status; keep the chip's flags
-            regs[0x80] = 0x80 | (self._flags) | (value & 0x1F)
+            # b7 reads 1, b6/b5 are the chip's status: only bits 4:0 are the host's
+            self._cmd = value & 0x1F
+            self._sync_command()
             self._command_changed(value)
         elif addr == 0x82 and self.prox_timer.running:
             self._start_prox()
@@ -98,9 +103,8 @@ class VCNL4020(RegisterChip):
             self._int_status &= ~value
             regs[0x8E] = self._int_status
 
-    @property
-    def _flags(self) -> int:
-        return self.regs[0x80] & 0x60
+    def _sync_command(self) -> None:
+        self.regs[0x80] = 0x80 | self._ready | self._cmd
 
     def _command_changed(self, value: int) -> None:
         selftimed = value & 0x01
@@ -133,10 +137,9 @@ class VCNL4020(RegisterChip):
         if first > 0x88:
             return
         now = self.clock.now_ns()
-        regs = self.regs
         if self._prox_od_at is not None and now >= self._prox_od_at:
             self._prox_od_at = None
-            regs[0x80] &= ~0x08
+            self._cmd &= ~0x08
             self._measure_prox()
         elif self.prox_timer.running:
             idx = self.prox_timer.index()
@@ -145,13 +148,14 @@ class VCNL4020(RegisterChip):
                 self._measure_prox()
         if self._als_od_at is not None and now >= self._als_od_at:
             self._als_od_at = None
-            regs[0x80] &= ~0x10
+            self._cmd &= ~0x10
             self._measure_als()
         elif self.als_timer.running:
             idx = self.als_timer.index()
             if idx > self._als_latched:
                 self._als_latched = idx
                 self._measure_als()
+        self._sync_command()
 
     def proximity_counts(self, distance_m: float, angle_rad: float) -> float:
         """The noiseless count of a surface at ``distance_m``, ``angle_rad`` off axis."""
@@ -169,19 +173,19 @@ class VCNL4020(RegisterChip):
         c = self.proximity_counts(d, theta) + self._noise_sigma * self._pool.take()
         n = max(0, min(65535, round(c)))
         self.regs[0x87], self.regs[0x88] = n >> 8, n & 0xFF
-        self.regs[0x80] |= 0x20
+        self._ready |= 0x20
 
     def _measure_als(self) -> None:
         p = self.params
         c = p.ambient_lux / LUX_PER_COUNT * (1.0 + p.als_noise_frac * self._pool.take())
         n = max(0, min(65535, round(c)))
         self.regs[0x85], self.regs[0x86] = n >> 8, n & 0xFF
-        self.regs[0x80] |= 0x40
+        self._ready |= 0x40
 
     def after_read(self, addrs: Sequence[int]) -> None:
-        regs = self.regs
         for a in addrs:
             if a in (0x87, 0x88):
-                regs[0x80] &= ~0x20
+                self._ready &= ~0x20
             elif a in (0x85, 0x86):
-                regs[0x80] &= ~0x40
+                self._ready &= ~0x40
+        self._sync_command()

@@ -280,6 +280,8 @@ class SensorModuleFirmware(FirmwareModel):
         self._sweep_started_ns = 0
         self.last_sweep_s = 0.0
         self._closed: tuple[int, int] | None = None
+        self._switches_unknown = False
+        self._imu_merged = True
         self._bus_free_ns = 0
         self._last_imu_ns = 0
         self._imu_task: Any = None
@@ -382,11 +384,18 @@ class SensorModuleFirmware(FirmwareModel):
         if not msgs:
             return True
         if self._transfer(msgs) is None:
-            self._closed = None
+            self._switches_unknown = True
             return False
         return True
 
     def _deselect(self) -> None:
+        if self._switches_unknown:
+            for k in range(4):
+                if self.present & (1 << PRESENT_MAX4562[k]):
+                    self._write(MAX4562_BASE + k, bytes((SWITCHSET,)))
+            self._switches_unknown = False
+            self._closed = None
+            return
         if self._closed is not None:
             self._write(MAX4562_BASE + self._closed[0], bytes((SWITCHSET,)))
             self._closed = None
@@ -466,8 +475,14 @@ class SensorModuleFirmware(FirmwareModel):
             self.imu_ticks_dropped += 1
             return
         # the MCU's driver queues the reads back to back: one bus transaction
-        res: list[bytes | None] | None = self._transfer(self._imu_msgs, count_error=False)  # type: ignore[assignment]
-        if res is None:  # somebody NACKed: redo one by one so only the culprit counts
+        res: list[bytes | None] | None = None
+        if self._imu_merged:
+            res = self._transfer(self._imu_msgs, count_error=False)  # type: ignore[assignment]
+        if res is None:
+            # somebody NACKed: chip by chip from now on (until the next configuration),
+            # so one failing chip neither hides the others nor counts twice; the chips
+            # read before the NACK already gave up this period's data
+            self._imu_merged = False
             res = [self._read(addr, reg, 7) for _kind, _k, addr, reg in plan]
         got_accel = [False, False]
         got_gyro = [False, False]
@@ -562,6 +577,12 @@ class SensorModuleFirmware(FirmwareModel):
         """SWITCHSET commands that close sensor ``i``'s branch and nothing else."""
         j, b = divmod(i, 3)
         msgs = []
+        if self._switches_unknown:
+            # a failed transfer left the switch states unknown: open every other one
+            msgs = [I2CMessage(MAX4562_BASE + k, False, bytes((SWITCHSET,)), 1)
+                    for k in range(4) if k != j and self.present & (1 << PRESENT_MAX4562[k])]
+            self._switches_unknown = False
+            self._closed = None
         if self._closed is not None and self._closed[0] != j:
             msgs.append(I2CMessage(MAX4562_BASE + self._closed[0], False, bytes((SWITCHSET,)), 1))
         if self._closed != (j, b):
@@ -576,7 +597,7 @@ class SensorModuleFirmware(FirmwareModel):
         msgs.append(I2CMessage(VCNL4020_ADDR, True, b"", _VCNL_READ_LEN))
         res = self._transfer(msgs)
         if res is None:
-            self._closed = None  # unknown switch state: the next step rewrites it
+            self._switches_unknown = True  # the next step rewrites every switch
             return
         d = res[-1]
         p = self.params
@@ -613,6 +634,7 @@ class SensorModuleFirmware(FirmwareModel):
             self._imu_task.cancel()
             self._imu_task = None
         self._configure_imu()
+        self._imu_merged = True
         ready_s = self._ready_ns.get(0x34, 0) / 1e9
         self.after(ready_s, self._reconfigured)
         return None

@@ -51,6 +51,7 @@ def test_max21000_user_bank_hidden_when_another_bank_selected(rig: Rig) -> None:
     rig.write(M_ADDR, 0x02, 0x31)
     rig.write(M_ADDR, 0x21, 0x01)
     assert rig.read(M_ADDR, 0x02, 1)[0] == 0x00
+    rig.write(M_ADDR, 0x02, 0x77)                  # lands in the (unmodelled) bank 1
     assert rig.read(M_ADDR, 0x20, 1)[0] == 0xB1    # common bank always visible
     rig.write(M_ADDR, 0x21, 0x00)
     assert rig.read(M_ADDR, 0x02, 1)[0] == 0x31

@@ -125,6 +125,18 @@ def test_vcnl4020_angle_and_led_current_reduce_counts(rig: Rig) -> None:
     assert periodic_prox(rig, chip, math.inf) == 0
 
 
+def test_vcnl4020_status_bits_are_not_the_hosts(rig: Rig) -> None:
+    rig.truth.walls = [(0.05, 0.0)] * 12
+    rig.bus.attach(0x13, VCNL4020(rig.clock, rig.truth, 0, QUIET, rig.rng))
+    rig.write(0x13, 0x82, 0x07)                        # 250 measurements/s
+    rig.write(0x13, 0x80, 0x03)
+    rig.clock.sleep(0.0045)
+    rig.write(0x13, 0x80, 0x60 | 0x03)                 # writing b6/b5 changes nothing
+    assert rig.read(0x13, 0x80, 1)[0] == 0xA3          # lock, proximity ready, self-timed prox
+    rig.write(0x13, 0x80, 0x00)
+    assert rig.read(0x13, 0x80, 1)[0] == 0xA0          # ready stays until the result is read
+
+
 def test_vcnl4020_offset_and_noise_per_sensor(rig: Rig) -> None:
     p = ProximityParams()
     a, b = (VCNL4020(rig.clock, rig.truth, i, p, rig.rng) for i in range(2))

@@ -268,6 +268,19 @@ def test_absent_sensor_is_not_valid_others_are() -> None:
     assert not rig.call("GET_STATUS")["faults"] & FAULT_INTERNAL_BUS_ERROR
 
 
+def test_chip_failing_at_run_time_is_counted_and_others_go_on() -> None:
+    rig = Rig()
+    rig.fw.internal_bus.detach(0x6A)                        # L3GD20 0 stops answering
+    rig.fw.vcnl4020[4].powered = False                      # and so does proximity sensor 4
+    s0 = [rig.call("GET_IMU", unit=k)["seq"] for k in (0, 1)]
+    r = prox_after_sweep(rig)
+    s1 = [rig.call("GET_IMU", unit=k)["seq"] for k in (0, 1)]
+    assert s1[0] - s0[0] > 5 and s1[1] - s0[1] > 5          # accel 0 and unit 1 still sampled
+    assert r["valid"] == 0xFFF & ~(1 << 4)                  # the neighbours are not corrupted
+    assert rig.fw.stuck_detected == 0
+    assert rig.call("GET_STATUS")["faults"] & FAULT_INTERNAL_BUS_ERROR
+
+
 def test_ambient_light_reported_per_sensor() -> None:
     rig = Rig(SensorModuleParams(vcnl4020=ProximityParams(ambient_lux=40.0, als_noise_frac=0.0)))
     rig.clock.sleep(0.6)
