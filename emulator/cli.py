@@ -35,9 +35,10 @@ main.add_command(exec_cmd)
 main.add_command(ctl_cmd)
 
 # run / experiment: the host software on the emulated robot (emulator/experiments)
-from emulator.experiments.cli import run_cmd  # noqa: E402
+from emulator.experiments.cli import experiment_grp, run_cmd  # noqa: E402
 
 main.add_command(run_cmd)
+main.add_command(experiment_grp)
 
 
 if __name__ == "__main__":

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -112,3 +113,205 @@ def run_cmd(scenario: str | None, seed: int, script: Path | None, faults: tuple[
         click.echo(report_text(report))
         if plot is not None:
             click.echo(f"plot: {plot}")
+
+
+# -- robot-emu experiment ---------------------------------------------------------------
+def _emit(result: dict[str, Any], header: list[str], rows: list[list[Any]], title: str,
+          as_json: bool, csv_path: Path | None, extra_text: list[str] | None = None) -> None:
+    if csv_path is not None:
+        import csv
+
+        with open(csv_path, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(header)
+            w.writerows(rows)
+        result["csv"] = str(csv_path)
+    if as_json:
+        click.echo(json.dumps(result, indent=2))
+        return
+    click.echo(title)
+    widths = [max(len(h), *(len(_cell(r[i])) for r in rows)) if rows else len(h)
+              for i, h in enumerate(header)]
+    click.echo("  ".join(h.rjust(w) for h, w in zip(header, widths, strict=True)))
+    for r in rows:
+        click.echo("  ".join(_cell(c).rjust(w) for c, w in zip(r, widths, strict=True)))
+    for line in extra_text or []:
+        click.echo(line)
+    for key in ("csv", "plot"):
+        if key in result:
+            click.echo(f"{key}: {result[key]}")
+
+
+def _cell(v: Any) -> str:
+    if isinstance(v, float):
+        return f"{v:.2f}"
+    return "-" if v is None else str(v)
+
+
+def _bar(label: str, as_json: bool) -> tuple[_Progress, Callable[[int, int], None]]:
+    bar = _Progress(label, 1, not as_json)
+
+    def update(done: int, total: int) -> None:
+        bar.total = total
+        bar.update(done)
+
+    return bar, update
+
+
+@click.group("experiment")
+def experiment_grp() -> None:
+    """The thesis's experiments on the emulated robot (drift, straight, rotate, square)."""
+
+
+def _common(fn: Callable[..., None]) -> Callable[..., None]:
+    for opt in reversed([
+        click.option("--scenario", type=click.Path(exists=True, dir_okay=False), default=None,
+                     help="scenario file (default: the embedded robot)"),
+        click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
+                     help="seed of the first run; run i uses seed + i"),
+        click.option("--json", "as_json", is_flag=True, help="machine-readable result"),
+        click.option("--csv", "csv_path", type=click.Path(dir_okay=False, path_type=Path),
+                     default=None, help="write the table as CSV"),
+        click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
+                     help="write a PNG plot"),
+    ]):
+        fn = opt(fn)
+    return fn
+
+
+@experiment_grp.command("drift")
+@click.option("--t", "t_s", type=click.FloatRange(min=0, min_open=True), default=30.0,
+              show_default=True, help="seconds of filtering at rest")
+@click.option("--beta", type=click.FloatRange(min=0), default=0.2, show_default=True)
+@click.option("--n", type=click.IntRange(min=1), default=5, show_default=True, help="runs")
+@_common
+@guarded
+def drift_cmd(t_s: float, beta: float, n: int, scenario: str | None, seed: int, as_json: bool,
+              csv_path: Path | None, plot: Path | None) -> None:
+    """Heading drift of the Madgwick filter at rest (thesis table 5.4)."""
+    from emulator.experiments.procedures import drift
+    from emulator.experiments.thesis import DRIFT_TABLE
+
+    bar, update = _bar("drift runs", as_json)
+    try:
+        r = drift(t_s, beta, n, seed=seed, scenario=scenario, progress=update)
+    finally:
+        bar.close()
+    ref = next((row.dpsi_deg for row in DRIFT_TABLE if row.t_s == t_s and row.beta == beta), None)
+    result = r.as_dict()
+    result["thesis_dpsi_deg"] = ref
+    if plot is not None:
+        from emulator.experiments.plots import plot_series
+
+        plot_series([(f"seed {run.seed}", run.t_s, run.yaw_deg) for run in r.runs], plot,
+                    f"yaw at rest, beta {beta:g}", "t [s]", "yaw change [deg]")
+        result["plot"] = str(plot)
+    rows = [[run.seed, t_s, beta, run.dpsi_deg] for run in r.runs]
+    _emit(result, ["seed", "t [s]", "beta", "delta-psi [deg]"], rows,
+          f"drift at rest, t = {t_s:g} s, beta = {beta:g}, n = {n}", as_json, csv_path,
+          [f"mean |delta-psi| = {r.mean_abs_dpsi_deg:.2f} deg"
+           + (f" (thesis: {ref:.2f} deg)" if ref is not None else "")])
+
+
+@experiment_grp.command("straight")
+@click.option("--v", "v_mm_s", type=click.FloatRange(min=1, max=1000), default=100.0,
+              show_default=True, help="commanded speed [mm/s]")
+@click.option("--s", "s_mm", type=click.FloatRange(min=1), default=680.0, show_default=True,
+              help="commanded distance per leg [mm]")
+@click.option("--n", type=click.IntRange(min=1), default=1, show_default=True, help="legs")
+@_common
+@guarded
+def straight_cmd(v_mm_s: float, s_mm: float, n: int, scenario: str | None, seed: int,
+                 as_json: bool, csv_path: Path | None, plot: Path | None) -> None:
+    """Straight-line legs; along/cross-track error of the rear marker (thesis table 5.5)."""
+    from emulator.experiments.procedures import straight
+    from emulator.experiments.thesis import STRAIGHT_TABLE
+
+    r = straight(v_mm_s, s_mm, n, seed=seed, scenario=scenario)
+    ref = next((row for row in STRAIGHT_TABLE
+                if (row.v_mm_s, row.s_mm, row.n) == (v_mm_s, s_mm, n)), None)
+    result = r.as_dict()
+    result["thesis"] = None if ref is None else {"ex_mm": ref.ex_mm, "ey_mm": ref.ey_mm}
+    if plot is not None:
+        from emulator.experiments.plots import plot_trajectories
+
+        plot_trajectories([("straight", r.samples)], plot, f"{n} x {s_mm:g} mm at {v_mm_s:g} mm/s")
+        result["plot"] = str(plot)
+    rows = [[v_mm_s, s_mm, n, r.ex_mm, r.ey_mm,
+             None if ref is None else ref.ex_mm, None if ref is None else ref.ey_mm]]
+    _emit(result, ["v [mm/s]", "s [mm]", "n", "ex [mm]", "ey [mm]", "thesis ex", "thesis ey"],
+          rows, "straight-line driving (rear marker, final minus commanded)", as_json, csv_path)
+
+
+@experiment_grp.command("rotate")
+@click.option("--angle", "angle_deg", type=click.FloatRange(min=1, max=360), default=90.0,
+              show_default=True, help="turn [deg]")
+@click.option("--n", type=click.IntRange(min=1), default=4, show_default=True, help="turns")
+@click.option("--speed", "speed_mm_s", type=click.FloatRange(min=1, max=1000), default=50.0,
+              show_default=True, help="wheel speed [mm/s]")
+@click.option("--correction", "correction_factor", type=click.FloatRange(min=0.5, max=2.0),
+              default=1.04, show_default=True, help="gyro yaw correction factor")
+@click.option("--direction", type=click.Choice(["left", "right"]), default="left",
+              show_default=True)
+@_common
+@guarded
+def rotate_cmd(angle_deg: float, n: int, speed_mm_s: float, correction_factor: float,
+               direction: str, scenario: str | None, seed: int, as_json: bool,
+               csv_path: Path | None, plot: Path | None) -> None:
+    """Turns in place measured by the gyro; heading error of each turn from the truth."""
+    from emulator.experiments.procedures import rotate
+
+    r = rotate(angle_deg, n, speed_mm_s, correction_factor, direction, seed=seed,
+               scenario=scenario)
+    result = r.as_dict()
+    if plot is not None:
+        from emulator.experiments.plots import plot_series
+
+        plot_series([("truth", [s.t_s for s in r.samples],
+                      [math.degrees(s.true_heading_rad) for s in r.samples]),
+                     ("estimate", [s.t_s for s in r.samples],
+                      [math.degrees(s.est_heading_rad) for s in r.samples])],
+                    plot, f"{n} x {direction} {angle_deg:g} deg", "t [s]", "heading [deg]")
+        result["plot"] = str(plot)
+    rows = [[i + 1, angle_deg, e] for i, e in enumerate(r.errors_deg)]
+    _emit(result, ["turn", "commanded [deg]", "error [deg]"], rows,
+          f"rotation in place, {direction}, {speed_mm_s:g} mm/s, correction {correction_factor:g}",
+          as_json, csv_path,
+          [f"mean error {result['mean_error_deg']:.2f} deg, total {result['total_error_deg']:.2f} deg"])
+
+
+@experiment_grp.command("square")
+@click.option("--side", "side_mm", type=click.FloatRange(min=100), default=900.0,
+              show_default=True, help="side of the square [mm]")
+@click.option("--n", type=click.IntRange(min=1), default=5, show_default=True,
+              help="runs per direction")
+@click.option("--speed", "speed_mm_s", type=click.FloatRange(min=1, max=1000), default=100.0,
+              show_default=True)
+@_common
+@guarded
+def square_cmd(side_mm: float, n: int, speed_mm_s: float, scenario: str | None, seed: int,
+               as_json: bool, csv_path: Path | None, plot: Path | None) -> None:
+    """Borenstein's UMBmark: n runs CW and n CCW; centres of gravity and E_max,syst."""
+    from emulator.experiments.procedures import square
+
+    bar, update = _bar("UMBmark runs", as_json)
+    try:
+        r = square(side_mm, n, speed_mm_s, seed=seed, scenario=scenario, progress=update)
+    finally:
+        bar.close()
+    result = r.as_dict()
+    if plot is not None:
+        from emulator.experiments.plots import plot_trajectories
+
+        plot_trajectories(r.paths, plot, f"UMBmark {side_mm:g} mm, {speed_mm_s:g} mm/s")
+        result["plot"] = str(plot)
+    rows = [[run["direction"], run["seed"], run["ex_mm"], run["ey_mm"]] for run in result["runs"]]
+    u = r.result
+    _emit(result, ["direction", "seed", "ex [mm]", "ey [mm]"], rows,
+          f"UMBmark square, side {side_mm:g} mm, {speed_mm_s:g} mm/s, {n} runs each way",
+          as_json, csv_path,
+          [f"centre of gravity CW  ({u.centre_cw_mm[0]:.1f}, {u.centre_cw_mm[1]:.1f}) mm, "
+           f"r_cw = {u.r_cw_mm:.1f} mm",
+           f"centre of gravity CCW ({u.centre_ccw_mm[0]:.1f}, {u.centre_ccw_mm[1]:.1f}) mm, "
+           f"r_ccw = {u.r_ccw_mm:.1f} mm",
+           f"E_max,syst = {u.e_max_syst_mm:.1f} mm"])

@@ -1,0 +1,244 @@
+"""The thesis's experiments (its section 5) as procedures on the emulated robot.
+
+Each procedure builds a fresh robot per run (seed, seed + 1, ...), lets the
+host software do what the thesis's operator did, and measures the outcome
+against the emulator's ground truth where the thesis used markers and a tape.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from emulator.experiments.metrics import Sample
+from emulator.experiments.rig import HostRig, RigOptions
+from emulator.experiments.umbmark import UmbmarkRun, umbmark
+from host.drivers import CalibratedImu
+from host.localization import Madgwick
+from host.motion.script import parse_script
+from host.robot_constants import LOOP_RATE_HZ
+
+Progress = Callable[[int, int], None]
+
+# (A) the thesis measured straight-line errors with a marker at the robot's rear
+REAR_MARKER_MM = -150.0
+
+
+def _noop(done: int, total: int) -> None:
+    pass
+
+
+# -- drift -----------------------------------------------------------------------------
+@dataclass
+class DriftRun:
+    seed: int
+    dpsi_deg: float
+    t_s: list[float] = field(default_factory=list)
+    yaw_deg: list[float] = field(default_factory=list)
+
+
+@dataclass
+class DriftResult:
+    t_s: float
+    beta: float
+    runs: list[DriftRun]
+
+    @property
+    def mean_abs_dpsi_deg(self) -> float:
+        return sum(abs(r.dpsi_deg) for r in self.runs) / len(self.runs)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"experiment": "drift", "t_s": self.t_s, "beta": self.beta, "n": len(self.runs),
+                "mean_abs_dpsi_deg": self.mean_abs_dpsi_deg,
+                "runs": [{"seed": r.seed, "dpsi_deg": r.dpsi_deg} for r in self.runs]}
+
+
+def drift(t_s: float = 30.0, beta: float = 0.2, n: int = 5, *, seed: int = 0,
+          scenario: Any = None, rate_hz: float = LOOP_RATE_HZ, record_every_s: float = 1.0,
+          progress: Progress = _noop) -> DriftResult:
+    """Robot at rest: calibrate the gyro (1000 samples), then the Madgwick filter for ``t_s``;
+    the yaw change is the drift (thesis table 5.4)."""
+    if t_s <= 0 or n < 1 or beta < 0:
+        raise ValueError(f"drift needs t_s > 0, n >= 1, beta >= 0 (got {t_s}, {n}, {beta})")
+    runs = []
+    steps = round(t_s * rate_hz)
+    every = max(1, round(record_every_s * rate_hz))
+    dt = 1.0 / rate_hz
+    for i in range(n):
+        rig = HostRig(scenario, seed=seed + i)
+        rig.start()
+        assert rig.robot.calibration is not None
+        imu = CalibratedImu(rig.robot.sensors, rig.robot.calibration)
+        f = Madgwick(beta=beta, sample_rate_hz=rate_hz)
+        clock = rig.emu.clock
+        run = DriftRun(seed + i, 0.0)
+        yaw0 = None
+        unwrapped = 0.0
+        last = 0.0
+        for k in range(steps + 1):
+            r = imu.read_imu()
+            f.update(gyro_rad_s=r.gyro_rad_s, accel=r.accel_g)
+            yaw = f.yaw_rad
+            if yaw0 is None:
+                yaw0 = last = yaw
+            unwrapped += math.remainder(yaw - last, 2 * math.pi)
+            last = yaw
+            if k % every == 0:
+                run.t_s.append(k * dt)
+                run.yaw_deg.append(math.degrees(unwrapped))
+            if k < steps:
+                clock.sleep(dt)
+        run.dpsi_deg = math.degrees(unwrapped)
+        runs.append(run)
+        progress(i + 1, n)
+    return DriftResult(t_s, beta, runs)
+
+
+# -- straight ---------------------------------------------------------------------------
+@dataclass
+class StraightResult:
+    v_mm_s: float
+    s_mm: float
+    n: int
+    seed: int
+    ex_mm: float
+    ey_mm: float
+    samples: list[Sample]
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"experiment": "straight", "v_mm_s": self.v_mm_s, "s_mm": self.s_mm, "n": self.n,
+                "seed": self.seed, "ex_mm": self.ex_mm, "ey_mm": self.ey_mm}
+
+
+def straight_script(v_mm_s: float, s_mm: float, n: int) -> str:
+    """Forward, then n - 1 alternating back/forward legs, braking before each reversal."""
+    lines = [f"FORWARD({s_mm:g}, {v_mm_s:g})"]
+    for leg in range(1, n):
+        lines += ["BRAKE()", "DELAY_MS(500)"]
+        lines.append(f"{'BACKWARD' if leg % 2 else 'FORWARD'}({s_mm:g}, {v_mm_s:g})")
+    lines += ["BRAKE()", "DELAY_MS(500)", "STOP()"]
+    return "\n".join(lines) + "\n"
+
+
+def _marker(x: float, y: float, h: float) -> tuple[float, float]:
+    d = REAR_MARKER_MM / 1000.0
+    return x + d * math.cos(h), y + d * math.sin(h)
+
+
+def straight(v_mm_s: float = 100.0, s_mm: float = 680.0, n: int = 1, *, seed: int = 0,
+             scenario: Any = None, options: RigOptions | None = None) -> StraightResult:
+    """Thesis table 5.5: ex (along) and ey (across) of the rear marker, final minus commanded."""
+    if n < 1:
+        raise ValueError(f"straight needs n >= 1 legs, got {n}")
+    rig = HostRig(scenario, seed=seed, options=options)
+    rig.start()
+    x0, y0, h0 = rig.truth_pose()
+    m0 = _marker(x0, y0, h0)
+    rec = rig.run_script(parse_script(straight_script(v_mm_s, s_mm, n), "<straight>"))
+    x, y, h = rig.truth_pose()
+    m = _marker(x, y, h)
+    dx, dy = m[0] - m0[0], m[1] - m0[1]
+    along = math.cos(h0) * dx + math.sin(h0) * dy
+    across = -math.sin(h0) * dx + math.cos(h0) * dy
+    commanded = s_mm / 1000.0 if n % 2 else 0.0
+    return StraightResult(v_mm_s, s_mm, n, seed, (along - commanded) * 1000.0, across * 1000.0,
+                          rec.samples)
+
+
+# -- rotate -------------------------------------------------------------------------------
+@dataclass
+class RotateResult:
+    angle_deg: float
+    speed_mm_s: float
+    correction_factor: float
+    direction: str
+    errors_deg: list[float]
+    samples: list[Sample]
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"experiment": "rotate", "angle_deg": self.angle_deg, "speed_mm_s": self.speed_mm_s,
+                "correction_factor": self.correction_factor, "direction": self.direction,
+                "n": len(self.errors_deg), "errors_deg": self.errors_deg,
+                "mean_error_deg": sum(self.errors_deg) / len(self.errors_deg),
+                "total_error_deg": sum(self.errors_deg)}
+
+
+def rotate(angle_deg: float = 90.0, n: int = 4, speed_mm_s: float = 50.0,
+           correction_factor: float = 1.04, direction: str = "left", *, seed: int = 0,
+           scenario: Any = None) -> RotateResult:
+    """Turns in place; each turn's heading error = true rotation - commanded (deg, CCW +)."""
+    if direction not in ("left", "right"):
+        raise ValueError(f"direction must be 'left' or 'right', got {direction!r}")
+    if n < 1:
+        raise ValueError(f"rotate needs n >= 1 turns, got {n}")
+    rig = HostRig(scenario, seed=seed, options=RigOptions(correction_factor=correction_factor))
+    rig.start()
+    sign = 1.0 if direction == "left" else -1.0
+    cmd = "LEFT" if direction == "left" else "RIGHT"
+    errors = []
+    samples: list[Sample] = []
+    for _ in range(n):
+        h_before = rig.truth_pose()[2]
+        rec = rig.run_script(parse_script(f"{cmd}({angle_deg:g}, {speed_mm_s:g})\nDELAY_MS(300)\n",
+                                          "<rotate>"))
+        samples += rec.samples
+        turned = math.degrees(rig.truth_pose()[2] - h_before)
+        errors.append(turned - sign * angle_deg)
+    return RotateResult(angle_deg, speed_mm_s, correction_factor, direction, errors, samples)
+
+
+# -- square (UMBmark) ---------------------------------------------------------------------
+def square_script(side_mm: float, speed_mm_s: float, direction: str) -> str:
+    turn = "RIGHT" if direction == "cw" else "LEFT"
+    legs = [f"FORWARD({side_mm:g}, {speed_mm_s:g})\nBRAKE()\nDELAY_MS(300)\n"
+            f"{turn}(90, {speed_mm_s:g})\nBRAKE()\nDELAY_MS(300)" for _ in range(4)]
+    return "\n".join(legs) + "\nSTOP()\n"
+
+
+@dataclass
+class SquareResult:
+    side_mm: float
+    speed_mm_s: float
+    result: Any  # UmbmarkResult
+    seeds: list[int]
+    paths: list[tuple[str, list[Sample]]]
+
+    def as_dict(self) -> dict[str, Any]:
+        r = self.result
+        return {
+            "experiment": "square", "side_mm": self.side_mm, "speed_mm_s": self.speed_mm_s,
+            "runs": [{"direction": u.direction, "seed": s, "ex_mm": u.ex_mm, "ey_mm": u.ey_mm}
+                     for u, s in zip(r.runs, self.seeds, strict=True)],
+            "centre_cw_mm": list(r.centre_cw_mm), "centre_ccw_mm": list(r.centre_ccw_mm),
+            "r_cw_mm": r.r_cw_mm, "r_ccw_mm": r.r_ccw_mm, "e_max_syst_mm": r.e_max_syst_mm,
+        }
+
+
+def square(side_mm: float = 900.0, n: int = 5, speed_mm_s: float = 100.0, *, seed: int = 0,
+           scenario: Any = None, options: RigOptions | None = None,
+           progress: Progress = _noop) -> SquareResult:
+    """UMBmark: n runs clockwise and n counter-clockwise; return-position error of each."""
+    if n < 1:
+        raise ValueError(f"square needs n >= 1 runs per direction, got {n}")
+    runs: list[UmbmarkRun] = []
+    seeds: list[int] = []
+    paths: list[tuple[str, list[Sample]]] = []
+    total = 2 * n
+    for k, direction in enumerate(["cw"] * n + ["ccw"] * n):
+        s = seed + k
+        rig = HostRig(scenario, seed=s, options=options)
+        rig.start()
+        x0, y0, h0 = rig.truth_pose()
+        rec = rig.run_script(parse_script(square_script(side_mm, speed_mm_s, direction),
+                                          f"<square {direction}>"))
+        x, y, _ = rig.truth_pose()
+        dx, dy = x - x0, y - y0
+        ex = math.cos(h0) * dx + math.sin(h0) * dy
+        ey = -math.sin(h0) * dx + math.cos(h0) * dy
+        runs.append(UmbmarkRun(direction, ex * 1000.0, ey * 1000.0))
+        seeds.append(s)
+        paths.append((f"{direction} seed {s}", rec.samples))
+        progress(k + 1, total)
+    return SquareResult(side_mm, speed_mm_s, umbmark(runs), seeds, paths)
