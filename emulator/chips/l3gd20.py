@@ -137,16 +137,15 @@ class L3GD20(RegisterChip):
         wx, wy, wz = self.truth.angular_rate_rad_s()
         temp = self.truth.temperature_c()
         k = RAD_TO_DPS
-        mx, my, mz = self.model.measure(wx * k, wy * k, wz * k, temp, self.clock.now_ns())
-        fs_i = (self.regs[0x23] >> 4) & 3
-        lsb = SENSITIVITY_MDPS[fs_i] * 1e-3
-        ctrl1 = self.regs[0x20]
-        ble = self.regs[0x23] & 0x40
+        m = self.model.measure(wx * k, wy * k, wz * k, temp, self.clock.now_ns())
         regs = self.regs
-        for i, v in enumerate((mx, my, mz)):
+        lsb = SENSITIVITY_MDPS[(regs[0x23] >> 4) & 3] * 1e-3
+        ctrl1 = regs[0x20]
+        ble = regs[0x23] & 0x40
+        for i in (0, 1, 2):
             if not ctrl1 & _ENABLE_BIT[i]:
                 continue
-            raw = quantise(v, lsb, -32768, 32767) & 0xFFFF
+            raw = quantise(m[i], lsb, -32768, 32767) & 0xFFFF
             a = _OUT + 2 * i
             if ble:
                 regs[a], regs[a + 1] = raw >> 8, raw & 0xFF
@@ -155,8 +154,8 @@ class L3GD20(RegisterChip):
         regs[0x26] = round(self.model.params.t_ref_c - temp) & 0xFF
 
     def after_read(self, addrs: Sequence[int]) -> None:
-        for a in addrs:
-            if a in (0x29, 0x2B, 0x2D):
-                bit = 1 << ((a - 0x29) // 2)
-                self._unread &= ~bit
-                self._overrun &= ~bit
+        if self._unread or self._overrun:
+            for bit, a in ((1, 0x29), (2, 0x2B), (4, 0x2D)):
+                if a in addrs:
+                    self._unread &= ~bit
+                    self._overrun &= ~bit

@@ -79,10 +79,12 @@ class LIS3DH(RegisterChip):
         self._latched = 0
         self._unread = 0  # axis bits with data not yet read (XDA..ZDA)
         self._overrun = 0
+        self._fmt: tuple[float, float, int, int, int, int, bool] | None = None
         self.samples = 0
 
     def reset(self) -> None:
         super().reset()
+        self._fmt = None
         self.timer.stop()
         self._latched = 0
         self._unread = 0
@@ -96,6 +98,7 @@ class LIS3DH(RegisterChip):
         return (ptr + 1) & 0x7F if inc else ptr
 
     def on_write(self, addr: int, value: int) -> None:
+        self._fmt = None
         if addr == 0x20:
             rate = ODR_HZ.get(value >> 4, 0.0)
             if value & 0x08 and value >> 4 == 9:
@@ -137,26 +140,34 @@ class LIS3DH(RegisterChip):
         u = self._unread & ctrl1 & 7
         self.regs[_STATUS] = (self._overrun << 4) | (0x80 if self._overrun else 0) | (0x08 if u else 0) | u
 
+    def _output_format(self) -> tuple[float, float, int, int, int, int, bool]:
+        """(lsb g, clamp g, lo, hi, shift, enabled axes, big-endian) of the current configuration.
+
+        Cached per configuration write: the sample path then does no register decoding.
+        """
+        fmt = self._fmt
+        if fmt is None:
+            bits = self.resolution_bits
+            fs_i = (self.regs[0x23] >> 4) & 3
+            hi = (1 << (bits - 1)) - 1
+            # the sensing element saturates a little beyond full scale (the code range
+            # of 2/4/8 g is +-2.048/4.096/8.192 g); at 16 g the code range is wider
+            fmt = (SENSITIVITY_MG[bits][fs_i] * 1e-3, FULL_SCALE_G[fs_i] * 1.024, -hi - 1, hi,
+                   16 - bits, self.regs[0x20] & 7, bool(self.regs[0x23] & 0x40))
+            self._fmt = fmt
+        return fmt
+
     def _latch_sample(self) -> None:
         self.samples += 1
         ax, ay, az = self.truth.specific_force_mps2()
         g = STANDARD_GRAVITY
-        mx, my, mz = self.model.measure(ax / g, ay / g, az / g, self.truth.temperature_c(), self.clock.now_ns())
-        bits = self.resolution_bits
-        fs_i = (self.regs[0x23] >> 4) & 3
-        lsb = SENSITIVITY_MG[bits][fs_i] * 1e-3
-        # the sensing element saturates a little beyond full scale (the code range
-        # of 2/4/8 g is +-2.048/4.096/8.192 g); at 16 g the code range is wider
-        fs = FULL_SCALE_G[fs_i] * 1.024
-        hi = (1 << (bits - 1)) - 1
-        lo = -hi - 1
-        shift = 16 - bits
-        ctrl1 = self.regs[0x20]
-        ble = self.regs[0x23] & 0x40
+        m = self.model.measure(ax / g, ay / g, az / g, self.truth.temperature_c(), self.clock.now_ns())
+        lsb, fs, lo, hi, shift, enabled, ble = self._output_format()
         regs = self.regs
-        for i, v in enumerate((mx, my, mz)):
-            if not ctrl1 & (1 << i):
+        for i in (0, 1, 2):
+            if not enabled & (1 << i):
                 continue  # a disabled axis keeps its last value
+            v = m[i]
             v = -fs if v < -fs else fs if v > fs else v
             raw = (quantise(v, lsb, lo, hi) << shift) & 0xFFFF
             a = _OUT + 2 * i
@@ -167,8 +178,8 @@ class LIS3DH(RegisterChip):
 
     def after_read(self, addrs: Sequence[int]) -> None:
         # reading an axis' high byte consumes its new-data flag (overrun too)
-        for a in addrs:
-            if a in (0x29, 0x2B, 0x2D):
-                bit = 1 << ((a - 0x29) // 2)
-                self._unread &= ~bit
-                self._overrun &= ~bit
+        if self._unread or self._overrun:
+            for bit, a in ((1, 0x29), (2, 0x2B), (4, 0x2D)):
+                if a in addrs:
+                    self._unread &= ~bit
+                    self._overrun &= ~bit
