@@ -35,7 +35,12 @@ def build_emulator(scenario: str | None, seed: int | None) -> Any:
         from emulator.emulator import Emulator
     except ImportError as e:  # pragma: no cover - only while the Emulator is being built
         raise click.ClickException(f"the Emulator is not available: {e}") from e
-    emu = Emulator(resolve_scenario(scenario), seed=seed)
+    from emulator.scenario import ScenarioError
+
+    try:
+        emu = Emulator(resolve_scenario(scenario), seed=seed)
+    except ScenarioError as e:
+        raise click.ClickException(str(e)) from None
     wait_booted(emu.bus.i2c_bus, emu.clock)
     return emu
 
@@ -134,7 +139,9 @@ def exec_cmd(ctx: click.Context, scenario: str | None, seed: int | None, capture
              control_path: str | None, verbose: bool) -> None:
     """Start a robot, run COMMAND with the emulated /dev/i2c-1 and exit with its status.
 
-    Usage: robot-emu exec [SCENARIO] [--seed S] [--capture F] -- COMMAND [ARGS]...
+    \b
+        robot-emu exec [SCENARIO] [--seed S] [--capture F] -- COMMAND [ARGS]...
+
     The command also gets ROBOT_EMU_CONTROL, the robot's control socket.
     """
     from emulator.devnode.robot import run_command

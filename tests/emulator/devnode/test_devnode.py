@@ -228,9 +228,17 @@ def test_exec_exits_with_the_commands_status(status):
 
 
 @needs_emulator
-def test_exec_without_a_command_is_a_usage_error():
-    proc = subprocess.run([*ROBOT_EMU, "exec"], capture_output=True, text=True, cwd=REPO, timeout=30)
-    assert proc.returncode == 2 and "--" in proc.stderr
+@pytest.mark.parametrize("args,rc,message", [
+    (["exec"], 2, "give the command after '--'"),
+    (["exec", "no-such-scenario", "--", "true"], 1, "cannot read scenario"),
+    (["ctl", "--socket", "/nonexistent/control.sock", "status"], 1, "control socket"),
+    (["ctl", "battery"], 2, "VOLTS"),
+    (["ctl", "fault", "nack", "address"], 2, "KEY=VALUE"),
+])
+def test_cli_mistakes_are_one_line_errors(args, rc, message):
+    proc = subprocess.run([*ROBOT_EMU, *args], capture_output=True, text=True, cwd=REPO, timeout=30)
+    assert proc.returncode == rc and message in proc.stderr, proc.stderr
+    assert "Traceback" not in proc.stderr
 
 
 @needs_emulator
