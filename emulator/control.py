@@ -45,6 +45,8 @@ def jsonable(value: Any) -> Any:
     """A JSON-serialisable view of a model value (dataclasses, numpy, named tuples...)."""
     if value is None or isinstance(value, bool | int | float | str):
         return value
+    if callable(getattr(value, "as_dict", None)):  # the model's own view (FaultRecord)
+        return jsonable(value.as_dict())
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return {f.name: jsonable(getattr(value, f.name)) for f in dataclasses.fields(value)}
     if hasattr(value, "_asdict"):

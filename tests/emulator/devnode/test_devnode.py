@@ -222,6 +222,18 @@ def test_robot_host_run_moves_the_robot(tmp_path):
 
 
 @needs_emulator
+@needs_binary("i2cdetect")
+def test_a_fault_injected_over_the_control_channel_reaches_the_bus():
+    ctl = shlex.join([*ROBOT_EMU, "ctl", "fault", "nack", "address=16"])
+    log = shlex.join([*ROBOT_EMU, "ctl", "faultlog"])
+    proc = robot_exec("sh", "-c", f"{ctl} >/dev/null && i2cdetect -y 1 >&2 && {log}")
+    assert proc.returncode == 0, proc.stderr
+    assert "10: -- 11" in proc.stderr  # 0x10 no longer acknowledges
+    kinds = [entry["kind"] for entry in json.loads(proc.stdout)]
+    assert kinds[0] == "nack:armed" and "nack" in kinds[1:]
+
+
+@needs_emulator
 @pytest.mark.parametrize("status", [0, 3])
 def test_exec_exits_with_the_commands_status(status):
     assert robot_exec("sh", "-c", f"exit {status}").returncode == status
