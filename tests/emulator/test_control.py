@@ -229,3 +229,10 @@ def test_real_emulator_pose_and_battery():
     pose = controller.handle({"cmd": "pose"})
     assert pose["ok"] and set(pose["result"]) == {"x_m", "y_m", "heading_rad"}
     assert controller.handle({"cmd": "battery", "volts": 10.0})["ok"]
+    assert controller.handle({"cmd": "fault", "name": "nack", "args": {"address": 0x11}})["ok"]
+    with pytest.raises(OSError):
+        emu.bus.write_quick(0x11)
+    log = controller.handle({"cmd": "faultlog"})["result"]
+    assert [e["kind"] for e in log][:2] == ["nack:armed", "nack"]
+    bad = controller.handle({"cmd": "fault", "name": "nack", "args": {"address": 0x99}})
+    assert bad["ok"] is False  # the fault API's own validation comes back as an error reply
