@@ -225,6 +225,7 @@ def test_real_emulator_pose_and_battery():
     from emulator.emulator import Emulator
 
     emu = Emulator(seed=1)
+    emu.run_for(0.3)  # booted: a NACK from here on is the fault's
     controller = Controller(emu, emu.clock)
     pose = controller.handle({"cmd": "pose"})
     assert pose["ok"] and set(pose["result"]) == {"x_m", "y_m", "heading_rad"}
