@@ -47,9 +47,10 @@ class ServedRobot:
         self.lock = threading.RLock()
         self.pacer = Pacer(clock, self.lock)
         self.capture = PcapCapture(capture).attach(bus) if capture is not None else None
+        # the devnode first: without umockdev it fails before a control socket exists
+        self.devnode = DevnodeServer(self.transfer, bus_number=bus_number) if devnode else None
         self.controller = Controller(emulator, clock, pacer=self.pacer, lock=self.lock, bus=bus)
         self.control = ControlServer(self.controller, control_path)
-        self.devnode = DevnodeServer(self.transfer, bus_number=bus_number) if devnode else None
         self._started = False
 
     @classmethod
