@@ -14,6 +14,7 @@ import click
 from emulator.faults import FaultError, parse_fault_flag
 from emulator.scenario import ScenarioError
 from host.errors import HostError
+from host.motion.script import ScriptError
 
 SCENARIO_ARG = click.argument("scenario", required=False,
                               type=click.Path(exists=True, dir_okay=False))
@@ -60,7 +61,7 @@ def guarded(fn: Callable[..., None]) -> Callable[..., None]:
     def wrapper(*args: Any, **kwargs: Any) -> None:
         try:
             fn(*args, **kwargs)
-        except (ScenarioError, FaultError, HostError, OSError) as e:
+        except (ScenarioError, FaultError, HostError, ScriptError, OSError) as e:
             raise click.ClickException(str(e)) from None
 
     return wrapper

@@ -259,10 +259,11 @@ class FirmwareModel:
         if isinstance(result, ErrorCode):
             self._reject(code, result)
             resp = protocol.error_response(code, result)
+            ready = self._default_ready_ns  # nothing was executed: no command's own ready time
         else:
             self.rx_frames = (self.rx_frames + 1) & _U16_MAX
             resp = result
-        ready = self._ready_ns.get(code, self._default_ready_ns)
+            ready = self._ready_ns.get(code, self._default_ready_ns)
         self._ready_at_ns = end_ns + ready
         self._response = resp
         self._busy_response = protocol.error_response(code, ErrorCode.BUSY)

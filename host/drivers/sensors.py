@@ -6,7 +6,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 from host.drivers.base import ModuleDriver
-from host.link import ProtocolClient
+from host.link import LinkError, ProtocolClient
 from host.localization.calibration import GyroCalibration, calibrate_gyro, gyro_dps_per_digit
 from host.motion.interfaces import ImuReading
 from host.robot_constants import (
@@ -113,11 +113,29 @@ class SensorModule(ModuleDriver):
     def digital(self) -> int:
         return int(self.call("GET_DIGITAL")["bits"])
 
-    def calibrate_gyro(self, n: int = GYRO_CALIBRATION_SAMPLES, unit: int = 0) -> GyroCalibration:
-        """The thesis's calibration: robot at rest, n samples at the IMU's output rate."""
+    def calibrate_gyro(
+        self, n: int = GYRO_CALIBRATION_SAMPLES, unit: int = 0, max_link_failures: int = 50
+    ) -> GyroCalibration:
+        """The thesis's calibration: robot at rest, n samples at the IMU's output rate.
+
+        A module that stops answering for a while (a reboot takes 200 ms) costs
+        samples, not the calibration: up to ``max_link_failures`` consecutive
+        failed reads are waited out, one sample period each."""
         period = 1.0 / self.imu_config.odr_hz
+
+        def sample() -> tuple[int, int, int]:
+            failures = 0
+            while True:
+                try:
+                    return self.imu_raw(unit).gyro
+                except LinkError:
+                    failures += 1
+                    if failures > max_link_failures:
+                        raise
+                    self.clock.sleep(period)
+
         return calibrate_gyro(
-            lambda: self.imu_raw(unit).gyro,
+            sample,
             self.imu_config.gyro_dps_per_digit,
             n,
             wait=lambda: self.clock.sleep(period),

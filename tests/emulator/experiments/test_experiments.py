@@ -1,0 +1,61 @@
+"""robot-emu experiment: each procedure end to end, short."""
+
+import json
+
+import pytest
+from click.testing import CliRunner
+
+from emulator.cli import main
+from emulator.experiments.procedures import straight_script
+
+
+def run_json(args):
+    res = CliRunner().invoke(main, ["experiment", *args, "--json"], catch_exceptions=False)
+    assert res.exit_code == 0, res.output
+    return json.loads(res.output)
+
+
+def test_drift_at_rest(tmp_path):
+    plot = tmp_path / "drift.png"
+    r = run_json(["drift", "--t", "3", "--n", "2", "--beta", "0.2", "--plot", str(plot)])
+    assert r["n"] == 2 and len(r["runs"]) == 2
+    assert 0.0 <= r["mean_abs_dpsi_deg"] < 1.0  # seconds at rest after calibration: small
+    assert plot.exists()
+
+
+def test_straight_single_leg_ends_near_its_target():
+    r = run_json(["straight", "--v", "100", "--s", "300", "--n", "1"])
+    assert abs(r["ex_mm"]) < 30 and abs(r["ey_mm"]) < 30
+
+
+def test_rotate_reports_each_turn():
+    r = run_json(["rotate", "--angle", "90", "--n", "2", "--speed", "50"])
+    assert len(r["errors_deg"]) == 2
+    assert all(abs(e) < 10 for e in r["errors_deg"])
+
+
+def test_square_umbmark_keys(tmp_path):
+    csv = tmp_path / "sq.csv"
+    r = run_json(["square", "--side", "300", "--n", "1", "--csv", str(csv)])
+    assert [u["direction"] for u in r["runs"]] == ["cw", "ccw"]
+    for key in ("r_cw_mm", "r_ccw_mm", "e_max_syst_mm"):
+        assert key in r
+    assert r["e_max_syst_mm"] == max(r["r_cw_mm"], r["r_ccw_mm"])
+    assert csv.read_text().splitlines()[0] == "direction,seed,ex [mm],ey [mm]"
+
+
+@pytest.mark.parametrize("n, reversals", [(1, 0), (2, 1), (4, 3)])
+def test_straight_script_alternates_legs(n, reversals):
+    lines = straight_script(50, 680, n).splitlines()
+    legs = [ln for ln in lines if ln.startswith(("FORWARD", "BACKWARD"))]
+    assert len(legs) == n
+    assert sum(1 for a, b in zip(legs, legs[1:]) if a[:4] != b[:4]) == reversals
+    assert lines.count("BRAKE()") == n
+
+
+@pytest.mark.parametrize(
+    "args", [["drift", "--t", "0"], ["square", "--n", "0"], ["rotate", "--angle", "400"]]
+)
+def test_bad_experiment_options(args):
+    res = CliRunner().invoke(main, ["experiment", *args])
+    assert res.exit_code == 2
