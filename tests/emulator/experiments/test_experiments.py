@@ -49,7 +49,7 @@ def test_straight_script_alternates_legs(n, reversals):
     lines = straight_script(50, 680, n).splitlines()
     legs = [ln for ln in lines if ln.startswith(("FORWARD", "BACKWARD"))]
     assert len(legs) == n
-    assert sum(1 for a, b in zip(legs, legs[1:]) if a[:4] != b[:4]) == reversals
+    assert sum(1 for a, b in zip(legs, legs[1:], strict=False) if a[:4] != b[:4]) == reversals
     assert lines.count("BRAKE()") == n
 
 
