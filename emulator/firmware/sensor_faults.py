@@ -71,9 +71,10 @@ def sensor_fault_kinds(fw: SensorModuleFirmware, faults: Faults) -> dict[str, Ca
             last: list[tuple[float, float, float] | None] = [None]
 
             def frozen(*args: Any) -> tuple[float, float, float]:
-                if last[0] is None:
-                    last[0] = real(*args)
-                return last[0]
+                value = last[0]
+                if value is None:
+                    value = last[0] = real(*args)
+                return value
 
             state["real"] = real
             m.measure = frozen
