@@ -136,6 +136,13 @@ class Faults:
         self.extra = dict(extra or {})
         self.log: list[FaultRecord] = []
 
+    def __getattr__(self, name: str) -> Callable[..., None]:
+        # faults that parts register (the sensor module's chips) read like the built-in methods
+        extra = self.__dict__.get("extra", {})
+        if name in extra:
+            return extra[name]
+        raise AttributeError(f"no fault {name!r}; known: {', '.join(sorted(self._kinds()))}")
+
     def _record(self, kind: str, target: str, **detail: Any) -> None:
         self.log.append(FaultRecord(self.clock.now(), kind, target, detail))
 

@@ -79,3 +79,18 @@ class TestModule(FirmwareModel):
             return ErrorCode.NOT_ALLOWED
         self.calls.append(("SET_DUTY", duties_permille))
         return None
+
+
+def module_call(emu: Any, address: int, name: str, wait_s: float | None = None,
+                **fields: Any) -> dict[str, Any]:
+    """One command through the emulator's smbus2 facade: write, wait the ready time, read.
+
+    Raises ``protocol.ProtocolError`` for an error answer, OSError for a NACK."""
+    from smbus2 import i2c_msg
+
+    cmd = protocol.command(name)
+    emu.bus.i2c_rdwr(i2c_msg.write(address, protocol.request(name, **fields)))
+    emu.clock.sleep(cmd.ready_time_s + 20e-6 if wait_s is None else wait_s)
+    r = i2c_msg.read(address, max(cmd.response_frame_size, 4))
+    emu.bus.i2c_rdwr(r)
+    return protocol.parse_response(name, bytes(r))
