@@ -13,6 +13,7 @@ marker names one); ``robot_bus`` is its smbus2-compatible bus.
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -40,8 +41,8 @@ def emulated_robot(request: pytest.FixtureRequest) -> Any:
             scenario = marker.args[0]
         scenario = marker.kwargs.get("scenario", scenario)
         seed = marker.kwargs.get("seed", seed)
-        if isinstance(scenario, str) and not scenario.startswith("/"):
-            scenario = str(request.path.parent / scenario)
+        if isinstance(scenario, (str, Path)) and not Path(scenario).is_absolute():
+            scenario = request.path.parent / scenario  # relative to the test file
     return Emulator(scenario=scenario, seed=seed)
 
 
