@@ -35,11 +35,11 @@ def test_fixtures_and_marker(pytester):
     _ini(pytester)
     pytester.makepyfile(test_user=USER_TESTS)
     pytester.makefile(".toml", slow="[motor_controller]\nboot_time_s = 0.25\n")
-    result = pytester.runpytest("-p", "no:cacheprovider")
+    result = pytester.runpytest_subprocess("-p", "no:cacheprovider")
     result.assert_outcomes(passed=2)
 
 
 def test_marker_is_registered(pytester):
     _ini(pytester)
-    result = pytester.runpytest("--markers")
+    result = pytester.runpytest_subprocess("--markers")
     result.stdout.fnmatch_lines(["*robot_scenario*"])
