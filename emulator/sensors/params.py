@@ -65,11 +65,16 @@ class L3GD20Params(InertialParams):
     """L3GD20 error model, in dps (docs/sensors.md)."""
 
     bias_sigma: float = param(3.0, unit="dps", min=0.0, doc="(A) zero-rate level, inside the +-10 dps of (T)")
+    scale_error: Vec3 = param((0.0, 0.0, -0.020), unit="",
+                              doc="(A) z -2 %: with the turn's coast after the host stops, the thesis's "
+                                  "correction 1.04 (T) makes 90 deg turns right on average (docs/fidelity.md)")
     scale_sigma: float = param(0.01, unit="", min=0.0, doc="(A)")
     cross_axis_sigma: float = param(0.01, unit="", min=0.0, doc="(A)")
-    noise_density: float = param(0.03, unit="dps/sqrt(Hz)", min=0.0, doc="(D) 0.03 dps/sqrt(Hz)")
-    bias_instability: float = param(0.01, unit="dps", min=0.0, doc="(A) to tune against the drift table")
-    bias_tau_s: float = param(100.0, unit="s", gt=0.0, doc="(A)")
+    noise_density: float = param(0.03, unit="dps/sqrt(Hz)", min=0.0,
+                                 doc="(D) 0.03 dps/sqrt(Hz); checked against table 5.4 (docs/fidelity.md)")
+    bias_instability: float = param(0.017, unit="dps", min=0.0,
+                                    doc="(A) bias wander at rest (incl. thermal), calibrated against table 5.4")
+    bias_tau_s: float = param(150.0, unit="s", gt=0.0, doc="(A) calibrated against table 5.4 (30/60/300 s)")
     bias_tempco_sigma: float = param(0.035, unit="dps/degC", min=0.0, doc="(T) +-0.03..0.04 dps/degC")
     scale_tempco: float = param(0.0002, unit="1/degC", doc="(D) 0.02 %/degC (the thesis's 2 %/degC reads as a typo)")
 

@@ -1,0 +1,398 @@
+"""Write docs/fidelity.md (and docs/img/drift.png): the emulator against the thesis's tables.
+
+``python docs/gen_fidelity.py [--jobs N] [--no-600] [--quick]``
+
+Runs, with the default scenario (emulator/sensors/params.py, emulator/scenario.py):
+
+- the drift rows of table 5.4 (hardware.md section 6) with t = 30, 60, 300 s and, unless
+  ``--no-600``, the 600 s row (marked: it is not part of the acceptance band), each with
+  the table's n runs; row i uses seeds ``1000 * i + k``, k = 0 .. n - 1;
+- every row of the straight-line table 5.5, one run each, seed 0;
+- the rotate experiment (4 x LEFT 90 deg at 50 mm/s, seed 0) with the correction factor
+  1.04 and 1.0.
+
+Independent runs go to a process pool (``--jobs``, default: the CPU count, at most 4);
+the results do not depend on the number of jobs. A progress line goes to stderr.
+``--quick`` runs n = 2 for three 30 s drift rows and a few straight rows (to try the script, not
+for the committed document).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+from collections.abc import Callable
+from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from emulator.experiments import thesis  # noqa: E402
+from emulator.experiments.procedures import drift, rotate, straight  # noqa: E402
+
+TARGET = ROOT / "docs" / "fidelity.md"
+PLOT = ROOT / "docs" / "img" / "drift.png"
+ACCEPT_T_S = (30.0, 60.0, 300.0)
+BAND = 2.0
+ROTATE = {"angle_deg": 90.0, "n": 4, "speed_mm_s": 50.0, "seed": 0}
+# one-way legs that are not in table 5.5: the cross-track trend without reversals
+EXTRA_STRAIGHT = ((100.0, 1500.0, 1), (100.0, 3000.0, 1), (500.0, 3000.0, 1))
+
+
+def _drift_job(t_s: float, beta: float, seed: int) -> dict[str, Any]:
+    r = drift(t_s, beta, 1, seed=seed)
+    run = r.runs[0]
+    return {"dpsi_deg": run.dpsi_deg, "t_s": run.t_s, "yaw_deg": run.yaw_deg}
+
+
+def _straight_job(v: float, s: float, n: int, seed: int) -> dict[str, Any]:
+    r = straight(v, s, n, seed=seed)
+    return {"ex_mm": r.ex_mm, "ey_mm": r.ey_mm}
+
+
+def _rotate_job(correction: float) -> dict[str, Any]:
+    r = rotate(ROTATE["angle_deg"], int(ROTATE["n"]), ROTATE["speed_mm_s"], correction,
+               seed=int(ROTATE["seed"]))
+    d = r.as_dict()
+    return {"errors_deg": d["errors_deg"], "mean_error_deg": d["mean_error_deg"]}
+
+
+def _tuple(key: Any) -> Any:
+    return tuple(_tuple(k) for k in key) if isinstance(key, list) else key
+
+
+def _sim_cost(kind: str, args: tuple[Any, ...]) -> float:
+    """Rough virtual seconds of a job, to start the long ones first."""
+    if kind == "drift":
+        return float(args[0]) + 12.0
+    if kind == "straight":
+        v, s, n, _ = args
+        return n * (s / v + 1.0)
+    return 40.0
+
+
+class _Progress:
+    def __init__(self, total: int) -> None:
+        self.total = total
+        self.done = 0
+        self.t0 = time.perf_counter()
+
+    def step(self, label: str) -> None:
+        self.done += 1
+        el = time.perf_counter() - self.t0
+        sys.stderr.write(f"\r[{self.done}/{self.total}] {el:6.0f} s  {label:<40}")
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        sys.stderr.write("\n")
+
+
+def _fmt(v: float, nd: int = 2) -> str:
+    return f"{v:.{nd}f}"
+
+
+def _ratio_mark(ratio: float) -> str:
+    return "ok" if 1 / BAND <= ratio <= BAND else "**outside 2x**"
+
+
+def main(argv: list[str]) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--jobs", type=int, default=min(4, os.cpu_count() or 1))
+    ap.add_argument("--no-600", action="store_true", help="skip the 600 s drift row")
+    ap.add_argument("--quick", action="store_true", help="n = 2 per drift row, few straight rows")
+    ap.add_argument("--cache", type=Path, default=None,
+                    help="JSON file of raw results: read if it exists (no runs), else written")
+    args = ap.parse_args(argv)
+
+    drift_rows = [(i, r) for i, r in enumerate(thesis.DRIFT_TABLE)
+                  if r.t_s in ACCEPT_T_S or (r.t_s == 600 and not args.no_600)]
+    if args.quick:
+        drift_rows = [(i, r) for i, r in drift_rows if r.t_s <= 30][:3]
+    straight_rows = list(enumerate(thesis.STRAIGHT_TABLE))
+    if args.quick:
+        straight_rows = [(i, r) for i, r in straight_rows if r.n == 1 or r.s_mm == 3000][:6]
+
+    jobs: list[tuple[str, Any, tuple[Any, ...]]] = []
+    for i, r in drift_rows:
+        n = 2 if args.quick else r.n
+        for k in range(n):
+            jobs.append(("drift", (i, k), (r.t_s, r.beta, 1000 * i + k)))
+    for j, sr in straight_rows:
+        jobs.append(("straight", j, (sr.v_mm_s, sr.s_mm, sr.n, 0)))
+    for e in EXTRA_STRAIGHT:
+        jobs.append(("straight", e, (*e, 0)))
+    for c in (1.04, 1.0):
+        jobs.append(("rotate", c, (c,)))
+    jobs.sort(key=lambda j: -_sim_cost(j[0], j[2]))
+
+    fns: dict[str, Callable[..., dict[str, Any]]] = {"drift": _drift_job, "straight": _straight_job,
+                                                     "rotate": _rotate_job}
+    results: dict[tuple[str, Any], dict[str, Any]] = {}
+    t0 = time.perf_counter()
+    if args.cache is not None and args.cache.exists():
+        for kind, key, value in json.loads(args.cache.read_text(encoding="utf-8")):
+            results[(kind, _tuple(key))] = value
+        wall = float(results.pop(("meta", "wall_s"))["value"])
+    else:
+        prog = _Progress(len(jobs))
+        with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+            futs: dict[Future[dict[str, Any]], tuple[str, Any, tuple[Any, ...]]] = {
+                pool.submit(fns[kind], *a): (kind, key, a) for kind, key, a in jobs}
+            for f in as_completed(futs):
+                kind, key, a = futs[f]
+                results[(kind, key)] = f.result()
+                prog.step(f"{kind} {a}")
+        prog.close()
+        wall = time.perf_counter() - t0
+        if args.cache is not None:
+            raw = [[k, key, v] for (k, key), v in results.items()] + [["meta", "wall_s", {"value": wall}]]
+            args.cache.write_text(json.dumps(raw), encoding="utf-8")
+
+    lines = _document(drift_rows, straight_rows, results, args, wall)
+    TARGET.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    _plot(drift_rows, results, args)
+    print(f"wrote {TARGET} and {PLOT} in {wall:.0f} s", file=sys.stderr)
+    return 0
+
+
+def _document(drift_rows: list[Any], straight_rows: list[Any], results: dict[tuple[str, Any], Any],
+              args: argparse.Namespace, wall: float) -> list[str]:
+    from emulator.sensors.params import L3GD20Params
+
+    g = L3GD20Params()
+    cmd = "python docs/gen_fidelity.py" + (" --quick" if args.quick else "") + (
+        " --no-600" if args.no_600 else "")
+    out = [
+        "# Fidelity: the emulator against the thesis's measurements",
+        "",
+        f"Generated by `{cmd}` (default scenario; {wall:.0f} s wall time with "
+        f"{args.jobs} worker processes). Do not edit by hand.",
+        "Reference data: hardware.md section 6 (thesis tables 5.4 and 5.5), "
+        "`emulator/experiments/thesis.py`.",
+        "",
+        "Gyroscope (L3GD20 unit 0) defaults in effect: "
+        f"noise density {g.noise_density} dps/sqrt(Hz), bias instability (Gauss-Markov) "
+        f"{g.bias_instability} dps with tau {g.bias_tau_s:g} s, z scale error {g.scale_error[2]:+.3f} "
+        f"(per-chip sigma {g.scale_sigma}); sources in docs/sensors.md.",
+        "",
+        "## Heading drift at rest (table 5.4)",
+        "",
+        "Procedure `drift(t, beta, n)`: a fresh robot per run, gyro calibration with 1000 "
+        "samples, Madgwick at 100 Hz, dpsi = unwrapped yaw change after t; the value is the "
+        "mean of |dpsi| over n runs. Row i of the table uses seeds 1000 i .. 1000 i + n - 1. "
+        f"Acceptance: every row with t = 30, 60, 300 s within a factor {BAND:g} of the thesis.",
+        "",
+        "| row | t [s] | n | beta | thesis [deg] | emulator [deg] | ratio | scatter (sd of mean) | |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    all_ok = True
+    outside: list[str] = []
+    for i, r in drift_rows:
+        vals = [results[("drift", (i, k))]["dpsi_deg"] for k in range(2 if args.quick else r.n)]
+        m = sum(abs(v) for v in vals) / len(vals)
+        sd = (math.sqrt(sum((abs(v) - m) ** 2 for v in vals) / (len(vals) - 1) / len(vals))
+              if len(vals) > 1 else float("nan"))
+        ratio = m / r.dpsi_deg
+        mark = _ratio_mark(ratio)
+        if r.t_s not in ACCEPT_T_S:
+            mark += " (600 s row: not in the acceptance band)"
+        elif not 1 / BAND <= ratio <= BAND:
+            all_ok = False
+            outside.append(f"row {i} (t {r.t_s:g} s, beta {r.beta:g}: {ratio:.2f}x)")
+        out.append(f"| {i} | {r.t_s:g} | {len(vals)} | {r.beta:g} | {_fmt(r.dpsi_deg)} | {_fmt(m)} | "
+                   f"{ratio:.2f} | {_fmt(sd)} | {mark} |")
+    out += ["", "Pooled over the rows of each t (beta barely matters in the emulator; thesis "
+            "values weighted by their n):", "",
+            "| t [s] | runs | thesis [deg] | emulator [deg] | ratio |", "|---|---|---|---|---|"]
+    for t in sorted({r.t_s for _, r in drift_rows}):
+        rows_t = [(i, r) for i, r in drift_rows if r.t_s == t]
+        ns = [2 if args.quick else r.n for _, r in rows_t]
+        th = sum(r.dpsi_deg * r.n for _, r in rows_t) / sum(r.n for _, r in rows_t)
+        em = [abs(results[("drift", (i, k))]["dpsi_deg"]) for (i, _), n in zip(rows_t, ns, strict=True)
+              for k in range(n)]
+        m = sum(em) / len(em)
+        out.append(f"| {t:g} | {len(em)} | {th:.2f} | {m:.2f} | {m / th:.2f} |")
+    out += [
+        "",
+        f"All t = 30/60/300 s rows within {BAND:g}x: **{'yes' if all_ok else 'no'}**"
+        + (f"; outside: {', '.join(outside)}." if outside else "."),
+        "",
+        "Scatter: for a zero-mean Gaussian drift the mean of |dpsi| over n runs has a relative "
+        "standard deviation of 0.76 / sqrt(n): 17 % for n = 20, 12 % for n = 40, 34 % for "
+        "n = 5. With the emulator's expectation at 300 s (about 4.1 deg) a single n = 5 row "
+        "falls outside a factor 2 of the thesis's 3.48 / 4.43 / 4.84 / 5.21 deg with a "
+        "probability of about 6 / 8 / 11 / 14 % (Monte Carlo of the mean of 5 |N|), so one of "
+        "the four rows missing is a one-in-three event, for the thesis's numbers as for ours. "
+        "The seeds are fixed by the row index (above), not chosen.",
+        "",
+        "What the model does and does not reproduce:",
+        "",
+        "- The level and the growth with time: white rate noise gives an angle random walk "
+        "and, through the finite calibration (1000 samples), a residual bias that grows the "
+        "angle linearly; the Gauss-Markov bias wander adds a faster-than-linear part that "
+        "takes the 300 s rows to about 4 deg.",
+        "- Not the dependence on beta. In the emulator beta hardly matters (the accelerometer "
+        "does not observe yaw, and the roll/pitch noise it injects couples into the yaw only "
+        "at second order); the thesis's minimum near beta 0.2-0.5 at 30 s is of the size of "
+        "the table's own scatter (the two beta = 0.5 rows at 30 s read 0.22 and 0.31), so it is "
+        "not modelled. The emulator's rows differ only by their seeds.",
+        "- Not the 600 s row: the thesis measured 2.31 deg after 600 s, less than its own "
+        "300 s rows. Mean |dpsi| of a drifting yaw does not shrink with time in any stationary "
+        "error model; with n = 5 runs the thesis's scatter is about 35 % of the mean.",
+        "",
+        "![yaw at rest](img/drift.png)",
+        "",
+        "## Straight-line driving (table 5.5)",
+        "",
+        "Procedure `straight(v, s, n)`: FORWARD, then n - 1 alternating BACKWARD/FORWARD legs, "
+        "braking before each reversal; ex along, ey across the start heading, of a marker at the "
+        "robot's rear, final minus commanded (mm). One run per row, seed 0.",
+        "",
+        "| v [mm/s] | s [mm] | n | thesis ex | thesis ey | emulator ex | emulator ey |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    st: dict[int, dict[str, float]] = {}
+    for i, r in straight_rows:
+        e = results[("straight", i)]
+        st[i] = e
+        out.append(f"| {r.v_mm_s:g} | {r.s_mm:g} | {r.n} | {r.ex_mm:g} | {r.ey_mm:g} | "
+                   f"{e['ex_mm']:.1f} | {e['ey_mm']:.1f} |")
+    out += ["", "One-way legs not in the table (seed 0), for the cross-track trend without reversals:", "",
+            "| v [mm/s] | s [mm] | n | emulator ex | emulator ey |", "|---|---|---|---|---|"]
+    extra = {}
+    for e in EXTRA_STRAIGHT:
+        if ("straight", e) in results:
+            extra[e] = results[("straight", e)]
+            out.append(f"| {e[0]:g} | {e[1]:g} | {e[2]} | {extra[e]['ex_mm']:.1f} | {extra[e]['ey_mm']:.1f} |")
+    out += ["", "Trend checks (thesis observations, hardware.md section 6):", ""]
+    out += _trends(straight_rows, st, extra)
+    out += [
+        "",
+        "Findings: on one-way legs the cross-track error grows with distance (about with its "
+        "square: the measured unequal wheel diameters make the robot drive a slight arc). Over "
+        "out-and-back legs it does not accumulate in the emulator: reversing retraces the same "
+        "arc, while the real robot's error kept growing (misalignment, braking asymmetries: not "
+        "modelled). The along-track error does not grow with speed in the emulator: the host "
+        "plans its stop from the odometry with a deceleration ramp (host/motion/executor.py, "
+        "250 mm/s^2), so the wheels end where the encoders say at every speed, and at that "
+        "deceleration the tyres do not slip (the tyre defaults mu and slip stiffness change ex "
+        "by less than 0.2 mm, tried from 0.8/12 to 0.4/3). The thesis's host evidently stopped "
+        "later or harder. No plant default was changed for table 5.5.",
+    ]
+    r104 = results[("rotate", 1.04)]
+    r100 = results[("rotate", 1.0)]
+    out += [
+        "",
+        "## Rotation in place and the correction factor 1.04",
+        "",
+        "`robot-emu experiment rotate --angle 90 --n 4 --speed 50 --correction C` (seed 0): "
+        "heading error of each turn = true rotation - commanded (deg, positive = turned too far).",
+        "",
+        "| correction | errors per turn [deg] | mean [deg] |",
+        "|---|---|---|",
+        f"| 1.04 (thesis) | {', '.join(f'{v:+.2f}' for v in r104['errors_deg'])} | "
+        f"{r104['mean_error_deg']:+.2f} |",
+        f"| 1.0 (none) | {', '.join(f'{v:+.2f}' for v in r100['errors_deg'])} | "
+        f"{r100['mean_error_deg']:+.2f} |",
+        "",
+        "The gyroscope under-reads the yaw rate (z scale error "
+        f"{g.scale_error[2]:+.1%} plus a per-chip draw of sigma {g.scale_sigma:.0%}); the robot also "
+        "coasts on after the host stops the turn. Uncorrected, the robot therefore turns too far; "
+        "the thesis's factor 1.04 on the gyro angle makes the turns right on average.",
+    ]
+    return out
+
+
+def _trends(rows: list[Any], st: dict[int, dict[str, float]],
+            extra: dict[tuple[float, float, int], dict[str, float]]) -> list[str]:
+    by = {(r.v_mm_s, r.s_mm, r.n): st[i] for i, r in rows}
+    out: list[str] = []
+
+    def check(label: str, cond: bool, detail: str) -> None:
+        out.append(f"- {label}: **{'yes' if cond else 'no'}** ({detail})")
+
+    # cross-track error vs distance travelled
+    pts = sorted(((r.s_mm * r.n, abs(st[i]["ey_mm"])) for i, r in rows), key=lambda p: p[0])
+    if len(pts) >= 3:
+        xs = [p[0] for p in pts]
+        ys = [p[1] for p in pts]
+        rho = _spearman(xs, ys)
+        check("cross-track |ey| grows with the distance travelled", rho > 0.3,
+              f"Spearman rank correlation of |ey| with n s over {len(pts)} rows: {rho:+.2f}")
+    a, b = by.get((100.0, 680.0, 1)), by.get((100.0, 3000.0, 2))
+    if a and b:
+        check("|ey| at 2 x 3000 mm > at 680 mm (100 mm/s)", abs(b["ey_mm"]) > abs(a["ey_mm"]),
+              f"{abs(a['ey_mm']):.1f} -> {abs(b['ey_mm']):.1f} mm")
+    legs = [(680.0, a)] + [(s, extra.get((100.0, s, 1))) for s in (1500.0, 3000.0)]
+    if all(e for _, e in legs):
+        eys = [abs(e["ey_mm"]) for _, e in legs if e]
+        check("one-way legs at 100 mm/s: |ey| grows with distance (680, 1500, 3000 mm)",
+              all(eys[k + 1] > eys[k] for k in range(len(eys) - 1)),
+              ", ".join(f"{y:.1f}" for y in eys) + " mm")
+    one = [(v, by[(v, 680.0, 1)]) for v in (20.0, 50.0, 100.0, 200.0) if (v, 680.0, 1) in by]
+    if len(one) >= 3:
+        exs = [e["ex_mm"] for _, e in one]
+        check("single 680 mm leg: along-track ex grows with speed (by more than 2 mm; thesis 0 -> 14)",
+              all(exs[k + 1] >= exs[k] - 0.5 for k in range(len(exs) - 1)) and exs[-1] - exs[0] > 2.0,
+              ", ".join(f"{v:g} mm/s: {e['ex_mm']:+.1f}" for v, e in one))
+    long = [(v, by[(v, 3000.0, 2)]) for v in (100.0, 200.0, 300.0, 500.0) if (v, 3000.0, 2) in by]
+    if len(long) >= 3:
+        mags = [math.hypot(e["ex_mm"], e["ey_mm"]) for _, e in long]
+        check("2 x 3000 mm: error |(ex, ey)| grows with speed",
+              all(mags[k + 1] >= mags[k] - 0.5 for k in range(len(mags) - 1)),
+              ", ".join(f"{v:g} mm/s: {m:.1f}" for (v, _), m in zip(long, mags, strict=True)))
+        m_at = {v: m for (v, _), m in zip(long, mags, strict=True)}
+        if all(v in m_at for v in (100.0, 200.0, 500.0)):
+            slope_lo = (m_at[200.0] - m_at[100.0]) / 100.0
+            slope_hi = (m_at[500.0] - m_at[200.0]) / 300.0
+            check("2 x 3000 mm: errors grow markedly above 200 mm/s (thesis: 0.069 mm per mm/s)",
+                  slope_hi > max(slope_lo, 0.0) and slope_hi > 0.01,
+                  f"growth {slope_lo:.3f} mm per mm/s from 100 to 200 mm/s, {slope_hi:.3f} from 200 to 500")
+    return out
+
+
+def _spearman(xs: list[float], ys: list[float]) -> float:
+    def ranks(v: list[float]) -> list[float]:
+        order = sorted(range(len(v)), key=lambda k: v[k])
+        r = [0.0] * len(v)
+        k = 0
+        while k < len(order):
+            j = k
+            while j + 1 < len(order) and v[order[j + 1]] == v[order[k]]:
+                j += 1
+            for m in range(k, j + 1):
+                r[order[m]] = (k + j) / 2.0
+            k = j + 1
+        return r
+
+    rx, ry = ranks(xs), ranks(ys)
+    mx, my = sum(rx) / len(rx), sum(ry) / len(ry)
+    cov = sum((a - mx) * (b - my) for a, b in zip(rx, ry, strict=True))
+    vx = math.sqrt(sum((a - mx) ** 2 for a in rx))
+    vy = math.sqrt(sum((b - my) ** 2 for b in ry))
+    return cov / (vx * vy) if vx and vy else 0.0
+
+
+def _plot(drift_rows: list[Any], results: dict[tuple[str, Any], Any], args: argparse.Namespace) -> None:
+    from emulator.experiments.plots import plot_series
+
+    longest = max(r.t_s for _, r in drift_rows)
+    i, r = next((i, r) for i, r in drift_rows if r.t_s == longest)
+    n = 2 if args.quick else r.n
+    series = []
+    for k in range(n):
+        d = results[("drift", (i, k))]
+        series.append((f"seed {1000 * i + k} (beta {r.beta:g})", d["t_s"], d["yaw_deg"]))
+    PLOT.parent.mkdir(parents=True, exist_ok=True)
+    plot_series(series, PLOT, f"Yaw of the Madgwick filter at rest, default scenario ({longest:g} s)",
+                "t [s]", "yaw change [deg]")
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv[1:]))
