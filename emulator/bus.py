@@ -197,11 +197,93 @@ class I2CBus:
             return []
         if n > I2C_RDWR_IOCTL_MAX_MSGS:
             raise OSError(errno.EINVAL, f"{n} messages in one transaction (at most 42)")
+        counted = False
         for m in msgs:
-            _check_addr(m.addr)
+            if not 0 <= m.addr <= 0x7F:
+                _check_addr(m.addr)
             if m.length > I2C_MSG_MAX_LEN:
                 raise OSError(errno.EINVAL, f"message of {m.length} bytes (at most 8192)")
+            counted = counted or m.recv_len
         self.transactions += 1
+        if self.taps or counted:
+            return self._transfer_general(msgs)
+        return self._transfer_untapped(msgs)
+
+    def _transfer_untapped(self, msgs: Sequence[I2CMessage]) -> list[bytes]:
+        """``_transfer_general`` without taps and SMBus block reads: the hot path.
+
+        Every host request and every sensor-module chip read runs through here
+        (some 30 000 transactions a simulated minute), so it builds no
+        ``MessageRecord``, makes no tap calls and inlines ``_spend``. It keeps
+        what devices can observe exactly: the same device calls in the same
+        order, the clock advanced phase by phase (address + ACK, data, STOP),
+        so every device call sees the same instant and due events run in
+        between, and the same wire time. tests/emulator/test_bus.py checks it
+        against the general path.
+        """
+        n = len(msgs)
+        devices = self._devices
+        bit_ns = self._bit_ns
+        # wire time is added once per transaction (nothing reads it while one runs);
+        # the clock, if this bus moves it, still advances phase by phase
+        advance = self.clock.advance_ns if self.advance_clock else None  # type: ignore[union-attr]
+        start_ns = (BITS_START + BITS_BYTE) * bit_ns
+        stop_ns = BITS_STOP * bit_ns
+        byte_ns = BITS_BYTE * bit_ns
+        wire = 0
+        results: list[bytes] = []
+        active: I2CDevice | None = None
+        repeated = False
+        last = n - 1
+        try:
+            for i in range(n):
+                m = msgs[i]
+                read = m.read
+                wire += start_ns
+                if advance is not None:
+                    advance(start_ns)
+                dev = devices.get(m.addr)
+                if repeated and active is not None and active is not dev:
+                    active.i2c_stop()  # the old device lost the bus to another address
+                    active = None
+                if dev is None or not dev.i2c_address(read):
+                    if active is not None:
+                        active.i2c_stop()
+                    wire += stop_ns
+                    if advance is not None:
+                        advance(stop_ns)
+                    raise nack_error()
+                active = dev
+                if read:
+                    data = dev.i2c_read(m.length) if m.length else b""
+                    if data:
+                        dt = byte_ns * len(data)
+                        wire += dt
+                        if advance is not None:
+                            advance(dt)
+                    results.append(data)
+                else:
+                    data = m.data
+                    if data:  # a quick write (address probe) has no data phase
+                        dt = byte_ns * len(data)
+                        wire += dt
+                        if advance is not None:
+                            advance(dt)
+                        dev.i2c_write(data)
+                repeated = i != last and not read and m.length == 1 and msgs[i + 1].read
+                if not repeated:
+                    wire += stop_ns
+                    if advance is not None:
+                        advance(stop_ns)
+                    dev.i2c_stop()
+                    active = None
+        finally:
+            self.wire_time_ns += wire
+        return results
+
+    def _transfer_general(self, msgs: Sequence[I2CMessage]) -> list[bytes]:
+        """The transaction with taps (records, alterations) and SMBus block reads."""
+        n = len(msgs)
         taps = self.taps
         results: list[bytes] = []
         active: I2CDevice | None = None

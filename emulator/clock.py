@@ -72,7 +72,14 @@ class VirtualClock:
         return self._now_ns
 
     def advance_ns(self, dt_ns: int) -> None:
-        self.advance_to_ns(self._now_ns + dt_ns)
+        t_ns = self._now_ns + dt_ns
+        heap = self._heap
+        # fast path: the bus advances the clock three times per message, and
+        # most of those steps have no event due (the next is the 1 ms physics step)
+        if dt_ns >= 0 and not self._running and (not heap or heap[0][0] > t_ns):
+            self._now_ns = t_ns
+            return
+        self.advance_to_ns(t_ns)
 
     def advance_to_ns(self, t_ns: int) -> None:
         """Run every event due at or before ``t_ns`` in order, then set now to ``t_ns``."""
@@ -80,17 +87,29 @@ class VirtualClock:
             raise ValueError(f"cannot move the clock backwards ({t_ns} < {self._now_ns} ns)")
         if self._running:
             raise ClockReentryError("an event callback may not advance the clock")
-        self._running = True
         heap = self._heap
+        if not heap or heap[0][0] > t_ns:  # nothing due (the common case on the bus)
+            self._now_ns = t_ns
+            return
+        self._running = True
+        heappop = heapq.heappop
         try:
             while heap and heap[0][0] <= t_ns:
-                ev_t, _prio, _seq, ev = heapq.heappop(heap)
+                ev_t, _prio, _seq, ev = heap[0]
                 if ev.cancelled:
+                    heappop(heap)
                     continue
                 self._now_ns = ev_t
                 if ev.period_ns:
-                    ev.time_ns = ev_t + ev.period_ns
-                    self._push(ev)
+                    # re-queue a periodic event in the same heap operation as the pop;
+                    # the keys are unique (seq), so the run order is the same as pop + push
+                    t_next = ev_t + ev.period_ns
+                    ev.time_ns = t_next
+                    self._seq += 1
+                    ev.seq = self._seq
+                    heapq.heapreplace(heap, (t_next, ev.priority, self._seq, ev))
+                else:
+                    heappop(heap)
                 ev.callback()
             self._now_ns = t_ns
         finally:

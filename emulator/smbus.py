@@ -163,22 +163,23 @@ class SMBus:
     # -- plain I2C -------------------------------------------------------------
     def i2c_rdwr(self, *i2c_msgs: i2c_msg) -> None:
         """Combined transaction; read messages' buffers are filled in place, as smbus2 does."""
+        # every host request and response passes here: each ctypes field is read once
         msgs: list[I2CMessage] = []
+        reads: list[tuple[i2c_msg, int]] = []
         for m in i2c_msgs:
-            if m.flags & I2C_M_TEN:
+            flags = m.flags
+            length = m.len
+            if flags & I2C_M_TEN:
                 raise OSError(errno.EINVAL, "10-bit addresses are not supported")
-            if m.flags & I2C_M_RD:
-                msgs.append(I2CMessage(m.addr, True, b"", m.len))
+            if flags & I2C_M_RD:
+                msgs.append(I2CMessage(m.addr, True, b"", length))
+                reads.append((m, length))
             else:
-                msgs.append(I2CMessage(m.addr, False, ctypes.string_at(m.buf, m.len), m.len))
-        bus = self.i2c_bus
-        results = iter(bus.transfer(msgs))
-        for m in i2c_msgs:
-            if m.flags & I2C_M_RD and m.len:
-                data = next(results)
-                ctypes.memmove(m.buf, data, m.len)
-            elif m.flags & I2C_M_RD:
-                next(results)
+                msgs.append(I2CMessage(m.addr, False, ctypes.string_at(m.buf, length), length))
+        results = self.i2c_bus.transfer(msgs)
+        for (m, length), data in zip(reads, results, strict=True):
+            if length:
+                ctypes.memmove(m.buf, data, length)
 
     # -- helpers ---------------------------------------------------------------
     def _write(self, addr: int, data: bytes) -> None:

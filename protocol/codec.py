@@ -19,9 +19,18 @@ def _cmd(key: str | int | Command) -> Command:
     return key if isinstance(key, Command) else command(key)
 
 
+# (command, which) -> its field names; the link builds a request ~300 times a second
+_FIELD_NAMES: dict[tuple[int, str], tuple[Command, frozenset[str]]] = {}
+
+
 def _values(cmd: Command, fields: dict[str, Any], which: str) -> dict[str, Any]:
-    decl = cmd.request if which == "request" else cmd.response
-    names = {f.name for f in decl}
+    entry = _FIELD_NAMES.get((id(cmd), which))
+    if entry is None or entry[0] is not cmd:
+        decl = cmd.request if which == "request" else cmd.response
+        entry = _FIELD_NAMES[(id(cmd), which)] = (cmd, frozenset(f.name for f in decl))
+    names = entry[1]
+    if fields.keys() == names:  # the usual case: exactly the declared fields
+        return fields
     unknown = set(fields) - names
     missing = names - set(fields)
     if unknown or missing:

@@ -91,15 +91,20 @@ class Layout:
         self._struct = struct.Struct(">" + "".join(f"{f.count}{f.struct_code}" for f in fields))
         self.size = self._struct.size
         self._arrays = any(f.is_array for f in fields)
+        # (name, count, is array) per field, and the fields with bounds: every request
+        # and response of the link is packed and unpacked here, ~500 a simulated second
+        self._plan = tuple((f.name, f.count, f.is_array) for f in self.fields)
+        self._bounded = tuple(f for f in self.fields
+                              if not (f.lo is None and f.hi is None and f.choices is None))
 
     def pack(self, values: dict[str, object]) -> bytes:
         flat: list[int] = []
-        for f in self.fields:
-            v = values[f.name]
-            if f.is_array:
+        for name, count, is_array in self._plan:
+            v = values[name]
+            if is_array:
                 seq = list(v)  # type: ignore[call-overload]
-                if len(seq) != f.count:
-                    raise ValueError(f"field {f.name}: needs {f.count} values, got {len(seq)}")
+                if len(seq) != count:
+                    raise ValueError(f"field {name}: needs {count} values, got {len(seq)}")
                 flat.extend(seq)
             else:
                 flat.append(v)  # type: ignore[arg-type]
@@ -114,19 +119,17 @@ class Layout:
             return {f.name: v for f, v in zip(self.fields, flat, strict=True)}
         out: dict[str, object] = {}
         i = 0
-        for f in self.fields:
-            if f.is_array:
-                out[f.name] = list(flat[i : i + f.count])
-                i += f.count
+        for name, count, is_array in self._plan:
+            if is_array:
+                out[name] = list(flat[i : i + count])
+                i += count
             else:
-                out[f.name] = flat[i]
+                out[name] = flat[i]
                 i += 1
         return out
 
     def first_out_of_range(self, values: dict[str, object]) -> tuple[Field, object] | None:
-        for f in self.fields:
-            if f.lo is None and f.hi is None and f.choices is None:
-                continue
+        for f in self._bounded:
             v = values[f.name]
             items: Sequence[int] = v if f.is_array else (v,)  # type: ignore[assignment]
             for item in items:

@@ -26,7 +26,7 @@ class _BranchProxy(I2CDevice):
     def i2c_address(self, read: bool) -> bool:
         switches = self.owner.switches
         # which devices are on the bus depends only on the switch states: cache by them
-        key = tuple(sw.switches | sw.stuck_closed for sw in switches.values())
+        key = tuple([sw.switches | sw.stuck_closed for sw in switches.values()])  # list: no generator
         connected = self._cache.get(key)
         if connected is None:
             connected = [d for sw, br, d in self.members if switches[sw].branch_closed(br)]

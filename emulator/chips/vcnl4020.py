@@ -183,9 +183,9 @@ class VCNL4020(RegisterChip):
         self._ready |= 0x40
 
     def after_read(self, addrs: Sequence[int]) -> None:
-        for a in addrs:
-            if a in (0x87, 0x88):
-                self._ready &= ~0x20
-            elif a in (0x85, 0x86):
-                self._ready &= ~0x40
+        # membership tests, not a loop over the bytes: every sweep read covers 11 of them
+        if 0x87 in addrs or 0x88 in addrs:
+            self._ready &= ~0x20
+        if 0x85 in addrs or 0x86 in addrs:
+            self._ready &= ~0x40
         self._sync_command()

@@ -34,6 +34,7 @@ _COUNTER_FOR = {
     ErrorCode.BAD_VALUE: "bad_value",
 }
 Handler = Callable[..., "dict[str, Any] | ErrorCode | None"]
+_BUSY_RESPONSES: dict[int, bytes] = {}  # CODE -> its BUSY error response
 
 
 class _Slave(I2CDevice):
@@ -266,7 +267,10 @@ class FirmwareModel:
             ready = self._ready_ns.get(code, self._default_ready_ns)
         self._ready_at_ns = end_ns + ready
         self._response = resp
-        self._busy_response = protocol.error_response(code, ErrorCode.BUSY)
+        busy = _BUSY_RESPONSES.get(code)
+        if busy is None:  # the same few commands all the time: built once per CODE
+            busy = _BUSY_RESPONSES[code] = protocol.error_response(code, ErrorCode.BUSY)
+        self._busy_response = busy
 
     def _reject(self, code: int, error: ErrorCode) -> None:
         self.rx_errors = (self.rx_errors + 1) & _U16_MAX

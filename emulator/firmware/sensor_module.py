@@ -30,21 +30,11 @@ the wire allows at the internal bus clock. See docs/sensors.md.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
-from emulator.bus import (
-    BITS_BYTE,
-    BITS_START,
-    BITS_STOP,
-    I2C_RDWR_IOCTL_MAX_MSGS,
-    I2CBus,
-    I2CDevice,
-    I2CMessage,
-    nack_error,
-)
+from emulator.bus import I2CBus, I2CMessage
 from emulator.chips import l3gd20 as l3g
 from emulator.chips import lis3dh as lis
 from emulator.chips import max21000 as mx
@@ -97,61 +87,22 @@ STALE_PERIODS = 5
 MIN_STEP_NS = 100_000  # a sweep step never re-runs at the same instant
 _VCNL_COMMAND = 0x07    # self-timed, proximity and ALS periodic
 _VCNL_READ_LEN = 11     # COMMAND 0x80 .. LOW_THRESHOLD_H 0x8A
+# The sweep's messages never change: built once (the bus does not modify messages),
+# not three or four dataclass constructions per sweep step
+_OPEN_SWITCH = tuple(I2CMessage(MAX4562_BASE + k, False, bytes((SWITCHSET,)), 1) for k in range(4))
+_CLOSE_BRANCH = tuple(tuple(I2CMessage(MAX4562_BASE + k, False, bytes((SWITCHSET | branch_bits(b),)), 1)
+                            for b in range(3)) for k in range(4))
+_VCNL_READ_MSGS = (I2CMessage(VCNL4020_ADDR, False, b"\x80", 1),
+                   I2CMessage(VCNL4020_ADDR, True, b"", _VCNL_READ_LEN))
 
 
 class InternalBus(I2CBus):
     """The module's internal bus: an ``I2CBus`` that accounts wire time without moving the clock.
 
-    With no taps attached (no capture, no fault injection on this bus) a
-    transaction takes a shorter path with the same semantics as
-    ``I2CBus.transfer``: the same device calls in the same order (address,
-    write/read, STOP or repeated START per the BCM2835 rule), NACK raises
-    EREMOTEIO after STOP, and the same wire time is accounted, summed once per
-    transaction instead of phase by phase. The sensor module runs six chip
-    reads every 10 ms, so this is where its CPU time goes. SMBus block reads
-    (``recv_len``) and anything unusual take the general path;
-    tests/emulator/firmware/test_sensor_module.py checks both paths agree.
+    It needs nothing of its own: with no taps attached (no capture, no fault
+    injection on this bus) ``I2CBus.transfer`` takes its untapped fast path,
+    which is where the module's six chip reads every 10 ms go.
     """
-
-    def transfer(self, msgs: Sequence[I2CMessage]) -> list[bytes]:
-        n = len(msgs)
-        if (self.taps or self.advance_clock or n == 0 or n > I2C_RDWR_IOCTL_MAX_MSGS
-                or any(m.recv_len for m in msgs)):
-            return super().transfer(msgs)
-        self.transactions += 1
-        devices = self._devices
-        results: list[bytes] = []
-        active: I2CDevice | None = None
-        repeated = False
-        bits = 0
-        try:
-            for i, m in enumerate(msgs):
-                bits += BITS_START + BITS_BYTE
-                dev = devices.get(m.addr)
-                if repeated and active is not None and active is not dev:
-                    active.i2c_stop()
-                    active = None
-                if dev is None or not dev.i2c_address(m.read):
-                    if active is not None:
-                        active.i2c_stop()
-                    bits += BITS_STOP
-                    raise nack_error()
-                active = dev
-                if m.read:
-                    data = dev.i2c_read(m.length) if m.length else b""
-                    bits += BITS_BYTE * len(data)
-                    results.append(data)
-                elif m.data:  # a quick write (address probe) has no data phase
-                    bits += BITS_BYTE * len(m.data)
-                    dev.i2c_write(m.data)
-                repeated = i != n - 1 and not m.read and m.length == 1 and msgs[i + 1].read
-                if not repeated:
-                    bits += BITS_STOP
-                    dev.i2c_stop()
-                    active = None
-        finally:
-            self.wire_time_ns += bits * self.bit_time_ns
-        return results
 
 
 def prox_tag(index: int) -> int:
@@ -585,22 +536,20 @@ class SensorModuleFirmware(FirmwareModel):
         msgs = []
         if self._switches_unknown:
             # a failed transfer left the switch states unknown: open every other one
-            msgs = [I2CMessage(MAX4562_BASE + k, False, bytes((SWITCHSET,)), 1)
-                    for k in range(4) if k != j and self.present & (1 << PRESENT_MAX4562[k])]
+            msgs = [_OPEN_SWITCH[k] for k in range(4) if k != j and self.present & (1 << PRESENT_MAX4562[k])]
             self._switches_unknown = False
             self._closed = None
         if self._closed is not None and self._closed[0] != j:
-            msgs.append(I2CMessage(MAX4562_BASE + self._closed[0], False, bytes((SWITCHSET,)), 1))
+            msgs.append(_OPEN_SWITCH[self._closed[0]])
         if self._closed != (j, b):
-            msgs.append(I2CMessage(MAX4562_BASE + j, False, bytes((SWITCHSET | branch_bits(b),)), 1))
+            msgs.append(_CLOSE_BRANCH[j][b])
         self._closed = (j, b)
         return msgs
 
     def _read_prox(self, i: int) -> None:
         # switch commands and the sensor's burst read, queued as one transaction
         msgs = self._select_msgs(i)
-        msgs.append(I2CMessage(VCNL4020_ADDR, False, b"\x80", 1))
-        msgs.append(I2CMessage(VCNL4020_ADDR, True, b"", _VCNL_READ_LEN))
+        msgs += _VCNL_READ_MSGS
         res = self._transfer(msgs)
         if res is None:
             self._switches_unknown = True  # the next step rewrites every switch

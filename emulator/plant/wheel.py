@@ -24,6 +24,7 @@ WHEEL_INERTIA_KG_M2 = 1.8e-4  # (A) 0.1 kg of a 120 mm wheel as a disc, 0.5 m r^
 
 _FORWARD = BridgeMode.FORWARD
 _REVERSE = BridgeMode.REVERSE
+_OFF = BridgeMode.OFF
 _BRAKE = BridgeMode.BRAKE
 
 
@@ -91,7 +92,10 @@ class Wheel:
         m = self.motor
         omega = self.omega_rad_s
         mode = b.mode
-        if b.update_supply(line_v, dt_s) or b.alert_cause != ALERT_NONE or mode == BridgeMode.OFF:
+        # update_supply only acts while locked out or below the threshold: the physics
+        # step runs this 4000 times a simulated second, so the usual case skips the call
+        locked = b.update_supply(line_v, dt_s) if b.undervoltage or line_v < b.uvlo_v else False
+        if locked or b.alert_cause != ALERT_NONE or mode == _OFF:
             # outputs high impedance: no armature current (body diodes ignored)
             i = 0.0
             self.battery_current_a = 0.0

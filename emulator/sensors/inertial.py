@@ -49,6 +49,8 @@ class InertialModel:
         # Gauss-Markov state starts in its stationary distribution
         self.gm = [p.bias_instability * v for v in g[15:18]]
         self._t_last_ns: int | None = None
+        self._gm_key: tuple[int, float, float] | None = None
+        self._gm_step = (0.0, 0.0)
         self.noise_sigma = 0.0
         self.set_bandwidth(1.0)
 
@@ -58,16 +60,24 @@ class InertialModel:
 
     def measure(self, x: float, y: float, z: float, temp_c: float, t_ns: int) -> tuple[float, float, float]:
         p = self.params
-        take = self._pool.take
+        take3 = self._pool.take3
         gm = self.gm
         if p.bias_instability > 0.0:
             if self._t_last_ns is not None and t_ns > self._t_last_ns:
-                dt = (t_ns - self._t_last_ns) * 1e-9
-                a = math.exp(-dt / p.bias_tau_s)
-                s = p.bias_instability * math.sqrt(1.0 - a * a)
-                gm[0] = a * gm[0] + s * take()
-                gm[1] = a * gm[1] + s * take()
-                gm[2] = a * gm[2] + s * take()
+                # samples come at the output rate: the step's decay and drive repeat, so
+                # they are kept for the last (interval, tau, sigma) instead of exp + sqrt
+                key = (t_ns - self._t_last_ns, p.bias_tau_s, p.bias_instability)
+                if key == self._gm_key:
+                    a, s = self._gm_step
+                else:
+                    dt = key[0] * 1e-9
+                    a = math.exp(-dt / p.bias_tau_s)
+                    s = p.bias_instability * math.sqrt(1.0 - a * a)
+                    self._gm_key, self._gm_step = key, (a, s)
+                n0, n1, n2 = take3()
+                gm[0] = a * gm[0] + s * n0
+                gm[1] = a * gm[1] + s * n1
+                gm[2] = a * gm[2] + s * n2
         self._t_last_ns = t_ns
         dT = temp_c - p.t_ref_c
         sf = 1.0 + p.scale_tempco * dT
@@ -79,9 +89,10 @@ class InertialModel:
         oy = sf * (m[1][0] * x + m[1][1] * y + m[1][2] * z) + b[1] + bt[1] * dT + gm[1]
         oz = sf * (m[2][0] * x + m[2][1] * y + m[2][2] * z) + b[2] + bt[2] * dT + gm[2]
         if ns > 0.0:
-            ox += ns * take()
-            oy += ns * take()
-            oz += ns * take()
+            n0, n1, n2 = take3()
+            ox += ns * n0
+            oy += ns * n1
+            oz += ns * n2
         return ox, oy, oz
 
 

@@ -30,3 +30,13 @@ class NormalPool:
             i = 0
         self._i = i + 1
         return self._buf[i]
+
+    def take3(self) -> tuple[float, float, float]:
+        """The next three variates, as three ``take()`` calls would give them (one call
+        instead of three: an inertial sample needs three or six)."""
+        i = self._i
+        buf = self._buf
+        if i + 3 <= len(buf):
+            self._i = i + 3
+            return buf[i], buf[i + 1], buf[i + 2]
+        return self.take(), self.take(), self.take()

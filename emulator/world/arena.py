@@ -56,24 +56,43 @@ class Arena:
 
     def ray_distance_m(self, ox: float, oy: float, angle_rad: float) -> float:
         """Distance from (ox, oy) along world angle ``angle_rad`` to the first surface."""
-        dx = math.cos(angle_rad)
-        dy = math.sin(angle_rad)
-        best = INF
+        return self.ray_distances_m(ox, oy, (angle_rad,))[0]
+
+    def ray_distances_m(self, ox: float, oy: float, angles_rad: Sequence[float]) -> list[float]:
+        """``ray_distance_m`` for each of ``angles_rad`` from the same origin, in one call.
+
+        A proximity reading casts eleven rays and the sweep reads ~270 a second:
+        one call for all of them keeps the per-ray cost to the geometry itself.
+        """
         w = self.walls
-        if w is not None:
-            # from inside the walls the ray leaves through the nearest wall it points at
-            if dx > 0.0:
-                best = min(best, (w.x_max - ox) / dx)
-            elif dx < 0.0:
-                best = min(best, (w.x_min - ox) / dx)
-            if dy > 0.0:
-                best = min(best, (w.y_max - oy) / dy)
-            elif dy < 0.0:
-                best = min(best, (w.y_min - oy) / dy)
-            if best < 0.0:
-                best = 0.0
-        for b in self.boxes:
-            d = _ray_box(ox, oy, dx, dy, b)
-            if d < best:
-                best = d
-        return best
+        boxes = self.boxes
+        cos = math.cos
+        sin = math.sin
+        out = []
+        for angle_rad in angles_rad:
+            dx = cos(angle_rad)
+            dy = sin(angle_rad)
+            best = INF
+            if w is not None:
+                # from inside the walls the ray leaves through the nearest wall it points at
+                # (comparisons, not min(): the same result without a call per wall)
+                if dx > 0.0:
+                    best = (w.x_max - ox) / dx
+                elif dx < 0.0:
+                    best = (w.x_min - ox) / dx
+                if dy > 0.0:
+                    d = (w.y_max - oy) / dy
+                    if d < best:
+                        best = d
+                elif dy < 0.0:
+                    d = (w.y_min - oy) / dy
+                    if d < best:
+                        best = d
+                if best < 0.0:
+                    best = 0.0
+            for b in boxes:
+                d = _ray_box(ox, oy, dx, dy, b)
+                if d < best:
+                    best = d
+            out.append(best)
+        return out

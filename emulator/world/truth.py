@@ -53,6 +53,8 @@ SHARP_MOUNTS: tuple[Mount, ...] = (
 # published response cos(1.24 theta) / d^2 reaching zero at 72 degrees (hardware.md sec 4).
 PROXIMITY_RAY_ANGLES_RAD = tuple(_D(a) for a in range(-50, 51, 10))
 PROXIMITY_ANGLE_GAIN = 1.24
+# (offset, cos(gain * offset)) per ray
+_PROXIMITY_RAYS = tuple((off, math.cos(PROXIMITY_ANGLE_GAIN * off)) for off in PROXIMITY_RAY_ANGLES_RAD)
 
 FIELD_TOTAL_GAUSS = 0.50     # (A)
 FIELD_INCLINATION_DEG = 68.0  # (A)
@@ -128,12 +130,15 @@ class WorldTruth:
         best_d = math.inf
         best_a = 0.0
         best_score = 0.0
-        for off in PROXIMITY_RAY_ANGLES_RAD:
-            d = self.arena.ray_distance_m(ox, oy, axis + off)
-            if d == math.inf:
+        inf = math.inf
+        # the sweep calls this ~270 times a second: all rays in one arena call, and the
+        # cone's angular weights are constants
+        dists = self.arena.ray_distances_m(ox, oy, [axis + off for off in PROXIMITY_RAY_ANGLES_RAD])
+        for (off, weight), d in zip(_PROXIMITY_RAYS, dists, strict=True):
+            if d == inf:
                 continue
             # brightest return wins: the sensor's response is cos(1.24 theta) / d^2
-            score = math.cos(PROXIMITY_ANGLE_GAIN * off) / max(d, 1e-3) ** 2
+            score = weight / max(d, 1e-3) ** 2
             if score > best_score:
                 best_score, best_d, best_a = score, d, off
         return (best_d, best_a)

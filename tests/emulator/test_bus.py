@@ -156,3 +156,77 @@ def test_attach_twice_is_an_error():
     _, bus, _ = make_bus()
     with pytest.raises(ValueError, match="0x10"):
         bus.attach(0x10, Recorder())
+
+
+# -- the untapped fast path against the general (tapped) path ----------------------------
+
+
+class _TimedRecorder(I2CDevice):
+    """Logs every call with the clock's time; refuses reads if asked; schedules nothing."""
+
+    def __init__(self, log, name, clock, ack_read=True):
+        self.log, self.name, self.clock, self.ack_read, self.n = log, name, clock, ack_read, 0
+
+    def i2c_address(self, read):
+        self.log.append((self.name, "addr", read, self.clock.now_ns()))
+        return self.ack_read or not read
+
+    def i2c_write(self, data):
+        self.log.append((self.name, "write", bytes(data), self.clock.now_ns()))
+
+    def i2c_read(self, length):
+        self.n += 1
+        self.log.append((self.name, "read", length, self.clock.now_ns()))
+        return bytes([self.n]) * length
+
+    def i2c_stop(self):
+        self.log.append((self.name, "stop", self.clock.now_ns()))
+
+
+FAST_PATH_CASES = [
+    [I2CMessage.write_msg(0x20, b"\x01"), I2CMessage.read_msg(0x20, 3)],               # repeated start
+    [I2CMessage.write_msg(0x20, b"\x01\x02"), I2CMessage.read_msg(0x20, 2)],           # STOP between
+    [I2CMessage.write_msg(0x20, b"\x05"), I2CMessage.read_msg(0x21, 1), I2CMessage.write_msg(0x20, b"")],
+    [I2CMessage.write_msg(0x20, b"\x01"), I2CMessage.read_msg(0x22, 1)],               # NACK: no device
+    [I2CMessage.write_msg(0x21, b"\x01"), I2CMessage.read_msg(0x21, 1)],               # NACK: read refused
+    [I2CMessage.read_msg(0x20, 0), I2CMessage.write_msg(0x21, b"")],                   # empty phases
+]
+
+
+@pytest.mark.parametrize("advance_clock", [True, False])
+@pytest.mark.parametrize("msgs", FAST_PATH_CASES)
+def test_untapped_fast_path_matches_the_tapped_path(msgs, advance_clock):
+    """Same device calls at the same instants, same events run in between, same result,
+    same wire time and clock, with and without a (pass-through) tap."""
+    outcomes = []
+    for tapped in (False, True):
+        log = []
+        clock = VirtualClock()
+        # events due inside the transaction: they must run between the same device calls
+        for t_ns in range(0, 1_000_000, 15_000):
+            clock.schedule_at_ns(
+                t_ns, lambda t=t_ns, log=log, clock=clock: log.append(("event", t, clock.now_ns())))
+        bus = I2CBus(clock, 100_000, advance_clock=advance_clock)
+        bus.attach(0x20, _TimedRecorder(log, "a", clock))
+        refuse = len(msgs) == 2 and msgs[1].addr == 0x21 and msgs[1].read
+        bus.attach(0x21, _TimedRecorder(log, "b", clock, ack_read=not refuse))
+        if tapped:
+            bus.add_tap(BusTap())
+        clock.advance_ns(5_000)
+        try:
+            result = bus.transfer(msgs)
+        except OSError as e:
+            result = e.errno
+        outcomes.append((result, bus.wire_time_ns, clock.now_ns(), bus.transactions, log))
+    assert outcomes[0] == outcomes[1]
+
+
+def test_clock_fast_advance_keeps_event_order():
+    clock = VirtualClock()
+    seen = []
+    clock.schedule_every(0.001, lambda: seen.append(("p", clock.now_ns())), priority=0)
+    clock.schedule_at_ns(2_000_000, lambda: seen.append(("o", clock.now_ns())), priority=10)
+    for _ in range(300):
+        clock.advance_ns(10_000)  # mostly nothing due: the fast path
+    assert clock.now_ns() == 3_000_000
+    assert seen == [("p", 1_000_000), ("p", 2_000_000), ("o", 2_000_000), ("p", 3_000_000)]
