@@ -142,7 +142,10 @@ def _import_plugins() -> None:
 class PhysicsParams:
     """Fixed-step integration of drive train, body and power."""
 
-    step_s: float = param(0.001, unit="s", gt=0.0, max=0.005,
+    # 2 ms: the fastest dynamics (a free wheel's mechanical time constant, the tyre's
+    # implicit contact) stay well resolved, and half the steps of 1 ms keep the whole robot
+    # fast; 1 ms gives the same step response and tracking within the tests' tolerances
+    step_s: float = param(0.002, unit="s", gt=0.0, max=0.005,
                           doc="physics step (one clock event per step)")
 
 

@@ -528,7 +528,10 @@ class SensorModuleFirmware(FirmwareModel):
         self.als_counts = [c if valid >> n & 1 else 0 for n, c in enumerate(self._sweep_als)]
         self.sweeps += 1
         self.last_sweep_s = (self._bus_free_ns - self._sweep_started_ns) / 1e9
-        self._schedule_sweep(self.params.sweep_pause_s)
+        # paced sweeps: the next one starts a period after this one started (at once if late)
+        next_ns = self._sweep_started_ns + round(self.params.sweep_period_s * 1e9)
+        wait_s = max(0, next_ns - self._bus_free_ns) / 1e9
+        self._schedule_sweep(self.params.sweep_pause_s + wait_s)
 
     def _select_msgs(self, i: int) -> list[I2CMessage]:
         """SWITCHSET commands that close sensor ``i``'s branch and nothing else."""

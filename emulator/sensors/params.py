@@ -180,6 +180,10 @@ class SensorModuleParams:
                               doc="(D) HMC5883L output rate the firmware uses")
     temp_period_s: float = param(0.5, unit="s", gt=0.0, doc="(A) temperature read period")
     sweep_pause_s: float = param(0.0, unit="s", min=0.0, doc="(A) idle time between proximity sweeps")
+    sweep_period_s: float = param(
+        0.1, unit="s", min=0.0,
+        doc="(A) a proximity sweep starts every period (10 Hz; 0 = free-running, as fast as "
+            "the bus allows): the firmware leaves the bus to the IMU reads and spares the IR LEDs")
     vcnl_prox_rate: int = param(7, unit="code", min=0, max=7, doc="PROX_RATE code, 7 = 250 measurements/s")
     vcnl_led_ma: int = param(200, unit="mA", min=10, max=200, doc="(A) IR LED current the firmware sets")
     lis3dh: LIS3DHParams = section(LIS3DHParams)

@@ -21,7 +21,7 @@ def test_defaults_come_from_the_dataclasses() -> None:
     assert sc.wheels.diameters_mm == (113.3, 114.1, 114.3, 114.3)
     assert sc.robot.track_mm == 255.0
     assert sc.power.cutoff_off_v == 9.3 and sc.power.cutoff_on_v == 9.6
-    assert sc.physics.step_s == 0.001
+    assert sc.physics.step_s == 0.002
     assert sc.source.endswith("default.toml")
 
 

@@ -226,7 +226,8 @@ def test_no_accelerometer_nor_gyro_means_imu_stale() -> None:
 
 
 def prox_after_sweep(rig: Rig) -> dict[str, Any]:
-    rig.clock.sleep(0.1)                                   # two sweeps at least
+    # two whole sweeps at least, whatever the sweep period
+    rig.clock.sleep(2 * rig.fw.params.sweep_period_s + 0.1)
     return rig.call("GET_PROXIMITY")
 
 
