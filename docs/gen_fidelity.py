@@ -251,7 +251,7 @@ def _document(drift_rows: list[Any], straight_rows: list[Any], results: dict[tup
         "## Straight-line driving (table 5.5)",
         "",
         "Procedure `straight(v, s, n)`: FORWARD, then n - 1 alternating BACKWARD/FORWARD legs, "
-        "braking before each reversal; ex along, ey across the start heading, of a marker at the "
+        "braking before each reversal, each leg stopped as the thesis's host did (below); ex along, ey across the start heading, of a marker at the "
         "robot's rear, final minus commanded (mm). One run per row, seed 0.",
         "",
         "| v [mm/s] | s [mm] | n | thesis ex | thesis ey | emulator ex | emulator ey |",
@@ -274,16 +274,17 @@ def _document(drift_rows: list[Any], straight_rows: list[Any], results: dict[tup
     out += _trends(straight_rows, st, extra)
     out += [
         "",
-        "Findings: on one-way legs the cross-track error grows with distance (about with its "
-        "square: the measured unequal wheel diameters make the robot drive a slight arc). Over "
-        "out-and-back legs it does not accumulate in the emulator: reversing retraces the same "
-        "arc, while the real robot's error kept growing (misalignment, braking asymmetries: not "
-        "modelled). The along-track error does not grow with speed in the emulator: the host "
-        "plans its stop from the odometry with a deceleration ramp (host/motion/executor.py, "
-        "250 mm/s^2), so the wheels end where the encoders say at every speed, and at that "
-        "deceleration the tyres do not slip (the tyre defaults mu and slip stiffness change ex "
-        "by less than 0.2 mm, tried from 0.8/12 to 0.4/3). The thesis's host evidently stopped "
-        "later or harder. No plant default was changed for table 5.5.",
+        "Findings: each leg is driven as the thesis's host drove it - at the commanded speed, "
+        "stopping when the odometry reaches the distance (`straight(..., stop=\"thesis\")`, the "
+        "default; `--stop ramped` runs this project's host, which slows into the target and "
+        "ends within about 2 mm at every speed). On single legs the along-track error then grows "
+        "with speed, by the distance the wheels need to stop. On one-way legs the cross-track "
+        "error grows with distance (the measured unequal wheel diameters make the robot drive a "
+        "slight arc). Over out-and-back legs neither accumulates in the emulator: the backward "
+        "leg's overshoot cancels the forward one's and reversing retraces the same arc, while "
+        "the real robot's errors kept growing (misalignment, braking asymmetries, "
+        "direction-dependent motor friction: not modelled). No plant default was changed for "
+        "table 5.5 (tyre mu and slip stiffness change ex by less than 0.2 mm).",
     ]
     r104 = results[("rotate", 1.04)]
     r100 = results[("rotate", 1.0)]

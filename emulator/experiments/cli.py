@@ -220,15 +220,19 @@ def drift_cmd(t_s: float, beta: float, n: int, scenario: str | None, seed: int, 
 @click.option("--s", "s_mm", type=click.FloatRange(min=1), default=680.0, show_default=True,
               help="commanded distance per leg [mm]")
 @click.option("--n", type=click.IntRange(min=1), default=1, show_default=True, help="legs")
+@click.option("--stop", type=click.Choice(["thesis", "ramped"]), default="thesis",
+              show_default=True,
+              help="thesis: full speed, stop at the distance (the thesis's host); ramped: this "
+                   "host's motion loop")
 @_common
 @guarded
-def straight_cmd(v_mm_s: float, s_mm: float, n: int, scenario: str | None, seed: int,
+def straight_cmd(v_mm_s: float, s_mm: float, n: int, stop: str, scenario: str | None, seed: int,
                  as_json: bool, csv_path: Path | None, plot: Path | None) -> None:
     """Straight-line legs; along/cross-track error of the rear marker (thesis table 5.5)."""
     from emulator.experiments.procedures import straight
     from emulator.experiments.thesis import STRAIGHT_TABLE
 
-    r = straight(v_mm_s, s_mm, n, seed=seed, scenario=scenario)
+    r = straight(v_mm_s, s_mm, n, seed=seed, scenario=scenario, stop=stop)
     ref = next((row for row in STRAIGHT_TABLE
                 if (row.v_mm_s, row.s_mm, row.n) == (v_mm_s, s_mm, n)), None)
     result = r.as_dict()

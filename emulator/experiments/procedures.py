@@ -7,6 +7,7 @@ against the emulator's ground truth where the thesis used markers and a tape.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -17,6 +18,7 @@ from emulator.experiments.rig import HostRig, RigOptions
 from emulator.experiments.umbmark import UmbmarkRun, umbmark
 from host.drivers import CalibratedImu
 from host.localization import Madgwick
+from host.motion import MotionConfig
 from host.motion.script import parse_script
 from host.robot_constants import LOOP_RATE_HZ
 
@@ -24,6 +26,14 @@ Progress = Callable[[int, int], None]
 
 # (A) the thesis measured straight-line errors with a marker at the robot's rear
 REAR_MARKER_MM = -150.0
+
+# (A) The thesis's host drove a leg at the commanded wheel speed and stopped when the
+# odometry reached the distance (its along-track error grows with speed: the braking
+# distance). This project's host ramps down into the target instead, which hides that
+# trend; the straight experiment reproduces the thesis's procedure with these settings.
+THESIS_STOP = MotionConfig(accel_mm_s2=1e7, decel_mm_s2=1e7, response_lag_s=0.0,
+                           brake_margin=1e6, min_speed_mm_s=0.0)
+STOPS = ("thesis", "ramped")
 
 
 def _noop(done: int, total: int) -> None:
@@ -106,10 +116,11 @@ class StraightResult:
     ex_mm: float
     ey_mm: float
     samples: list[Sample]
+    stop: str = "thesis"
 
     def as_dict(self) -> dict[str, Any]:
         return {"experiment": "straight", "v_mm_s": self.v_mm_s, "s_mm": self.s_mm, "n": self.n,
-                "seed": self.seed, "ex_mm": self.ex_mm, "ey_mm": self.ey_mm}
+                "seed": self.seed, "stop": self.stop, "ex_mm": self.ex_mm, "ey_mm": self.ey_mm}
 
 
 def straight_script(v_mm_s: float, s_mm: float, n: int) -> str:
@@ -128,11 +139,21 @@ def _marker(x: float, y: float, h: float) -> tuple[float, float]:
 
 
 def straight(v_mm_s: float = 100.0, s_mm: float = 680.0, n: int = 1, *, seed: int = 0,
-             scenario: Any = None, options: RigOptions | None = None) -> StraightResult:
-    """Thesis table 5.5: ex (along) and ey (across) of the rear marker, final minus commanded."""
+             scenario: Any = None, options: RigOptions | None = None,
+             stop: str = "thesis") -> StraightResult:
+    """Thesis table 5.5: ex (along) and ey (across) of the rear marker, final minus commanded.
+
+    ``stop="thesis"`` drives each leg at full speed and stops on reaching the distance, as
+    the thesis's host did; ``"ramped"`` uses this host's own motion loop (it slows into
+    the target). ``options.motion``, when given, wins over both."""
     if n < 1:
         raise ValueError(f"straight needs n >= 1 legs, got {n}")
-    rig = HostRig(scenario, seed=seed, options=options)
+    if stop not in STOPS:
+        raise ValueError(f"stop must be one of {STOPS}, got {stop!r}")
+    opts = options or RigOptions()
+    if opts.motion is None and stop == "thesis":
+        opts = dataclasses.replace(opts, motion=THESIS_STOP)
+    rig = HostRig(scenario, seed=seed, options=opts)
     rig.start()
     x0, y0, h0 = rig.truth_pose()
     m0 = _marker(x0, y0, h0)
@@ -144,7 +165,7 @@ def straight(v_mm_s: float = 100.0, s_mm: float = 680.0, n: int = 1, *, seed: in
     across = -math.sin(h0) * dx + math.cos(h0) * dy
     commanded = s_mm / 1000.0 if n % 2 else 0.0
     return StraightResult(v_mm_s, s_mm, n, seed, (along - commanded) * 1000.0, across * 1000.0,
-                          rec.samples)
+                          rec.samples, stop)
 
 
 # -- rotate -------------------------------------------------------------------------------

@@ -18,7 +18,7 @@ from emulator.emulator import Emulator
 from emulator.experiments.metrics import Sample
 from host.gpio import adapt_power_switches
 from host.localization import Pose
-from host.motion import ScriptLine, TickRecord
+from host.motion import MotionConfig, ScriptLine, TickRecord
 from host.motion.script import load_script
 from host.robot import Robot
 from host.robot_constants import GYRO_CALIBRATION_SAMPLES, MADGWICK_BETA, TURN_CORRECTION_FACTOR
@@ -39,6 +39,7 @@ class RigOptions:
     beta: float = MADGWICK_BETA
     calibration_samples: int = GYRO_CALIBRATION_SAMPLES
     sample_every_s: float = 0.1
+    motion: MotionConfig | None = None  # the host's motion loop settings (None: its defaults)
 
 
 @dataclass
@@ -107,7 +108,8 @@ class HostRig:
         t0 = time.perf_counter()
         pose = self.robot.run(script, method=self.options.method,
                               correction_factor=self.options.correction_factor,
-                              beta=self.options.beta, on_tick=on_tick)
+                              beta=self.options.beta, config=self.options.motion,
+                              on_tick=on_tick)
         rec.wall_s = time.perf_counter() - t0
         rec.sim_end_s = self.emu.clock.now()
         rec.samples.append(Sample(rec.sim_end_s, *world(pose), *self.truth_pose()))
