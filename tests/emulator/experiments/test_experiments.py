@@ -59,3 +59,14 @@ def test_straight_script_alternates_legs(n, reversals):
 def test_bad_experiment_options(args):
     res = CliRunner().invoke(main, ["experiment", *args])
     assert res.exit_code == 2
+
+
+def test_thesis_stop_overshoots_more_at_speed_ramped_stop_does_not():
+    from emulator.experiments.procedures import straight
+
+    slow, fast = (straight(v, 400, 1, seed=0) for v in (50, 300))
+    assert fast.ex_mm > slow.ex_mm + 5  # braking distance grows with speed (table 5.5)
+    ramped = straight(300, 400, 1, seed=0, stop="ramped")
+    assert abs(ramped.ex_mm) < 5
+    with pytest.raises(ValueError, match="stop"):
+        straight(100, 400, 1, stop="abrupt")
