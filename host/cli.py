@@ -21,6 +21,7 @@ import click
 
 from host.backends import BackendUnavailable, open_backend
 from host.clock import SystemClock
+from host.drivers import ModuleDriver
 from host.errors import HostError
 from host.gpio import GpiodPowerSwitches, GpioUnavailable, PowerSwitches, adapt_power_switches
 from host.link import LinkError, NoAcknowledge
@@ -170,17 +171,31 @@ def identify(s: Session) -> None:
     """IDENTIFY both modules."""
     robot = s.robot()
     robot.powered()
-    out: dict[str, Any] = {}
-    missing = []
-    for name, drv in (("motor", robot.motor), ("sensor", robot.sensors)):
-        try:
-            ident = robot.wait_identify(drv)
-            out[name] = {**asdict(ident), "module_name": ident.module_name,
-                         "address": f"0x{drv.client.address:02X}"}
-        except NoAcknowledge as exc:
-            out[name] = {"error": str(exc), "address": f"0x{drv.client.address:02X}"}
-            missing.append(name)
+
+    def read(drv: ModuleDriver) -> dict[str, Any]:
+        ident = robot.wait_identify(drv)
+        return {**asdict(ident), "module_name": ident.module_name}
+
+    out = _per_module(s, robot, read)
     s.emit({"target": s.target, "modules": out}, _ident_text)
+    _fail_if_missing(s, out)
+
+
+def _per_module(s: Session, robot: Robot, read: Callable[[ModuleDriver], dict[str, Any]]
+                ) -> dict[str, dict[str, Any]]:
+    """``read`` each module; one that does not answer gets an ``error`` entry instead."""
+    out: dict[str, dict[str, Any]] = {}
+    for name, drv in (("motor", robot.motor), ("sensor", robot.sensors)):
+        address = f"0x{drv.client.address:02X}"
+        try:
+            out[name] = {**read(drv), "address": address}
+        except NoAcknowledge as exc:
+            out[name] = {"error": str(exc), "address": address}
+    return out
+
+
+def _fail_if_missing(s: Session, out: dict[str, dict[str, Any]]) -> None:
+    missing = [name for name, v in out.items() if "error" in v]
     if missing:
         fail(f"{' and '.join(missing)} module not answering on {s.target}")
 
@@ -207,21 +222,17 @@ def status(s: Session) -> None:
     """GET_STATUS of both modules, and the power switches."""
     robot = s.robot()
     robot.powered()
-    out: dict[str, Any] = {}
-    missing = []
-    for name, drv in (("motor", robot.motor), ("sensor", robot.sensors)):
-        try:
-            robot.wait_identify(drv)
-            st = drv.status()
-            out[name] = {**asdict(st), "reset_cause_name": st.reset_cause_name,
-                         "fault_names": drv.fault_names(st.faults)}
-        except NoAcknowledge as exc:
-            out[name] = {"error": str(exc)}
-            missing.append(name)
+
+    def read(drv: ModuleDriver) -> dict[str, Any]:
+        robot.wait_identify(drv)
+        st = drv.status()
+        return {**asdict(st), "reset_cause_name": st.reset_cause_name,
+                "fault_names": drv.fault_names(st.faults)}
+
+    out = _per_module(s, robot, read)
     power = robot.power.state() if robot.power is not None else None
     s.emit({"target": s.target, "modules": out, "power": power}, _status_text)
-    if missing:
-        fail(f"{' and '.join(missing)} module not answering on {s.target}")
+    _fail_if_missing(s, out)
 
 
 @main.command()
