@@ -14,7 +14,7 @@ def test_readme_starts_with_install_run_and_test_commands():
     commands = [ln.split("#")[0].strip() for ln in first_block.strip().splitlines()]
     assert commands == ['pip install -e ".[test]"', "robot-emu run", "python -m pytest"]
     ci = (ROOT / ".ci" / "run").read_text()
-    assert "python3 -m pytest" in ci
+    assert "\npython -m pytest\n" in ci  # exactly the README's command
 
 
 def test_readme_plugin_example_passes(pytester):
