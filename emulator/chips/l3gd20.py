@@ -15,7 +15,7 @@ import numpy as np
 from emulator.chips.regmap import OdrTimer, Reg, RegisterChip, RegMap
 from emulator.clock import VirtualClock
 from emulator.interfaces import Truth
-from emulator.sensors.inertial import InertialModel, quantise
+from emulator.sensors.inertial import InertialModel
 from emulator.sensors.params import InertialParams
 
 WHO_AM_I_VALUE = 0xD4
@@ -142,10 +142,13 @@ class L3GD20(RegisterChip):
         lsb = SENSITIVITY_MDPS[(regs[0x23] >> 4) & 3] * 1e-3
         ctrl1 = regs[0x20]
         ble = regs[0x23] & 0x40
+        floor = math.floor
         for i in (0, 1, 2):
             if not ctrl1 & _ENABLE_BIT[i]:
                 continue
-            raw = quantise(m[i], lsb, -32768, 32767) & 0xFFFF
+            # quantise() inlined (same arithmetic): it runs for every axis of every sample
+            n = floor(m[i] / lsb + 0.5)
+            raw = (-32768 if n < -32768 else 32767 if n > 32767 else n) & 0xFFFF
             a = _OUT + 2 * i
             if ble:
                 regs[a], regs[a + 1] = raw >> 8, raw & 0xFF

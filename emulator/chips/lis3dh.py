@@ -8,6 +8,7 @@ address only when bit 7 of the sub-address is set.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -15,7 +16,7 @@ import numpy as np
 from emulator.chips.regmap import OdrTimer, Reg, RegisterChip, RegMap
 from emulator.clock import VirtualClock
 from emulator.interfaces import Truth
-from emulator.sensors.inertial import InertialModel, quantise
+from emulator.sensors.inertial import InertialModel
 from emulator.sensors.params import InertialParams
 
 STANDARD_GRAVITY = 9.80665
@@ -164,12 +165,15 @@ class LIS3DH(RegisterChip):
         m = self.model.measure(ax / g, ay / g, az / g, self.truth.temperature_c(), self.clock.now_ns())
         lsb, fs, lo, hi, shift, enabled, ble = self._output_format()
         regs = self.regs
+        floor = math.floor
         for i in (0, 1, 2):
             if not enabled & (1 << i):
                 continue  # a disabled axis keeps its last value
             v = m[i]
             v = -fs if v < -fs else fs if v > fs else v
-            raw = (quantise(v, lsb, lo, hi) << shift) & 0xFFFF
+            # quantise() inlined (same arithmetic): 100 samples/s x 3 axes x 2 chips
+            n = floor(v / lsb + 0.5)
+            raw = ((lo if n < lo else hi if n > hi else n) << shift) & 0xFFFF
             a = _OUT + 2 * i
             if ble:
                 regs[a], regs[a + 1] = raw >> 8, raw & 0xFF

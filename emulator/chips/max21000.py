@@ -22,7 +22,7 @@ import numpy as np
 from emulator.chips.regmap import OdrTimer, Reg, RegisterChip, RegMap
 from emulator.clock import VirtualClock
 from emulator.interfaces import Truth
-from emulator.sensors.inertial import InertialModel, quantise
+from emulator.sensors.inertial import InertialModel
 from emulator.sensors.params import InertialParams
 
 WHO_AM_I_VALUE = 0xB1
@@ -144,10 +144,13 @@ class MAX21000(RegisterChip):
         cfg0 = self.regs[0x00]
         lsb = 1.0 / LSB_PER_DPS[cfg0 >> 6]
         regs = self.regs
+        floor = math.floor
         for i, v in enumerate((mx, my, mz)):
             if not cfg0 & (1 << i):
                 continue
-            raw = quantise(v, lsb, -32768, 32767) & 0xFFFF
+            # quantise() inlined (same arithmetic): it runs for every axis of every sample
+            n = floor(v / lsb + 0.5)
+            raw = (-32768 if n < -32768 else 32767 if n > 32767 else n) & 0xFFFF
             regs[0x23 + 2 * i] = raw >> 8
             regs[0x24 + 2 * i] = raw & 0xFF
         t = round(temp * 256) & 0xFFFF

@@ -144,6 +144,8 @@ class RegisterChip(I2CDevice):
         if self._writing_first:
             self._ptr, self._inc = self.decode_pointer(data[0])
             self._writing_first = False
+            if len(data) == 1:
+                return  # a register pointer alone: what every firmware read starts with
             i = 1
         writable = self.REGMAP.writable
         regs = self.regs
