@@ -8,6 +8,8 @@ offset (normal, OFFSET_SIGMA_V); noise is white gaussian with sigma = p-p / 6 pe
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 SENSITIVITY_V_PER_A = 0.185   # (D)
@@ -19,7 +21,7 @@ OFFSET_SIGMA_V = 0.002        # (A) residual zero-current offset per part
 
 
 class ACS712:
-    __slots__ = ("sens_v_per_a", "zero_v", "noise_sigma_v", "_rng")
+    __slots__ = ("sens_v_per_a", "zero_v", "noise_sigma_v", "_rng", "_pool")
 
     def __init__(
         self,
@@ -35,11 +37,23 @@ class ACS712:
         self.sens_v_per_a = sensitivity_v_per_a * gain
         self.zero_v = ZERO_CURRENT_V + float(rng.normal(0.0, offset_sigma_v)) if offset_sigma_v else ZERO_CURRENT_V
         self.noise_sigma_v = noise_pp_v / 6.0
+        self._pool: Any = None  # NormalPool over rng, made at the first reading
+
 
     def output_v(self, current_a: float) -> float:
         v = self.zero_v + self.sens_v_per_a * current_a
         if self.noise_sigma_v:
-            v += self.noise_sigma_v * float(self._rng.standard_normal())
+            # the motor controller reads four sensors every 1 ms: block draws instead of
+            # one numpy call per read, the same variates in the same order. The pool is
+            # made at the first reading, so draws others make from rng while the wheel
+            # is built (its encoder phase) come first, as before.
+            pool = self._pool
+            if pool is None:
+                # imported here: emulator.sensors imports emulator.scenario, which imports us
+                from emulator.sensors.noise import NormalPool
+
+                pool = self._pool = NormalPool(self._rng)
+            v += self.noise_sigma_v * pool.take()
         if v < 0.0:
             return 0.0
         return SUPPLY_V if v > SUPPLY_V else v
