@@ -111,7 +111,13 @@ class Wheel:
             self.motor_v = v
             self.battery_current_a = v * i / line_v if line_v > 0.0 else 0.0
         self.current_a = i
-        self.torque_nm = m.wheel_torque_nm(i, omega)
+        # GearMotor.wheel_torque_nm inlined (same arithmetic): four wheels every physics step
+        x = omega / m.omega_eps_wheel
+        if x > 1.0:
+            x = 1.0
+        elif x < -1.0:
+            x = -1.0
+        self.torque_nm = m.torque_gain * i - m.friction_wheel_nm * x
         b.update_protection(i, dt_s)
 
 
