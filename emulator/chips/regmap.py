@@ -167,7 +167,8 @@ class RegisterChip(I2CDevice):
             if self.REGMAP.has_write_only:
                 readable = self.REGMAP.readable
                 out = bytes(b if readable[ptr + i] else 0 for i, b in enumerate(out))
-            self._ptr = self.next_pointer(end - 1, True)
+            # inside the region the pointer just moves on (skips a call per read)
+            self._ptr = end if end < self.LINEAR_END else self.next_pointer(end - 1, True)
             self.after_read(range(ptr, end))
             return out
         addrs = []
