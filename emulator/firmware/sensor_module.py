@@ -30,6 +30,7 @@ the wire allows at the internal bus clock. See docs/sensors.md.
 
 from __future__ import annotations
 
+import struct
 from typing import Any
 
 import numpy as np
@@ -118,6 +119,12 @@ def _s16le(lo: int, hi: int) -> int:
 def _s16be(hi: int, lo: int) -> int:
     v = (hi << 8) | lo
     return v - 0x10000 if v & 0x8000 else v
+
+
+# three axes of a burst read in one call (the IMU task decodes six chips every 10 ms):
+# the same values as _s16le/_s16be on each byte pair
+_XYZ_S16LE = struct.Struct("<3h")
+_XYZ_S16BE = struct.Struct(">3h")
 
 
 class SensorModuleFirmware(FirmwareModel):
@@ -448,10 +455,10 @@ class SensorModuleFirmware(FirmwareModel):
                 continue
             if kind == "aux":
                 if d[0] & 0x01:
-                    self.aux[k] = [_s16be(d[1], d[2]), _s16be(d[3], d[4]), _s16be(d[5], d[6])]
+                    self.aux[k] = list(_XYZ_S16BE.unpack_from(d, 1))
                     self.aux_seq[k] = (self.aux_seq[k] + 1) & 0xFFFF
             elif d[0] & 0x08:
-                v = [_s16le(d[1], d[2]), _s16le(d[3], d[4]), _s16le(d[5], d[6])]
+                v = list(_XYZ_S16LE.unpack_from(d, 1))
                 if kind == "accel":
                     self.accel[k] = v
                     got_accel[k] = True
