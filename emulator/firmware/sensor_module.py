@@ -100,10 +100,19 @@ _VCNL_READ_MSGS = (I2CMessage(VCNL4020_ADDR, False, b"\x80", 1),
 class InternalBus(I2CBus):
     """The module's internal bus: an ``I2CBus`` that accounts wire time without moving the clock.
 
-    It needs nothing of its own: with no taps attached (no capture, no fault
-    injection on this bus) ``I2CBus.transfer`` takes its untapped fast path,
-    which is where the module's six chip reads every 10 ms go.
+    With no taps attached (no capture, no fault injection on this bus) the
+    firmware's transactions take ``I2CBus``'s untapped fast path, which is where
+    the module's six chip reads every 10 ms go.
     """
+
+    def transfer_own(self, msgs: list[I2CMessage]) -> list[bytes]:
+        """``transfer`` for messages the firmware built itself: with no taps it skips the
+        per-message argument checks (7-bit addresses, short lengths, no block reads by
+        construction), which cost about as much as a chip read on the IMU task's twelve."""
+        if self.taps or not msgs:
+            return self.transfer(msgs)
+        self.transactions += 1
+        return self._transfer_untapped(msgs)
 
 
 def prox_tag(index: int) -> int:
@@ -293,7 +302,7 @@ class SensorModuleFirmware(FirmwareModel):
         bus = self.internal_bus
         w0 = bus.wire_time_ns
         try:
-            return bus.transfer(msgs)
+            return bus.transfer_own(msgs)
         except OSError:
             if count_error:
                 self.bus_errors += 1
