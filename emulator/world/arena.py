@@ -40,8 +40,11 @@ def _ray_box(ox: float, oy: float, dx: float, dy: float, b: Box) -> float:
         t2 = (b.y_max - oy) / dy
         if t1 > t2:
             t1, t2 = t2, t1
-        tmin = max(tmin, t1)
-        tmax = min(tmax, t2)
+        # max()/min() as comparisons: eleven rays per proximity reading cross every box
+        if t1 > tmin:
+            tmin = t1
+        if t2 < tmax:
+            tmax = t2
     elif not b.y_min <= oy <= b.y_max:
         return INF
     if tmax < tmin or tmax < 0.0:

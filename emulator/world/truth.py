@@ -138,7 +138,8 @@ class WorldTruth:
             if d == inf:
                 continue
             # brightest return wins: the sensor's response is cos(1.24 theta) / d^2
-            score = weight / max(d, 1e-3) ** 2
+            # (d floored at 1 mm as max(d, 1e-3) would, without a call per ray)
+            score = weight / (1e-3 if d < 1e-3 else d) ** 2
             if score > best_score:
                 best_score, best_d, best_a = score, d, off
         return (best_d, best_a)
