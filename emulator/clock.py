@@ -27,7 +27,7 @@ def seconds_to_ns(t_s: float) -> int:
     return round(t_s * NS_PER_S)
 
 
-@dataclass(eq=False)
+@dataclass(eq=False, slots=True)  # slots: created per one-shot task, read per event run
 class Event:
     """A scheduled callback; ``cancel()`` keeps it in the heap but makes it inert."""
 
