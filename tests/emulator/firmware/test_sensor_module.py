@@ -441,3 +441,24 @@ def test_internal_bus_fast_path_matches_i2cbus(msgs: list[I2CMessage]) -> None:
             result = e.errno
         outcomes.append((result, bus.wire_time_ns, log))
     assert outcomes[0] == outcomes[1]
+
+
+@pytest.mark.parametrize("msgs", [
+    [I2CMessage.write_msg(0x20, b"\x01"), I2CMessage.read_msg(0x20, 3)],               # repeated start
+    [I2CMessage.write_msg(0x20, b"\x05"), I2CMessage.read_msg(0x21, 1), I2CMessage.write_msg(0x20, b"")],
+    [I2CMessage.write_msg(0x20, b"\x01"), I2CMessage.read_msg(0x22, 1)],               # NACK: no device
+    [],
+])
+def test_internal_bus_transfer_own_matches_transfer(msgs: list[I2CMessage]) -> None:
+    outcomes = []
+    for own in (False, True):
+        log: list[tuple[Any, ...]] = []
+        bus = InternalBus(VirtualClock(), 100_000, advance_clock=False)
+        bus.attach(0x20, _Recorder(log, "a"))
+        bus.attach(0x21, _Recorder(log, "b"))
+        try:
+            result: Any = bus.transfer_own(msgs) if own else bus.transfer(msgs)
+        except OSError as e:
+            result = e.errno
+        outcomes.append((result, bus.wire_time_ns, bus.transactions, log))
+    assert outcomes[0] == outcomes[1]
