@@ -15,10 +15,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from emulator.chips.regmap import OdrTimer, Reg, RegisterChip, RegMap
+from emulator.chips.measuring import MeasuringChip
+from emulator.chips.regmap import Reg, RegMap
 from emulator.clock import VirtualClock
 from emulator.interfaces import Truth
-from emulator.sensors.inertial import InertialModel, quantise
+from emulator.sensors.inertial import quantise
 from emulator.sensors.params import InertialParams
 
 REGMAP = RegMap([
@@ -42,29 +43,21 @@ RATE_CODE = {r: i for i, r in enumerate(OUTPUT_RATE_HZ[:7])}
 _ORDER = (0, 2, 1)  # register pair k holds axis _ORDER[k]: X, Z, Y
 
 
-class HMC5883L(RegisterChip):
+class HMC5883L(MeasuringChip):
     REGMAP = REGMAP
     LINEAR_START = 0x00
     LINEAR_END = 0x09
 
     def __init__(self, clock: VirtualClock, truth: Truth, params: InertialParams, rng: np.random.Generator) -> None:
-        super().__init__()
-        self.clock = clock
-        self.truth = truth
-        self.model = InertialModel(params, rng)
-        self.timer = OdrTimer(clock)
+        super().__init__(clock, truth, params, rng)
         self._single_at_ns: int | None = None
-        self._latched = 0
         self._locked = False
         self._read_mask = 0
         self._rdy = False
-        self.samples = 0
 
     def reset(self) -> None:
         super().reset()
-        self.timer.stop()
         self._single_at_ns = None
-        self._latched = 0
         self._locked = False
         self._read_mask = 0
         self._rdy = False

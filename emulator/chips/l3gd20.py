@@ -12,10 +12,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from emulator.chips.regmap import OdrTimer, Reg, RegisterChip, RegMap
+from emulator.chips.measuring import MeasuringChip
+from emulator.chips.regmap import Reg, RegMap
 from emulator.clock import VirtualClock
 from emulator.interfaces import Truth
-from emulator.sensors.inertial import InertialModel
 from emulator.sensors.params import InertialParams
 
 WHO_AM_I_VALUE = 0xD4
@@ -62,26 +62,18 @@ def dr_code_for(odr_hz: float) -> int:
     return len(ODR_HZ) - 1
 
 
-class L3GD20(RegisterChip):
+class L3GD20(MeasuringChip):
     REGMAP = REGMAP
     LINEAR_START = 0x00
     LINEAR_END = 0x80
 
     def __init__(self, clock: VirtualClock, truth: Truth, params: InertialParams, rng: np.random.Generator) -> None:
-        super().__init__()
-        self.clock = clock
-        self.truth = truth
-        self.model = InertialModel(params, rng)
-        self.timer = OdrTimer(clock)
-        self._latched = 0
+        super().__init__(clock, truth, params, rng)
         self._unread = 0
         self._overrun = 0
-        self.samples = 0
 
     def reset(self) -> None:
         super().reset()
-        self.timer.stop()
-        self._latched = 0
         self._unread = 0
         self._overrun = 0
 

@@ -13,10 +13,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from emulator.chips.regmap import OdrTimer, Reg, RegisterChip, RegMap
+from emulator.chips.measuring import MeasuringChip
+from emulator.chips.regmap import Reg, RegMap
 from emulator.clock import VirtualClock
 from emulator.interfaces import Truth
-from emulator.sensors.inertial import InertialModel
 from emulator.sensors.params import InertialParams
 
 STANDARD_GRAVITY = 9.80665
@@ -66,28 +66,20 @@ _OUT = 0x28
 _STATUS = 0x27
 
 
-class LIS3DH(RegisterChip):
+class LIS3DH(MeasuringChip):
     REGMAP = REGMAP
     LINEAR_START = 0x00
     LINEAR_END = 0x80
 
     def __init__(self, clock: VirtualClock, truth: Truth, params: InertialParams, rng: np.random.Generator) -> None:
-        super().__init__()
-        self.clock = clock
-        self.truth = truth
-        self.model = InertialModel(params, rng)
-        self.timer = OdrTimer(clock)
-        self._latched = 0
+        super().__init__(clock, truth, params, rng)
         self._unread = 0  # axis bits with data not yet read (XDA..ZDA)
         self._overrun = 0
         self._fmt: tuple[float, float, int, int, int, int, bool] | None = None
-        self.samples = 0
 
     def reset(self) -> None:
         super().reset()
         self._fmt = None
-        self.timer.stop()
-        self._latched = 0
         self._unread = 0
         self._overrun = 0
 

@@ -19,10 +19,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from emulator.chips.regmap import OdrTimer, Reg, RegisterChip, RegMap
+from emulator.chips.measuring import MeasuringChip
+from emulator.chips.regmap import Reg, RegMap
 from emulator.clock import VirtualClock
 from emulator.interfaces import Truth
-from emulator.sensors.inertial import InertialModel
 from emulator.sensors.params import InertialParams
 
 WHO_AM_I_VALUE = 0xB1
@@ -58,26 +58,18 @@ def odr_code_for(odr_hz: float) -> int:
     return max(0, min(255, round(10_000.0 / odr_hz) - 1))
 
 
-class MAX21000(RegisterChip):
+class MAX21000(MeasuringChip):
     REGMAP = REGMAP
     LINEAR_START = 0x00
     LINEAR_END = 0x40
 
     def __init__(self, clock: VirtualClock, truth: Truth, params: InertialParams, rng: np.random.Generator) -> None:
-        super().__init__()
-        self.clock = clock
-        self.truth = truth
-        self.model = InertialModel(params, rng)
-        self.timer = OdrTimer(clock)
-        self._latched = 0
+        super().__init__(clock, truth, params, rng)
         self._unread = False
         self._overrun = False
-        self.samples = 0
 
     def reset(self) -> None:
         super().reset()
-        self.timer.stop()
-        self._latched = 0
         self._unread = False
         self._overrun = False
 
