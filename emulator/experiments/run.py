@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -14,8 +15,6 @@ from host.motion.script import load_script
 
 
 def _pose(x_m: float, y_m: float, h_rad: float) -> dict[str, float]:
-    import math
-
     return {"x_m": round(x_m, 6), "y_m": round(y_m, 6),
             "heading_deg": round(wrap_deg(math.degrees(h_rad)), 4)}
 
