@@ -69,6 +69,11 @@ class MotionConfig:
     """Only for planning the deceleration of turns in place."""
     max_consecutive_link_failures: int = 50
     """Ticks the loop rides through a module that does not answer (a reboot takes 50-200 ms)."""
+    speed_refresh_s: float = 0.1
+    """An unchanged SET_SPEED is re-sent at most this often. Every accepted request feeds
+    the controller's watchdog (protocol-v1.md section 6) and the loop reads the encoders
+    each tick, so repeating the same speeds only loads the bus (about 1.5 ms of the 10 ms
+    tick at 100 kHz); after a link failure or a controller reboot they go out at once."""
     track_mm: float = TRACK_MM
 
 
@@ -114,6 +119,9 @@ class Executor:
         self._speeds: tuple[int, int, int, int] = (0, 0, 0, 0)
         self._braking = False
         self._failures = 0
+        self._resend = True  # the controller's speeds are not known to be ``_speeds``
+        self._sent_t = -math.inf
+        self._epoch: int | None = None
         self._line = 0
         self._last_step = OdometryStep(0.0, 0.0)
 
@@ -128,11 +136,16 @@ class Executor:
             imu: ImuReading = self.imu.read_imu()
         except LinkError as exc:
             self._failures += 1
+            self._resend = True
             self.stats.link_failures += 1
             if self._failures > self.config.max_consecutive_link_failures:
                 raise MotionError(f"modules stopped answering: {exc}") from exc
             return False
         self._failures = 0
+        if enc.epoch != self._epoch:
+            # the controller rebooted (or this is the first reading): it lost its speeds
+            self._epoch = enc.epoch
+            self._resend = True
         now = self.clock.now()
         dt = self._period if self._last_t is None else max(1e-4, now - self._last_t)
         self._last_t = now
@@ -144,12 +157,19 @@ class Executor:
     def _command(self, speeds: tuple[int, int, int, int] | None) -> None:
         if speeds is None:
             return
+        now = self.clock.now()
+        if (speeds == self._speeds and not self._braking and not self._resend
+                and now - self._sent_t < self.config.speed_refresh_s):
+            return
         try:
             self.drive.set_speed(speeds)
             self._speeds = speeds
             self._braking = False
+            self._resend = False
+            self._sent_t = now
         except LinkError as exc:
             self._failures += 1
+            self._resend = True
             self.stats.link_failures += 1
             if self._failures > self.config.max_consecutive_link_failures:
                 raise MotionError(f"motor controller stopped answering: {exc}") from exc
@@ -283,6 +303,7 @@ class Executor:
                 self.pose_estimator.begin_segment(Segment.IDLE)
                 self.drive.coast()
                 self._speeds = (0, 0, 0, 0)
+                self._resend = True  # COAST left SPEED mode: zero speeds must go out again
             case Brake():
                 self.pose_estimator.begin_segment(Segment.IDLE)
                 self.drive.brake()

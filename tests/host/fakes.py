@@ -30,6 +30,8 @@ class FakeRobot:
         self.mode = "coast"
         self.calls: list[str] = []
         self.fail_reads = 0  # the next n sensor reads raise LinkError
+        self.epoch = 0  # the controller's boot count, as the motor driver reports it
+        self.sent: list[tuple[float, tuple[int, ...]]] = []  # every SET_SPEED: (t, speeds)
 
     # clock seam
     def now(self) -> float:
@@ -60,6 +62,7 @@ class FakeRobot:
     def set_speed(self, speeds_mm_s: Sequence[int]) -> None:
         self.cmd = [float(s) for s in speeds_mm_s]
         self.mode = "speed"
+        self.sent.append((self.t, tuple(speeds_mm_s)))
 
     def coast(self) -> None:
         self.mode = "coast"
@@ -74,7 +77,7 @@ class FakeRobot:
             self.fail_reads -= 1
             raise LinkError("fake: no answer")
         c = tuple(int(round(p / MM_PER_COUNT)) for p in self.pos_mm)
-        return EncoderReading((c[0], c[1], c[2], c[3]), int(self.t * 1000))
+        return EncoderReading((c[0], c[1], c[2], c[3]), int(self.t * 1000), self.epoch)
 
     # imu
     def read_imu(self) -> ImuReading:

@@ -124,3 +124,38 @@ class _BiasedImu:
         r = self.robot.read_imu()
         g = r.gyro_rad_s
         return type(r)((g[0], g[1], g[2] + self.bias), r.accel_g)
+
+
+def test_unchanged_speeds_are_refreshed_not_repeated_every_tick() -> None:
+    # the encoder read of every tick feeds the watchdog; the same speeds go out again
+    # only every speed_refresh_s, a changed speed at once
+    robot = FakeRobot()
+    seen: list[TickRecord] = []
+    ex = Executor(robot, robot, robot, config=MotionConfig(speed_refresh_s=0.1), on_tick=seen.append)
+    ex.run([Forward(600.0, 100.0)])
+    times = [t for t, _s in robot.sent]
+    assert len(robot.sent) < 0.5 * ex.stats.ticks
+    assert max(b - a for a, b in zip(times, times[1:], strict=False)) <= 0.1 + 0.011
+    # what the controller was last told is what the loop wanted at every tick
+    for rec in seen:
+        last = [s for t, s in robot.sent if t <= rec.t_s + 1e-9] or [(0, 0, 0, 0)]  # at boot
+        assert last[-1] == rec.speeds_mm_s
+
+
+def test_speeds_go_out_again_after_a_controller_reboot_or_a_link_failure() -> None:
+    robot = FakeRobot()
+    ex = _executor(robot, speed_refresh_s=10.0)  # no periodic refresh: only the two causes
+    ex.run([Forward(300.0, 100.0)])  # cruise, then settle with zero speeds
+    n = len(robot.sent)
+    ex.run([DelayMs(50.0)])  # no commands: nothing is sent
+    assert len(robot.sent) == n
+    robot.epoch += 1  # the controller rebooted: it lost its speeds
+    robot.mode = "coast"
+    ex._tick(lambda: (0, 0, 0, 0))
+    assert len(robot.sent) == n + 1 and robot.mode == "speed"
+    robot.fail_reads = 1
+    ex._tick(lambda: (0, 0, 0, 0))  # the read fails: no command this tick
+    ex._tick(lambda: (0, 0, 0, 0))
+    assert len(robot.sent) == n + 2
+    ex._tick(lambda: (0, 0, 0, 0))
+    assert len(robot.sent) == n + 2
