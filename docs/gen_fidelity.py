@@ -15,6 +15,10 @@ Independent runs go to a process pool (``--jobs``, default: the CPU count, at mo
 the results do not depend on the number of jobs. A progress line goes to stderr.
 ``--quick`` runs n = 2 for three 30 s drift rows and a few straight rows (to try the script, not
 for the committed document).
+
+``--only straight`` (or ``drift``, ``rotate``) runs that section's experiments alone and
+replaces just that section of the existing docs/fidelity.md; the other sections and the
+header keep the numbers of their last full run (``--only drift`` also rewrites the plot).
 """
 
 from __future__ import annotations
@@ -43,6 +47,7 @@ BAND = 2.0
 ROTATE = {"angle_deg": 90.0, "n": 4, "speed_mm_s": 50.0, "seed": 0}
 # one-way legs that are not in table 5.5: the cross-track trend without reversals
 EXTRA_STRAIGHT = ((100.0, 1500.0, 1), (100.0, 3000.0, 1), (500.0, 3000.0, 1))
+SECTIONS = ("drift", "straight", "rotate")
 
 
 def _drift_job(t_s: float, beta: float, seed: int) -> dict[str, Any]:
@@ -108,7 +113,12 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--quick", action="store_true", help="n = 2 per drift row, few straight rows")
     ap.add_argument("--cache", type=Path, default=None,
                     help="JSON file of raw results: read if it exists (no runs), else written")
+    ap.add_argument("--only", choices=SECTIONS, default=None,
+                    help="run one section and replace only it in the existing docs/fidelity.md")
     args = ap.parse_args(argv)
+    only = args.only
+    if only is not None and not TARGET.exists():
+        ap.error(f"--only needs an existing {TARGET.relative_to(ROOT)} to update")
 
     drift_rows = [(i, r) for i, r in enumerate(thesis.DRIFT_TABLE)
                   if r.t_s in ACCEPT_T_S or (r.t_s == 600 and not args.no_600)]
@@ -119,16 +129,19 @@ def main(argv: list[str]) -> int:
         straight_rows = [(i, r) for i, r in straight_rows if r.n == 1 or r.s_mm == 3000][:6]
 
     jobs: list[tuple[str, Any, tuple[Any, ...]]] = []
-    for i, r in drift_rows:
-        n = 2 if args.quick else r.n
-        for k in range(n):
-            jobs.append(("drift", (i, k), (r.t_s, r.beta, 1000 * i + k)))
-    for j, sr in straight_rows:
-        jobs.append(("straight", j, (sr.v_mm_s, sr.s_mm, sr.n, 0)))
-    for e in EXTRA_STRAIGHT:
-        jobs.append(("straight", e, (*e, 0)))
-    for c in (1.04, 1.0):
-        jobs.append(("rotate", c, (c,)))
+    if only in (None, "drift"):
+        for i, r in drift_rows:
+            n = 2 if args.quick else r.n
+            for k in range(n):
+                jobs.append(("drift", (i, k), (r.t_s, r.beta, 1000 * i + k)))
+    if only in (None, "straight"):
+        for j, sr in straight_rows:
+            jobs.append(("straight", j, (sr.v_mm_s, sr.s_mm, sr.n, 0)))
+        for e in EXTRA_STRAIGHT:
+            jobs.append(("straight", e, (*e, 0)))
+    if only in (None, "rotate"):
+        for c in (1.04, 1.0):
+            jobs.append(("rotate", c, (c,)))
     jobs.sort(key=lambda j: -_sim_cost(j[0], j[2]))
 
     fns: dict[str, Callable[..., dict[str, Any]]] = {"drift": _drift_job, "straight": _straight_job,
@@ -154,11 +167,38 @@ def main(argv: list[str]) -> int:
             raw = [[k, key, v] for (k, key), v in results.items()] + [["meta", "wall_s", {"value": wall}]]
             args.cache.write_text(json.dumps(raw), encoding="utf-8")
 
-    lines = _document(drift_rows, straight_rows, results, args, wall)
-    TARGET.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    _plot(drift_rows, results, args)
-    print(f"wrote {TARGET} and {PLOT} in {wall:.0f} s", file=sys.stderr)
+    if only is None:
+        lines = _document(drift_rows, straight_rows, results, args, wall)
+        TARGET.write_text("\n".join(lines) + "\n", encoding="utf-8")
+        _plot(drift_rows, results, args)
+        print(f"wrote {TARGET} and {PLOT} in {wall:.0f} s", file=sys.stderr)
+        return 0
+    builders: dict[str, Callable[[], list[str]]] = {
+        "drift": lambda: _drift_section(drift_rows, results, args),
+        "straight": lambda: _straight_section(straight_rows, results),
+        "rotate": lambda: _rotate_section(results),
+    }
+    section = builders[only]()
+    section += ["", f"(This section regenerated alone by `python docs/gen_fidelity.py --only {only}`, "
+                f"{wall:.0f} s wall time.)"]
+    old = TARGET.read_text(encoding="utf-8").split("\n")
+    TARGET.write_text("\n".join(_splice(old, section)), encoding="utf-8")
+    if only == "drift":
+        _plot(drift_rows, results, args)
+    print(f"updated the {only} section of {TARGET} in {wall:.0f} s", file=sys.stderr)
     return 0
+
+
+def _splice(doc: list[str], section: list[str]) -> list[str]:
+    """``doc`` with the ``## `` section whose heading is ``section[0]`` replaced by ``section``."""
+    heading = section[0]
+    try:
+        start = doc.index(heading)
+    except ValueError:
+        raise SystemExit(f"{TARGET}: no line {heading!r} to replace; run the full generation") from None
+    end = next((k for k in range(start + 1, len(doc)) if doc[k].startswith("## ")), len(doc))
+    # keep the blank line that separates it from the next section
+    return doc[:start] + section + ([""] if end < len(doc) else []) + doc[end:]
 
 
 def _document(drift_rows: list[Any], straight_rows: list[Any], results: dict[tuple[str, Any], Any],
@@ -181,6 +221,18 @@ def _document(drift_rows: list[Any], straight_rows: list[Any], results: dict[tup
         f"{g.bias_instability} dps with tau {g.bias_tau_s:g} s, z scale error {g.scale_error[2]:+.3f} "
         f"(per-chip sigma {g.scale_sigma}); sources in docs/sensors.md.",
         "",
+    ]
+    out += _drift_section(drift_rows, results, args)
+    out += [""]
+    out += _straight_section(straight_rows, results)
+    out += [""]
+    out += _rotate_section(results)
+    return out
+
+
+def _drift_section(drift_rows: list[Any], results: dict[tuple[str, Any], Any],
+                   args: argparse.Namespace) -> list[str]:
+    out = [
         "## Heading drift at rest (table 5.4)",
         "",
         "Procedure `drift(t, beta, n)`: a fresh robot per run, gyro calibration with 1000 "
@@ -247,7 +299,12 @@ def _document(drift_rows: list[Any], straight_rows: list[Any], results: dict[tup
         "error model; with n = 5 runs the thesis's scatter is about 35 % of the mean.",
         "",
         "![yaw at rest](img/drift.png)",
-        "",
+    ]
+    return out
+
+
+def _straight_section(straight_rows: list[Any], results: dict[tuple[str, Any], Any]) -> list[str]:
+    out = [
         "## Straight-line driving (table 5.5)",
         "",
         "Procedure `straight(v, s, n)`: FORWARD, then n - 1 alternating BACKWARD/FORWARD legs, "
@@ -286,10 +343,16 @@ def _document(drift_rows: list[Any], straight_rows: list[Any], results: dict[tup
         "direction-dependent motor friction: not modelled). No plant default was changed for "
         "table 5.5 (tyre mu and slip stiffness change ex by less than 0.2 mm).",
     ]
+    return out
+
+
+def _rotate_section(results: dict[tuple[str, Any], Any]) -> list[str]:
+    from emulator.sensors.params import L3GD20Params
+
+    g = L3GD20Params()
     r104 = results[("rotate", 1.04)]
     r100 = results[("rotate", 1.0)]
-    out += [
-        "",
+    out = [
         "## Rotation in place and the correction factor 1.04",
         "",
         "`robot-emu experiment rotate --angle 90 --n 4 --speed 50 --correction C` (seed 0): "

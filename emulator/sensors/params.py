@@ -72,7 +72,9 @@ class L3GD20Params(InertialParams):
     cross_axis_sigma: float = param(0.01, unit="", min=0.0, doc="(A)")
     noise_density: float = param(0.03, unit="dps/sqrt(Hz)", min=0.0,
                                  doc="(D) 0.03 dps/sqrt(Hz); checked against table 5.4 (docs/fidelity.md)")
-    bias_instability: float = param(0.017, unit="dps", min=0.0,
+    # 0.024 dps: the pooled 300 s rows of table 5.4 (20 runs) come out at the thesis's mean;
+    # the wander of a board whose temperature moves by under 1 degC at 0.03 dps/degC (T)
+    bias_instability: float = param(0.024, unit="dps", min=0.0,
                                     doc="(A) bias wander at rest (incl. thermal), calibrated against table 5.4")
     bias_tau_s: float = param(150.0, unit="s", gt=0.0, doc="(A) calibrated against table 5.4 (30/60/300 s)")
     bias_tempco_sigma: float = param(0.035, unit="dps/degC", min=0.0, doc="(T) +-0.03..0.04 dps/degC")
