@@ -31,7 +31,7 @@ from emulator.chips.as1540 import AS1540
 from emulator.clock import PRIORITY_PHYSICS, VirtualClock
 from emulator.faults import FaultError, Faults
 from emulator.plant.adc import KinetisADC
-from emulator.plant.drivetrain import WHEEL_NAMES, Drivetrain, wheel_positions_m
+from emulator.plant.drivetrain import FORWARD_SHAFT_CW, WHEEL_NAMES, Drivetrain, wheel_positions_m
 from emulator.plant.hbridge import BridgeConstants, BridgePair
 from emulator.plant.motor import GearMotor, MotorConstants
 from emulator.plant.wheel import Wheel, make_wheel
@@ -94,7 +94,10 @@ class Emulator:
         wheels: list[Wheel] = []
         for i, name in enumerate(WHEEL_NAMES):
             wheels.append(make_wheel(
-                name, sc.wheels.diameters_mm[i] / 1000.0, GearMotor(motor_c), BridgePair(bridge_c),
+                name, sc.wheels.diameters_mm[i] / 1000.0,
+                GearMotor(motor_c, k_cw_ccw=m.k_cw_ccw[i], friction_cw_ccw=m.friction_cw_ccw[i],
+                          forward_shaft_cw=FORWARD_SHAFT_CW[i]),
+                BridgePair(bridge_c),
                 self.rng(f"wheel.{name}"), acs712_kwargs=acs_kwargs,
                 adc=KinetisADC(sc.mcu_adc.bits, sc.mcu_adc.vref_v),
                 counts_per_rev=sc.encoder.counts_per_rev,

@@ -179,7 +179,7 @@ class WheelParams:
 
 @dataclass
 class MotorParams:
-    """Pololu 37D 67:1 gearmotor, same for all four (hardware.md section 3)."""
+    """Pololu 37D 67:1 gearmotor, same for all four except the per-motor CW/CCW asymmetry (hardware.md section 3)."""
 
     resistance_ohm: float = param(_motor.RESISTANCE_OHM, unit="ohm", gt=0.0, doc="armature resistance")
     ke_v_s_rad: float = param(_motor.KE_V_S_RAD, unit="V s/rad", gt=0.0,
@@ -190,6 +190,14 @@ class MotorParams:
                                    doc="gearbox efficiency, applied at all loads")
     rotor_inertia_kg_m2: float = param(_motor.ROTOR_INERTIA_KG_M2, unit="kg m^2", min=0.0,
                                        doc="rotor inertia at the motor shaft (A)")
+    k_cw_ccw: tuple[float, float, float, float] = param(
+        (_motor.K_CW_CCW,) * 4, unit="", min=-0.2, max=0.2,
+        doc="per motor (LF, LR, RF, RR): (K_CW - K_CCW) / K of the torque = back-EMF "
+            "constant, CW facing the output shaft; forward turns the left shafts CCW and "
+            "the right CW (A, docs/plant.md)")
+    friction_cw_ccw: tuple[float, float, float, float] = param(
+        (_motor.FRICTION_CW_CCW,) * 4, unit="", min=-0.5, max=0.5,
+        doc="per motor (LF, LR, RF, RR): (friction_CW - friction_CCW) / friction_nm (A)")
 
 
 @dataclass

@@ -6,7 +6,10 @@ and integrates ``omega_rad_s``; this class computes the drive torque from the br
 state and the motor line voltage.
 
 Sign convention (A): every wheel's "forward" drives the robot forward (+x); the
-mirror-image mounting of the left and right motors is taken as wired out.
+mirror-image mounting of the left and right motors is taken as wired out, except
+for the motors' CW/CCW asymmetry: the GearMotor knows which shaft direction its
+wheel's forward is (``forward_shaft_cw``) and hands the wheel its constants per
+wheel direction (``GearMotor.fwd`` / ``bwd``).
 """
 
 from __future__ import annotations
@@ -97,9 +100,10 @@ class Wheel:
         locked = b.update_supply(line_v, dt_s) if b.undervoltage or line_v < b.uvlo_v else False
         if locked or b.alert_cause != ALERT_NONE or mode == _OFF:
             # outputs high impedance: no armature current (body diodes ignored)
+            ke, kt, fr = m.fwd if omega >= 0.0 else m.bwd
             i = 0.0
             self.battery_current_a = 0.0
-            self.motor_v = m.ke_wheel * omega
+            self.motor_v = ke * omega
         else:
             if mode == _FORWARD:
                 v = b.duty * line_v
@@ -107,7 +111,10 @@ class Wheel:
                 v = -b.duty * line_v
             else:  # BRAKE: terminals shorted through the low sides
                 v = 0.0
-            i = (v - m.ke_wheel * omega) / (m.r_ohm + b.series_r_ohm)
+            # the motor's constants for its shaft direction (GearMotor.constants inlined):
+            # the way it turns, at rest the way it is driven
+            ke, kt, fr = m.fwd if omega > 0.0 or (omega == 0.0 and v >= 0.0) else m.bwd
+            i = (v - ke * omega) / (m.r_ohm + b.series_r_ohm)
             self.motor_v = v
             self.battery_current_a = v * i / line_v if line_v > 0.0 else 0.0
         self.current_a = i
@@ -117,7 +124,7 @@ class Wheel:
             x = 1.0
         elif x < -1.0:
             x = -1.0
-        self.torque_nm = m.torque_gain * i - m.friction_wheel_nm * x
+        self.torque_nm = kt * i - fr * x
         b.update_protection(i, dt_s)
 
 

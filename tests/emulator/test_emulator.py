@@ -157,8 +157,11 @@ def test_loaded_pack_near_threshold_cuts_once_and_does_not_chatter(
 
 
 def test_driving_straight_moves_the_truth_along_x() -> None:
-    emu = Emulator(scenario={"wheels": {"diameters_mm": [114, 114, 114, 114]}}, seed=0,
-                   attach_firmware=False)
+    # equal wheels and symmetric motors: open loop, the motors' CW/CCW asymmetry alone
+    # would curve the path (tests/emulator/plant/test_motor_asymmetry.py)
+    emu = Emulator(scenario={"wheels": {"diameters_mm": [114, 114, 114, 114]},
+                             "motor": {"k_cw_ccw": [0, 0, 0, 0], "friction_cw_ccw": [0, 0, 0, 0]}},
+                   seed=0, attach_firmware=False)
     for w in emu.wheels:
         w.set_bridge(BridgeMode.FORWARD, 500)
     emu.run_for(1.0)
