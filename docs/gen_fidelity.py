@@ -337,11 +337,27 @@ def _straight_section(straight_rows: list[Any], results: dict[tuple[str, Any], A
         "ends within about 2 mm at every speed). On single legs the along-track error then grows "
         "with speed, by the distance the wheels need to stop. On one-way legs the cross-track "
         "error grows with distance (the measured unequal wheel diameters make the robot drive a "
-        "slight arc). Over out-and-back legs neither accumulates in the emulator: the backward "
-        "leg's overshoot cancels the forward one's and reversing retraces the same arc, while "
-        "the real robot's errors kept growing (misalignment, braking asymmetries, "
-        "direction-dependent motor friction: not modelled). No plant default was changed for "
-        "table 5.5 (tyre mu and slip stiffness change ex by less than 0.2 mm).",
+        "slight arc). Over out-and-back legs the backward leg's overshoot cancels the forward "
+        "one's and reversing retraces the arc; what does not cancel is the motors' CW/CCW "
+        "asymmetry (docs/plant.md, `motor.k_cw_ccw`, `motor.friction_cw_ccw`, +4 % each by "
+        "default, A): the motors are mounted mirrored, so every leg from rest to rest turns the "
+        "robot the same way (clockwise, giving the thesis's ey > 0 on even n) in both driving "
+        "directions. Under the PI speed loops that turn is small - about 0.2 mrad per leg at "
+        "100 mm/s and 0.6 mrad at 400 mm/s, where the table implies about 3 mrad per reversal "
+        "at 50-100 mm/s and 10 mrad at 500 mm/s: each wheel's integrator holds its position "
+        "error, so a few percent of asymmetry only shifts the wheels by a few percent of their "
+        "lag (4 mm at 100 mm/s), and no plausible motor constant reaches the 1.2 mm of left-right "
+        "difference per leg the thesis's robot shows. It moves the out-and-back rows towards the "
+        "thesis's sign (with symmetric motors the 2 x 3000 mm rows read -2.5, -1.8, -1.6, "
+        "-1.3 mm: the measured diameters leave a small counter-clockwise residual per reversal), "
+        "but at 100-300 mm/s it mostly cancels that residual, so |ey| there is smaller than "
+        "with symmetric motors and the |ey| checks above do not hold; the signed line shows the "
+        "direction. Still missing: the size of the accumulation and the negative ex of the "
+        "out-and-back rows. Candidates are what the encoders do not see (tyre slip and yaw "
+        "while starting and braking) or a stop that bypasses the speed loops: with a short "
+        "brake at the distance instead of the speed loops' stop (MotionConfig.settle_max_s = 0) "
+        "the same asymmetry gives 0.5, 1.9, 4.0, 7.8 mm on the 2 x 3000 mm rows. Tyre mu and "
+        "slip stiffness change ex by less than 0.2 mm.",
     ]
     return out
 
@@ -389,6 +405,12 @@ def _trends(rows: list[Any], st: dict[int, dict[str, float]],
         rho = _spearman(xs, ys)
         check("cross-track |ey| grows with the distance travelled", rho > 0.3,
               f"Spearman rank correlation of |ey| with n s over {len(pts)} rows: {rho:+.2f}")
+    back = [(r, st[i]["ey_mm"]) for i, r in rows if r.n > 1]
+    if back:
+        same = sum(1 for r, ey in back if ey * r.ey_mm > 0)
+        out.append(f"- out-and-back rows (n > 1), signed: ey has the thesis's sign in {same} of "
+                   f"{len(back)}; mean ey {sum(ey for _, ey in back) / len(back):+.1f} mm "
+                   f"(thesis {sum(r.ey_mm for r, _ in back) / len(back):+.1f} mm) - not a check")
     a, b = by.get((100.0, 680.0, 1)), by.get((100.0, 3000.0, 2))
     if a and b:
         check("|ey| at 2 x 3000 mm > at 680 mm (100 mm/s)", abs(b["ey_mm"]) > abs(a["ey_mm"]),
