@@ -259,6 +259,7 @@ def _drift_section(drift_rows: list[Any], results: dict[tuple[str, Any], Any],
             outside.append(f"row {i} (t {r.t_s:g} s, beta {r.beta:g}: {ratio:.2f}x)")
         out.append(f"| {i} | {r.t_s:g} | {len(vals)} | {r.beta:g} | {_fmt(r.dpsi_deg)} | {_fmt(m)} | "
                    f"{ratio:.2f} | {_fmt(sd)} | {mark} |")
+    pooled: dict[float, float] = {}
     out += ["", "Pooled over the rows of each t (beta barely matters in the emulator; thesis "
             "values weighted by their n):", "",
             "| t [s] | runs | thesis [deg] | emulator [deg] | ratio |", "|---|---|---|---|---|"]
@@ -269,7 +270,11 @@ def _drift_section(drift_rows: list[Any], results: dict[tuple[str, Any], Any],
         em = [abs(results[("drift", (i, k))]["dpsi_deg"]) for (i, _), n in zip(rows_t, ns, strict=True)
               for k in range(n)]
         m = sum(em) / len(em)
+        pooled[t] = m
         out.append(f"| {t:g} | {len(em)} | {th:.2f} | {m:.2f} | {m / th:.2f} |")
+    rows300 = [r for _, r in drift_rows if r.t_s == 300]
+    m300 = pooled.get(300, float("nan"))
+    miss300 = [_miss_probability(m300, r.dpsi_deg, r.n) for r in rows300]
     out += [
         "",
         f"All t = 30/60/300 s rows within {BAND:g}x: **{'yes' if all_ok else 'no'}**"
@@ -277,10 +282,10 @@ def _drift_section(drift_rows: list[Any], results: dict[tuple[str, Any], Any],
         "",
         "Scatter: for a zero-mean Gaussian drift the mean of |dpsi| over n runs has a relative "
         "standard deviation of 0.76 / sqrt(n): 17 % for n = 20, 12 % for n = 40, 34 % for "
-        "n = 5. With the emulator's expectation at 300 s (about 4.1 deg) a single n = 5 row "
-        "falls outside a factor 2 of the thesis's 3.48 / 4.43 / 4.84 / 5.21 deg with a "
-        "probability of about 6 / 8 / 11 / 14 % (Monte Carlo of the mean of 5 |N|), so one of "
-        "the four rows missing is a one-in-three event, for the thesis's numbers as for ours. "
+        f"n = 5. With the emulator's pooled mean at 300 s ({m300:.1f} deg) a single n = 5 row "
+        "falls outside a factor 2 of the thesis's "
+        + " / ".join(f"{r.dpsi_deg:.2f}" for r in rows300) + " deg with a probability of about "
+        + " / ".join(f"{100 * q:.0f}" for q in miss300) + " % (Monte Carlo of the mean of 5 |N|). "
         "The seeds are fixed by the row index (above), not chosen.",
         "",
         "What the model does and does not reproduce:",
@@ -288,7 +293,7 @@ def _drift_section(drift_rows: list[Any], results: dict[tuple[str, Any], Any],
         "- The level and the growth with time: white rate noise gives an angle random walk "
         "and, through the finite calibration (1000 samples), a residual bias that grows the "
         "angle linearly; the Gauss-Markov bias wander adds a faster-than-linear part that "
-        "takes the 300 s rows to about 4 deg.",
+        f"takes the 300 s rows to about {m300:.1f} deg.",
         "- Not the dependence on beta. In the emulator beta hardly matters (the accelerometer "
         "does not observe yaw, and the roll/pitch noise it injects couples into the yaw only "
         "at second order); the thesis's minimum near beta 0.2-0.5 at 30 s is of the size of "
@@ -301,6 +306,18 @@ def _drift_section(drift_rows: list[Any], results: dict[tuple[str, Any], Any],
         "![yaw at rest](img/drift.png)",
     ]
     return out
+
+
+def _miss_probability(mean_abs: float, thesis: float, n: int, draws: int = 200_000) -> float:
+    """P(the mean of |dpsi| over n runs is outside a factor BAND of ``thesis``) when dpsi is
+    zero-mean Gaussian with E|dpsi| = ``mean_abs`` (seeded: the document is reproducible)."""
+    if not math.isfinite(mean_abs):
+        return float("nan")
+    import numpy as np
+
+    sigma = mean_abs * math.sqrt(math.pi / 2.0)
+    m = np.abs(np.random.default_rng(0).normal(0.0, sigma, (draws, n))).mean(axis=1)
+    return float(np.mean((m < thesis / BAND) | (m > thesis * BAND)))
 
 
 def _straight_section(straight_rows: list[Any], results: dict[tuple[str, Any], Any]) -> list[str]:
@@ -332,32 +349,28 @@ def _straight_section(straight_rows: list[Any], results: dict[tuple[str, Any], A
     out += [
         "",
         "Findings: each leg is driven as the thesis's host drove it - at the commanded speed, "
-        "stopping when the odometry reaches the distance (`straight(..., stop=\"thesis\")`, the "
-        "default; `--stop ramped` runs this project's host, which slows into the target and "
-        "ends within about 2 mm at every speed). On single legs the along-track error then grows "
-        "with speed, by the distance the wheels need to stop. On one-way legs the cross-track "
-        "error grows with distance (the measured unequal wheel diameters make the robot drive a "
-        "slight arc). Over out-and-back legs the backward leg's overshoot cancels the forward "
-        "one's and reversing retraces the arc; what does not cancel is the motors' CW/CCW "
-        "asymmetry (docs/plant.md, `motor.k_cw_ccw`, `motor.friction_cw_ccw`, +4 % each by "
-        "default, A): the motors are mounted mirrored, so every leg from rest to rest turns the "
-        "robot the same way (clockwise, giving the thesis's ey > 0 on even n) in both driving "
-        "directions. Under the PI speed loops that turn is small - about 0.2 mrad per leg at "
-        "100 mm/s and 0.6 mrad at 400 mm/s, where the table implies about 3 mrad per reversal "
-        "at 50-100 mm/s and 10 mrad at 500 mm/s: each wheel's integrator holds its position "
-        "error, so a few percent of asymmetry only shifts the wheels by a few percent of their "
-        "lag (4 mm at 100 mm/s), and no plausible motor constant reaches the 1.2 mm of left-right "
-        "difference per leg the thesis's robot shows. It moves the out-and-back rows towards the "
-        "thesis's sign (with symmetric motors the 2 x 3000 mm rows read -2.5, -1.8, -1.6, "
-        "-1.3 mm: the measured diameters leave a small counter-clockwise residual per reversal), "
-        "but at 100-300 mm/s it mostly cancels that residual, so |ey| there is smaller than "
-        "with symmetric motors and the |ey| checks above do not hold; the signed line shows the "
-        "direction. Still missing: the size of the accumulation and the negative ex of the "
-        "out-and-back rows. Candidates are what the encoders do not see (tyre slip and yaw "
-        "while starting and braking) or a stop that bypasses the speed loops: with a short "
-        "brake at the distance instead of the speed loops' stop (MotionConfig.settle_max_s = 0) "
-        "the same asymmetry gives 0.5, 1.9, 4.0, 7.8 mm on the 2 x 3000 mm rows. Tyre mu and "
-        "slip stiffness change ex by less than 0.2 mm.",
+        "and on reaching the distance (odometry) a short brake (`straight(..., stop=\"thesis\")`, "
+        "the default; `--stop ramped` runs this project's host, which slows into the target and "
+        "lets the speed loops stop the wheels, ending within about 2 mm at every speed). On "
+        "single legs the along-track error then grows with speed, by the braking distance, "
+        "close to the thesis's numbers. On one-way legs the cross-track error grows with "
+        "distance (the measured unequal wheel diameters make the robot drive a slight arc). "
+        "Over out-and-back legs the backward leg's overshoot cancels the forward one's and "
+        "reversing retraces the arc; what does not cancel is the motors' CW/CCW asymmetry "
+        "(docs/plant.md, `motor.k_cw_ccw`, `motor.friction_cw_ccw`, +4 % each by default, A): "
+        "the motors are mounted mirrored, so every leg from rest to rest turns the robot the "
+        "same way (clockwise, giving the thesis's ey > 0 on even n) in both driving directions, "
+        "mostly while the open-loop short brake stops the stiffer side sooner. That turn grows "
+        "with speed (about 0.3 mrad per leg at 100 mm/s, 2 mrad at 400 mm/s, docs/plant.md), "
+        "so the 2 x 3000 mm rows grow with speed and markedly above 200 mm/s, at about a "
+        "quarter of the thesis's size. Not reproduced: the accumulation at 50 mm/s (the table "
+        "implies about 3 mrad per reversal even there, where the emulator's braking distances "
+        "are a fraction of a millimetre; no plausible motor constant gives 1.2 mm of left-right "
+        "difference per leg at that speed, and the single-leg ey of 1-3 mm is the size of a "
+        "marker reading), and with it the |ey| versus distance checks over all rows; nor the "
+        "negative ex of the out-and-back rows (the backward legs of the real robot overshot "
+        "more than the forward ones: a fore-aft asymmetry, e.g. the centre of mass, that the "
+        "plant does not have). Tyre mu and slip stiffness change ex by less than 0.2 mm.",
     ]
     return out
 

@@ -27,12 +27,15 @@ Progress = Callable[[int, int], None]
 # (A) the thesis measured straight-line errors with a marker at the robot's rear
 REAR_MARKER_MM = -150.0
 
-# (A) The thesis's host drove a leg at the commanded wheel speed and stopped when the
-# odometry reached the distance (its along-track error grows with speed: the braking
-# distance). This project's host ramps down into the target instead, which hides that
-# trend; the straight experiment reproduces the thesis's procedure with these settings.
+# (A) The thesis's host drove a leg at the commanded wheel speed and, when the odometry
+# reached the distance, braked (its along-track error grows with speed: the braking
+# distance; "wheels stopping at different instants", hardware.md section 6). This
+# project's host ramps down into the target and lets the speed loops stop the wheels
+# instead, which hides that trend; the straight experiment reproduces the thesis's
+# procedure with these settings: no ramps, no settling on zero speeds (settle_max_s = 0),
+# so the script's BRAKE() - a short brake, open loop - follows the last tick at speed.
 THESIS_STOP = MotionConfig(accel_mm_s2=1e7, decel_mm_s2=1e7, response_lag_s=0.0,
-                           brake_margin=1e6, min_speed_mm_s=0.0)
+                           brake_margin=1e6, min_speed_mm_s=0.0, settle_max_s=0.0)
 STOPS = ("thesis", "ramped")
 
 

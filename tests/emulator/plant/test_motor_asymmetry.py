@@ -128,7 +128,7 @@ def test_zero_asymmetry_drives_straight_both_ways() -> None:
 
 
 def _leg_turn(scenario: dict[str, Any] | None, command: str) -> float:
-    """One thesis-style leg at 400 mm/s under the PI loops, from rest to rest (mrad)."""
+    """One thesis-style leg at 400 mm/s: speed loops, short brake at the distance (mrad)."""
     rig = HostRig(scenario, seed=0, options=RigOptions(motion=THESIS_STOP, calibration_samples=10))
     rig.start()
     h0 = rig.truth_pose()[2]
@@ -137,13 +137,14 @@ def _leg_turn(scenario: dict[str, Any] | None, command: str) -> float:
 
 
 def test_closed_loop_legs_turn_the_same_way_forward_and_backward() -> None:
-    # under the speed loops only the transients show: each leg from rest to rest turns
-    # the robot by a fraction of a mrad, with the same sign in both driving directions
+    # the speed loops' transients and the open-loop short brake that ends the leg: each
+    # leg from rest to rest turns the robot by about 2 mrad, with the same sign in both
+    # driving directions (so out-and-back legs add up)
     default = {"wheels": {"diameters_mm": [114.0] * 4}}   # default motors, equal wheels
     turns = [_leg_turn(default, c) for c in ("FORWARD", "BACKWARD")]
-    assert all(t < -0.25 for t in turns), turns
+    assert all(t < -1.0 for t in turns), turns
     flipped = [_leg_turn(asym(-K_CW_CCW, -FRICTION_CW_CCW), c) for c in ("FORWARD", "BACKWARD")]
-    assert all(t > 0.25 for t in flipped), flipped
+    assert all(t > 1.0 for t in flipped), flipped
     symmetric = [_leg_turn(asym(0.0, 0.0), c) for c in ("FORWARD", "BACKWARD")]
     assert all(abs(t) < 0.15 for t in symmetric), symmetric
 
