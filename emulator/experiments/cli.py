@@ -222,8 +222,8 @@ def drift_cmd(t_s: float, beta: float, n: int, scenario: str | None, seed: int, 
 @click.option("--n", type=click.IntRange(min=1), default=1, show_default=True, help="legs")
 @click.option("--stop", type=click.Choice(["thesis", "ramped"]), default="thesis",
               show_default=True,
-              help="thesis: full speed, stop at the distance (the thesis's host); ramped: this "
-                   "host's motion loop")
+              help="thesis: full speed, short brake at the distance (the thesis's host); "
+                   "ramped: this host's motion loop")
 @_common
 @guarded
 def straight_cmd(v_mm_s: float, s_mm: float, n: int, stop: str, scenario: str | None, seed: int,
