@@ -100,6 +100,10 @@ def main() -> None:
         print(f"  {t:7.3f} s {100 * t / wall_b:5.1f} %  {name}")
     rest = wall_b - sum(spent.values())
     print(f"  {rest:7.3f} s {100 * rest / wall_b:5.1f} %  host software, host bus, slave engine, setup")
+    events = sum(spent.values())
+    # what the models cost on their own bounds the factor whatever the host costs
+    print(f"\nthe emulator's own events: {1000 * events / sim_b:.1f} ms per simulated second, "
+          f"so {sim_b / events:.0f}x real time at most with a host and bus that cost nothing")
 
 
 if __name__ == "__main__":
