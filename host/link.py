@@ -134,6 +134,26 @@ class ProtocolClient:
         self.busy_retry_s = busy_retry_s
         self.max_resends = max_resends
         self.stats = LinkStats()
+        # i2c_msg objects are reused: the kernel (or the emulator's facade) only reads a write
+        # message's buffer and overwrites a read message's, and every ctypes buffer made per
+        # call costs time on the robot's CPU too (two per command, ~300 commands a second)
+        self._read_msgs: dict[int, i2c_msg] = {}
+        self._write_msgs: dict[bytes, i2c_msg] = {}
+        self._commands: dict[str, tuple[protocol.Command, int]] = {}
+
+    def _write_msg(self, frame: bytes) -> i2c_msg:
+        msg = self._write_msgs.get(frame)
+        if msg is None:
+            if len(self._write_msgs) >= 64:  # changing speeds make new frames: stay small
+                self._write_msgs.clear()
+            msg = self._write_msgs[frame] = i2c_msg.write(self.address, frame)
+        return msg
+
+    def _read_msg(self, length: int) -> i2c_msg:
+        msg = self._read_msgs.get(length)
+        if msg is None:
+            msg = self._read_msgs[length] = i2c_msg.read(self.address, length)
+        return msg
 
     def _rdwr(self, msg: i2c_msg, command: str, during: str) -> None:
         try:
@@ -146,13 +166,16 @@ class ProtocolClient:
 
     def call(self, name: str, **fields: Any) -> dict[str, Any]:
         """Send one command and return its decoded response fields."""
-        cmd = protocol.command(name)
-        frame = protocol.request(cmd.name, **fields)
-        read_len = max(cmd.response_size + 3, ERROR_RESPONSE_LEN)
+        entry = self._commands.get(name)
+        if entry is None:
+            c = protocol.command(name)
+            entry = self._commands[name] = (c, max(c.response_size + 3, ERROR_RESPONSE_LEN))
+        cmd, read_len = entry
+        frame = protocol.request(cmd, **fields)
         self.stats.calls += 1
         resends = 0
         while True:
-            self._rdwr(i2c_msg.write(self.address, frame), cmd.name, "request")
+            self._rdwr(self._write_msg(frame), cmd.name, "request")
             self.clock.sleep(cmd.ready_time_s)
             try:
                 return self._read_response(cmd, read_len)
@@ -170,11 +193,11 @@ class ProtocolClient:
         rereads = busy = 0
         last_foreign: tuple[int, int] | None = None
         while True:
-            msg = i2c_msg.read(self.address, read_len)
+            msg = self._read_msg(read_len)
             self._rdwr(msg, cmd.name, "response")
             raw = bytes(msg)
             try:
-                result = protocol.parse_response(cmd.name, raw)
+                result = protocol.parse_response(cmd, raw)
             except protocol.FrameError as exc:
                 foreign = _foreign_error(raw, cmd.code)
                 if foreign is not None and foreign == last_foreign:

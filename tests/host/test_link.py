@@ -203,3 +203,19 @@ def test_no_reboot_reported_on_a_quiet_bus(rig: Rig) -> None:
         rig.clock.sleep(0.05)
     assert not rig.motor.check_reboot()
     assert rig.motor.reboots == 0
+
+
+def test_each_answer_is_the_modules_latest_one(rig: Rig) -> None:
+    # the link reuses its i2c_msg buffers: every call must still return what the module
+    # answered that time, for the same and for different commands, after an error too
+    rig.motor.start()
+    rig.motor.set_speed([100, 100, 100, 100])
+    counts = []
+    for _ in range(5):
+        rig.clock.sleep(0.05)
+        counts.append(rig.motor.encoders()[1][0])
+        assert rig.motor.get_pid(1) == PidGains(3.0, 1.5, 0.0)  # another size of answer between
+    assert counts == sorted(counts) and len(set(counts)) == 5
+    with pytest.raises(ModuleError):
+        rig.client.call("GET_IMU", unit=0)  # not a motor command: an error frame in the buffer
+    assert rig.motor.encoders()[1][0] > counts[-1]
