@@ -31,3 +31,12 @@ def test_rotate_with_thesis_correction_is_near_exact() -> None:
     # without the correction the gyro's under-reading makes the robot turn too far
     r0 = rotate(90.0, 1, 50.0, 1.0, seed=0)
     assert r0.errors_deg[0] > 2.0, r0.errors_deg
+
+
+def test_straight_along_track_error_grows_with_speed() -> None:
+    # the thesis's stop (short brake at the distance): the overshoot is the braking
+    # distance, 0 -> 14 mm from 50 to 200 mm/s in table 5.5
+    slow = straight(50.0, 680.0, 1, seed=0)
+    fast = straight(200.0, 680.0, 1, seed=0)
+    assert fast.ex_mm > slow.ex_mm + 5.0, (slow.as_dict(), fast.as_dict())
+    assert 7.0 <= fast.ex_mm <= 28.0, fast.as_dict()
