@@ -126,12 +126,12 @@ class L3GD20(MeasuringChip):
         c = self.regs[0x20]
         return (1 if c & 0x02 else 0) | (2 if c & 0x01 else 0) | (4 if c & 0x04 else 0)
 
-    def _latch_sample(self) -> None:
-        self.samples += 1
+    def truth_sample(self) -> tuple[float, float, float, float]:
         wx, wy, wz = self.truth.angular_rate_rad_s()
-        temp = self.truth.temperature_c()
         k = RAD_TO_DPS
-        m = self.model.measure(wx * k, wy * k, wz * k, temp, self.clock.now_ns())
+        return wx * k, wy * k, wz * k, self.truth.temperature_c()
+
+    def write_out(self, m: tuple[float, float, float], temp_c: float) -> None:
         regs = self.regs
         lsb = SENSITIVITY_MDPS[(regs[0x23] >> 4) & 3] * 1e-3
         ctrl1 = regs[0x20]
@@ -148,7 +148,7 @@ class L3GD20(MeasuringChip):
                 regs[a], regs[a + 1] = raw >> 8, raw & 0xFF
             else:
                 regs[a], regs[a + 1] = raw & 0xFF, raw >> 8
-        regs[0x26] = round(self.model.params.t_ref_c - temp) & 0xFF
+        regs[0x26] = round(self.model.params.t_ref_c - temp_c) & 0xFF
 
     def after_read(self, addrs: Sequence[int]) -> None:
         if self._unread or self._overrun:

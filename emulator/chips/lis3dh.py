@@ -152,11 +152,12 @@ class LIS3DH(MeasuringChip):
             self._fmt = fmt
         return fmt
 
-    def _latch_sample(self) -> None:
-        self.samples += 1
+    def truth_sample(self) -> tuple[float, float, float, float]:
         ax, ay, az = self.truth.specific_force_mps2()
         g = STANDARD_GRAVITY
-        m = self.model.measure(ax / g, ay / g, az / g, self.truth.temperature_c(), self.clock.now_ns())
+        return ax / g, ay / g, az / g, self.truth.temperature_c()
+
+    def write_out(self, m: tuple[float, float, float], temp_c: float) -> None:
         lsb, fs, lo, hi, shift, enabled, ble = self._output_format()
         regs = self.regs
         floor = math.floor

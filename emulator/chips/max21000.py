@@ -80,7 +80,7 @@ class MAX21000(MeasuringChip):
 
     def i2c_read(self, length: int) -> bytes:
         start = self._ptr
-        out = super().i2c_read(length)
+        out = MeasuringChip.i2c_read(self, length)
         if self.regs[0x21] != 0:
             # user-bank addresses of a bank other than 0 read 0 (not modelled)
             b = bytearray(out)
@@ -129,17 +129,17 @@ class MAX21000(MeasuringChip):
                 self._unread = True
             self.regs[0x22] = (0x02 if self._overrun else 0) | (0x01 if self._unread else 0)
 
-    def _latch_sample(self) -> None:
-        self.samples += 1
+    def truth_sample(self) -> tuple[float, float, float, float]:
         wx, wy, wz = self.truth.angular_rate_rad_s()
-        temp = self.truth.temperature_c()
         k = RAD_TO_DPS
-        mx, my, mz = self.model.measure(wx * k, wy * k, wz * k, temp, self.clock.now_ns())
+        return wx * k, wy * k, wz * k, self.truth.temperature_c()
+
+    def write_out(self, m: tuple[float, float, float], temp_c: float) -> None:
         cfg0 = self.regs[0x00]
         lsb = 1.0 / LSB_PER_DPS[cfg0 >> 6]
         regs = self.regs
         floor = math.floor
-        for i, v in enumerate((mx, my, mz)):
+        for i, v in enumerate(m):
             if not cfg0 & (1 << i):
                 continue
             # quantise() inlined (same arithmetic): it runs for every axis of every sample
@@ -147,7 +147,7 @@ class MAX21000(MeasuringChip):
             raw = (-32768 if n < -32768 else 32767 if n > 32767 else n) & 0xFFFF
             regs[0x23 + 2 * i] = raw >> 8
             regs[0x24 + 2 * i] = raw & 0xFF
-        t = round(temp * 256) & 0xFFFF
+        t = round(temp_c * 256) & 0xFFFF
         regs[0x29], regs[0x2A] = t >> 8, t & 0xFF
 
     def after_read(self, addrs: Sequence[int]) -> None:

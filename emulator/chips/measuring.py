@@ -2,6 +2,12 @@
 
 Each samples the Truth through its own error model (emulator/sensors/inertial.py)
 on its own output-rate timer; only the register map and the data formats differ.
+
+Demand-driven sampling (docs/sensors.md): a sample latched during
+``read_status_deferred`` takes the Truth at its instant but leaves its error-model
+value and its data registers to be computed when somebody reads them (any
+register read or write of the chip, ``data_bytes``, a fault on its model). What
+is computed then is bit for bit what latching it eagerly would have written.
 """
 
 from __future__ import annotations
@@ -27,8 +33,73 @@ class MeasuringChip(RegisterChip):
         self.timer = OdrTimer(clock)
         self._latched = 0
         self.samples = 0
+        self._deferring = False   # inside read_status_deferred
+        self._out_stale = False   # the latest sample's data registers are not written yet
+        self._stale_temp_c = 0.0  # that sample's temperature (some chips report it)
 
     def reset(self) -> None:
         super().reset()
         self.timer.stop()
         self._latched = 0
+        self._out_stale = False
+
+    # -- the sample path of the chips -----------------------------------------------
+    def truth_sample(self) -> tuple[float, float, float, float]:
+        """The measured quantity in the model's unit (x, y, z) and the temperature, now."""
+        raise NotImplementedError
+
+    def write_out(self, m: tuple[float, float, float], temp_c: float) -> None:
+        """Data registers from one measured sample (quantised in the current format)."""
+        raise NotImplementedError
+
+    def _latch_sample(self) -> None:
+        self.samples += 1
+        x, y, z, temp_c = self.truth_sample()
+        if self._deferring:
+            self.model.defer(x, y, z, temp_c, self.clock.now_ns())
+            self._stale_temp_c = temp_c
+            self._out_stale = True
+        else:
+            self.write_out(self.model.measure(x, y, z, temp_c, self.clock.now_ns()), temp_c)
+
+    def materialize(self) -> None:
+        """Write the data registers of a deferred sample (no-op when they are current)."""
+        if self._out_stale:
+            self._out_stale = False
+            self.write_out(self.model.settle(), self._stale_temp_c)
+
+    # -- demand-driven reads ---------------------------------------------------------
+    def read_status_deferred(self, pointer: int, length: int) -> int:
+        """A master's burst read of ``length`` bytes from sub-address byte ``pointer`` (pointer
+        write, repeated START, read, STOP: every register effect of that transaction), with
+        the sample it latches deferred; returns the first byte read (the status register).
+
+        The caller has made sure the chip acknowledges (attached and powered)."""
+        self._deferring = True
+        self.i2c_address(False)
+        self.i2c_write(bytes((pointer,)))
+        self.i2c_address(True)
+        out = self.i2c_read(length)
+        self.i2c_stop()
+        self._deferring = False
+        return out[0]
+
+    def data_bytes(self, first: int, count: int) -> bytes:
+        """Registers ``first`` .. ``first + count - 1`` as they are now (deferred data written)."""
+        self.materialize()
+        return bytes(self.regs[first:first + count])
+
+    def i2c_read(self, length: int) -> bytes:
+        if self._out_stale and not self._deferring:
+            self.materialize()
+        return RegisterChip.i2c_read(self, length)
+
+    def i2c_write(self, data: bytes) -> None:
+        # a configuration write changes the format the deferred sample is written in
+        if self._out_stale and (len(data) > 1 or not self._writing_first):
+            self.materialize()
+        RegisterChip.i2c_write(self, data)
+
+    def reg(self, name: str) -> int:
+        self.materialize()
+        return RegisterChip.reg(self, name)

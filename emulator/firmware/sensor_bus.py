@@ -8,7 +8,7 @@ the firmware's tasks schedule their next step from it (docs/sensors.md).
 
 from __future__ import annotations
 
-from emulator.bus import I2CBus, I2CMessage
+from emulator.bus import BITS_BYTE, BITS_START, BITS_STOP, I2CBus, I2CMessage
 from emulator.clock import VirtualClock
 
 
@@ -28,6 +28,24 @@ class InternalBus(I2CBus):
             return self.transfer(msgs)
         self.transactions += 1
         return self._transfer_untapped(msgs)
+
+    def wire_time_of(self, msgs: list[I2CMessage]) -> int:
+        """The wire time ``transfer`` accounts for ``msgs`` when every address is acknowledged
+        (a write of one byte followed by a read is a repeated START, no STOP between)."""
+        bit_ns = self.bit_time_ns
+        wire = 0
+        last = len(msgs) - 1
+        for i, m in enumerate(msgs):
+            wire += (BITS_START + BITS_BYTE + BITS_BYTE * m.length) * bit_ns
+            if not (i != last and not m.read and m.length == 1 and msgs[i + 1].read):
+                wire += BITS_STOP * bit_ns
+        return wire
+
+    def account_transaction(self, wire_ns: int) -> None:
+        """Count a transaction the firmware ran on the chips directly (demand-driven reads:
+        emulator/firmware/sensor_module.py) with the wire time it takes on this bus."""
+        self.transactions += 1
+        self.wire_time_ns += wire_ns
 
 
 class BusMaster:

@@ -36,6 +36,7 @@ from emulator.chips import max4562 as mux
 from emulator.chips import max21000 as mx
 from emulator.chips import tmp421 as tmp
 from emulator.chips import vcnl4020 as vcnl
+from emulator.chips.measuring import MeasuringChip
 from emulator.chips.tmp421 import decode_temperature
 from emulator.clock import VirtualClock
 from emulator.firmware.base import FirmwareModel
@@ -93,10 +94,15 @@ class SensorModuleFirmware(FirmwareModel):
         params: SensorModuleParams | None = None,
         rng: np.random.Generator | None = None,
         unit_rng: np.random.Generator | None = None,
+        eager: bool | None = None,
         **base_kwargs: Any,
     ) -> None:
         self.truth = truth
         self.params = params if params is not None else SensorModuleParams()
+        # eager: every chip sample computed when the firmware reads it off the internal bus;
+        # demand-driven (default): computed when a command's answer needs it. The same bytes
+        # either way (docs/sensors.md); the scenario's ``eager_sensors`` is the default
+        self.eager: bool = self.params.eager_sensors if eager is None else eager
         self._reset_firmware_state()
         base_kwargs.setdefault("protocol_version", self.params.protocol)
         # named base, not super(): mypyc (2.4) passes the ** dict positionally in a super()
@@ -140,6 +146,12 @@ class SensorModuleFirmware(FirmwareModel):
         self.imu_ticks_dropped = 0
         self._imu_plan: list[tuple[str, int, int, int]] = []
         self._imu_msgs: list[I2CMessage] = []
+        self._imu_wire_ns = 0
+        # demand-driven: the chip whose data registers hold a unit's latest sample, not
+        # yet decoded (None: the list above is current)
+        self._accel_src: list[MeasuringChip | None] = [None] * IMU_UNITS
+        self._gyro_src: list[MeasuringChip | None] = [None] * IMU_UNITS
+        self._aux_src: list[MeasuringChip | None] = [None] * IMU_UNITS
 
     def _new_drivers(self) -> None:
         """The bus driver, the switches and the sweep, from their boot state."""
@@ -284,6 +296,7 @@ class SensorModuleFirmware(FirmwareModel):
             msgs.append(I2CMessage(addr, False, bytes((reg,)), 1))
             msgs.append(I2CMessage(addr, True, b"", 7))
         self._imu_msgs = msgs
+        self._imu_wire_ns = self.internal_bus.wire_time_of(msgs)
 
     def _imu_task_run(self) -> None:
         plan = self._imu_plan
@@ -295,33 +308,10 @@ class SensorModuleFirmware(FirmwareModel):
             # with this rate (e.g. 400 Hz at 100 kHz); this tick's reads are dropped
             self.imu_ticks_dropped += 1
             return
-        # the MCU's driver queues the reads back to back: one bus transaction
-        res: list[bytes | None] | None = None
-        if self._imu_merged:
-            res = self.bus.transfer(self._imu_msgs, count_error=False)  # type: ignore[assignment]
-        if res is None:
-            # somebody NACKed: chip by chip from now on (until the next configuration),
-            # so one failing chip neither hides the others nor counts twice; the chips
-            # read before the NACK already gave up this period's data
-            self._imu_merged = False
-            res = [self.bus.read(addr, reg, 7) for _kind, _k, addr, reg in plan]
         got_accel = [False] * IMU_UNITS
         got_gyro = [False] * IMU_UNITS
-        for (kind, k, _addr, _reg), d in zip(plan, res, strict=True):
-            if d is None:
-                continue
-            if kind == "aux":
-                if d[0] & 0x01:
-                    self.aux[k] = list(_XYZ_S16BE.unpack_from(d, 1))
-                    self.aux_seq[k] = (self.aux_seq[k] + 1) & 0xFFFF
-            elif d[0] & 0x08:
-                v = list(_XYZ_S16LE.unpack_from(d, 1))
-                if kind == "accel":
-                    self.accel[k] = v
-                    got_accel[k] = True
-                else:
-                    self.gyro[k] = v
-                    got_gyro[k] = True
+        if not (self._imu_merged and not self.eager and self._imu_read_deferred(plan, got_accel, got_gyro)):
+            self._imu_read(plan, got_accel, got_gyro)
         new = False
         for k in range(IMU_UNITS):
             # a unit's sample is paced by its accelerometer (100 Hz), the gyro's 95 Hz
@@ -332,6 +322,90 @@ class SensorModuleFirmware(FirmwareModel):
                 new = True
         if new:
             self._last_imu_ns = self.clock.now_ns()
+
+    def _imu_read(self, plan: list[tuple[str, int, int, int]], got_accel: list[bool],
+                  got_gyro: list[bool]) -> None:
+        """The task's reads over the internal bus, every byte decoded."""
+        # the MCU's driver queues the reads back to back: one bus transaction
+        res: list[bytes | None] | None = None
+        if self._imu_merged:
+            res = self.bus.transfer(self._imu_msgs, count_error=False)  # type: ignore[assignment]
+        if res is None:
+            # somebody NACKed: chip by chip from now on (until the next configuration),
+            # so one failing chip neither hides the others nor counts twice; the chips
+            # read before the NACK already gave up this period's data
+            self._imu_merged = False
+            res = [self.bus.read(addr, reg, 7) for _kind, _k, addr, reg in plan]
+        for (kind, k, _addr, _reg), d in zip(plan, res, strict=True):
+            if d is None:
+                continue
+            if kind == "aux":
+                if d[0] & 0x01:
+                    self.aux[k] = list(_XYZ_S16BE.unpack_from(d, 1))
+                    self._aux_src[k] = None
+                    self.aux_seq[k] = (self.aux_seq[k] + 1) & 0xFFFF
+            elif d[0] & 0x08:
+                v = list(_XYZ_S16LE.unpack_from(d, 1))
+                if kind == "accel":
+                    self.accel[k] = v
+                    self._accel_src[k] = None
+                    got_accel[k] = True
+                else:
+                    self.gyro[k] = v
+                    self._gyro_src[k] = None
+                    got_gyro[k] = True
+
+    def _imu_read_deferred(self, plan: list[tuple[str, int, int, int]], got_accel: list[bool],
+                           got_gyro: list[bool]) -> bool:
+        """The merged transaction of ``_imu_read`` with its data left in the chips.
+
+        Every chip sees the same register accesses at the same instant and the bus the
+        same wire time; only the status bytes are looked at now, the data registers are
+        decoded when a command answers with them (``_settle_imu``). Applies when nothing
+        can make the transaction differ: no tap on the bus (capture, faults) and every
+        chip of the plan attached and acknowledging; False otherwise, nothing done.
+        """
+        bus = self.internal_bus
+        if bus.taps:
+            return False
+        chips: list[MeasuringChip] = []
+        for _kind, _k, addr, _reg in plan:
+            dev = bus.device(addr)
+            if not isinstance(dev, MeasuringChip) or not dev.powered:
+                return False
+            chips.append(dev)
+        now = self.clock.now_ns()
+        for (kind, k, _addr, reg), chip in zip(plan, chips, strict=True):
+            st = chip.read_status_deferred(reg, 7)
+            if kind == "aux":
+                if st & 0x01:
+                    self._aux_src[k] = chip
+                    self.aux_seq[k] = (self.aux_seq[k] + 1) & 0xFFFF
+            elif st & 0x08:
+                if kind == "accel":
+                    self._accel_src[k] = chip
+                    got_accel[k] = True
+                else:
+                    self._gyro_src[k] = chip
+                    got_gyro[k] = True
+        bus.account_transaction(self._imu_wire_ns)
+        self.bus.free_ns = max(self.bus.free_ns, now) + self._imu_wire_ns
+        return True
+
+    def _settle_imu(self, unit: int) -> None:
+        """Decode unit ``unit``'s deferred samples (the bytes the eager read would have)."""
+        c = self._accel_src[unit]
+        if c is not None:
+            self._accel_src[unit] = None
+            self.accel[unit] = list(_XYZ_S16LE.unpack(c.data_bytes(0x28, 6)))
+        c = self._gyro_src[unit]
+        if c is not None:
+            self._gyro_src[unit] = None
+            self.gyro[unit] = list(_XYZ_S16LE.unpack(c.data_bytes(0x28, 6)))
+        c = self._aux_src[unit]
+        if c is not None:
+            self._aux_src[unit] = None
+            self.aux[unit] = list(_XYZ_S16BE.unpack(c.data_bytes(0x23, 6)))
 
     # -- magnetometer, temperature -------------------------------------------------------
     def _mag_task(self) -> None:
@@ -360,9 +434,11 @@ class SensorModuleFirmware(FirmwareModel):
 
     # -- commands (section 6) -------------------------------------------------------------------
     def cmd_get_imu(self, unit: int) -> dict[str, Any]:
+        self._settle_imu(unit)
         return {"seq": self.imu_seq[unit], "accel": list(self.accel[unit]), "gyro": list(self.gyro[unit])}
 
     def cmd_get_gyro_aux(self, unit: int) -> dict[str, Any]:
+        self._settle_imu(unit)
         return {"seq": self.aux_seq[unit], "gyro": list(self.aux[unit])}
 
     def cmd_get_mag(self) -> dict[str, Any]:

@@ -27,6 +27,8 @@ import numpy as np
 from emulator.sensors.noise import NormalPool
 from emulator.sensors.params import InertialParams
 
+_MAX_PENDING = 1024  # deferred samples kept before they are caught up anyway
+
 
 class InertialModel:
     """One chip's error state. ``measure`` is called once per output sample."""
@@ -55,38 +57,82 @@ class InertialModel:
         # Gauss-Markov state starts in its stationary distribution
         self.gm = [p.bias_instability * v for v in g[15:18]]
         self._t_last_ns: int | None = None
+        # demand-driven sampling: deferred samples not yet computed (``defer``)
+        self._pending_t: list[int] = []
+        self._pending_in: tuple[float, float, float, float, int] | None = None
+        self._latest: tuple[float, float, float] = (0.0, 0.0, 0.0)
         self._gm_key: tuple[int, float, float] | None = None
         self._gm_step = (0.0, 0.0)
-        self.noise_sigma = 0.0
-        self.set_bandwidth(1.0)
+        self.noise_sigma = self.params.noise_density
         self._frozen = False
         self._frozen_value: tuple[float, float, float] | None = None
 
     def set_bandwidth(self, bandwidth_hz: float) -> None:
         """White-noise bandwidth of the chip's current output rate/filter."""
+        self.settle()  # the samples already taken had the old bandwidth's noise
         self.noise_sigma = self.params.noise_density * math.sqrt(max(bandwidth_hz, 0.0))
 
     def add_bias(self, step: tuple[float, float, float] | list[float]) -> None:
         """Fault injection: a step in the fixed bias, per axis, in the measured unit."""
+        self.settle()  # the samples already taken keep the old bias
         self.bias = [self.bias[i] + step[i] for i in range(3)]
 
     def freeze(self, frozen: bool) -> None:
         """Fault injection (a hung ADC): while frozen, every measurement repeats the first one
         taken after the freeze, and the error processes do not advance."""
+        self.settle()
         self._frozen = frozen
         self._frozen_value = None
 
     def measure(self, x: float, y: float, z: float, temp_c: float, t_ns: int) -> tuple[float, float, float]:
+        if self._pending_t or self._pending_in is not None:
+            self.settle()
         if self._frozen:
             if self._frozen_value is None:
                 self._frozen_value = self._measure(x, y, z, temp_c, t_ns)
-            return self._frozen_value
+            self._latest = self._frozen_value
+            return self._latest
         return self._measure(x, y, z, temp_c, t_ns)
 
-    def _measure(self, x: float, y: float, z: float, temp_c: float, t_ns: int) -> tuple[float, float, float]:
+    # -- demand-driven sampling (docs/sensors.md) -------------------------------------
+    def defer(self, x: float, y: float, z: float, temp_c: float, t_ns: int) -> None:
+        """``measure`` now, its value computed when ``settle`` asks for it.
+
+        Only the inputs of the latest sample are kept; an earlier deferred sample that
+        was never asked for is replayed without its output (its draws and bias step
+        are all a later sample depends on), so the values are those of ``measure``
+        called sample by sample, bit for bit.
+        """
+        if self._frozen:  # a frozen chip's value is fixed at its first sample: take it now
+            self._latest = self.measure(x, y, z, temp_c, t_ns)
+            return
+        prev = self._pending_in
+        if prev is not None:
+            self._pending_t.append(prev[4])
+            if len(self._pending_t) >= _MAX_PENDING:
+                self._catch_up()  # bounded memory; the same work as measuring them
+        self._pending_in = (x, y, z, temp_c, t_ns)
+
+    def settle(self) -> tuple[float, float, float]:
+        """The value of the latest sample (``measure``d or ``defer``red), every sample computed."""
+        if self._pending_t:
+            self._catch_up()
+        inputs = self._pending_in
+        if inputs is not None:
+            self._pending_in = None
+            self._latest = self._measure(*inputs)
+        return self._latest
+
+    def _catch_up(self) -> None:
+        for t_ns in self._pending_t:
+            self._step_bias(t_ns)
+            if self.noise_sigma > 0.0:
+                self._pool.take3()  # the white noise of a sample nobody read
+        self._pending_t.clear()
+
+    def _step_bias(self, t_ns: int) -> None:
+        """One sample's step of the Gauss-Markov bias (its draws first, as in ``_measure``)."""
         p = self.params
-        take3 = self._pool.take3
-        gm = self.gm
         if p.bias_instability > 0.0:
             if self._t_last_ns is not None and t_ns > self._t_last_ns:
                 # samples come at the output rate: the step's decay and drive repeat, so
@@ -99,11 +145,17 @@ class InertialModel:
                     a = math.exp(-dt / p.bias_tau_s)
                     s = p.bias_instability * math.sqrt(1.0 - a * a)
                     self._gm_key, self._gm_step = key, (a, s)
-                n0, n1, n2 = take3()
+                n0, n1, n2 = self._pool.take3()
+                gm = self.gm
                 gm[0] = a * gm[0] + s * n0
                 gm[1] = a * gm[1] + s * n1
                 gm[2] = a * gm[2] + s * n2
         self._t_last_ns = t_ns
+
+    def _measure(self, x: float, y: float, z: float, temp_c: float, t_ns: int) -> tuple[float, float, float]:
+        self._step_bias(t_ns)
+        p = self.params
+        gm = self.gm
         dT = temp_c - p.t_ref_c
         sf = 1.0 + p.scale_tempco * dT
         m = self.matrix
@@ -114,10 +166,11 @@ class InertialModel:
         oy = sf * (m[1][0] * x + m[1][1] * y + m[1][2] * z) + b[1] + bt[1] * dT + gm[1]
         oz = sf * (m[2][0] * x + m[2][1] * y + m[2][2] * z) + b[2] + bt[2] * dT + gm[2]
         if ns > 0.0:
-            n0, n1, n2 = take3()
+            n0, n1, n2 = self._pool.take3()
             ox += ns * n0
             oy += ns * n1
             oz += ns * n2
+        self._latest = (ox, oy, oz)
         return ox, oy, oz
 
 
