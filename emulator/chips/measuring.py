@@ -71,16 +71,15 @@ class MeasuringChip(RegisterChip):
     # -- demand-driven reads ---------------------------------------------------------
     def read_status_deferred(self, pointer: int, length: int) -> int:
         """A master's burst read of ``length`` bytes from sub-address byte ``pointer`` (pointer
-        write, repeated START, read, STOP: every register effect of that transaction), with
-        the sample it latches deferred; returns the first byte read (the status register).
+        write, repeated START, read, STOP: every register effect of that transaction on a
+        chip with ``RegisterChip``'s address and STOP handling), with the sample it latches
+        deferred; returns the first byte read (the status register).
 
         The caller has made sure the chip acknowledges (attached and powered)."""
         self._deferring = True
-        self.i2c_address(False)
-        self.i2c_write(bytes((pointer,)))
-        self.i2c_address(True)
+        self._ptr, self._inc = self.decode_pointer(pointer)
         out = self.i2c_read(length)
-        self.i2c_stop()
+        self._writing_first = True
         self._deferring = False
         return out[0]
 

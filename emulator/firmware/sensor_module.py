@@ -326,6 +326,10 @@ class SensorModuleFirmware(FirmwareModel):
     def _imu_read(self, plan: list[tuple[str, int, int, int]], got_accel: list[bool],
                   got_gyro: list[bool]) -> None:
         """The task's reads over the internal bus, every byte decoded."""
+        # deferred samples first: a read aborted by a NACK below latches samples the
+        # firmware then never sees, which must not be taken for the ones it did see
+        for k in range(IMU_UNITS):
+            self._settle_imu(k)
         # the MCU's driver queues the reads back to back: one bus transaction
         res: list[bytes | None] | None = None
         if self._imu_merged:

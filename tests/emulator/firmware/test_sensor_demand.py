@@ -1,0 +1,129 @@
+"""The demand-driven sensor module answers exactly what the eager one does (docs/sensors.md).
+
+Each mission runs twice with one seed, eager (``eager_sensors``) and demand-driven, and
+compares every byte on the host bus (a pcap of it, or every response read) and the
+``robot-emu run --json`` report.
+"""
+
+from __future__ import annotations
+
+import io
+import random
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+import protocol
+from emulator import Emulator
+from emulator.capture import PcapCapture
+from emulator.experiments.rig import FaultSpec
+from emulator.experiments.run import run_job
+from protocol import Module
+
+EAGER = {"sensor_module": {"eager_sensors": True}}
+LAZY: dict[str, Any] = {}
+SENSOR = protocol.MODULE_ADDRESS[Module.SENSOR]
+MOTOR = protocol.MODULE_ADDRESS[Module.MOTOR]
+# ordinary sensor faults, and a module reset in the middle of them
+SENSOR_FAULTS: tuple[FaultSpec, ...] = (
+    ("sensor_stuck", {"chip": "l3gd20_0", "start_s": 1.3, "duration_s": 1.1}),
+    ("sensor_bias", {"chip": "lis3dh_0", "bias": (0.02, -0.01, 0.0), "at_s": 2.05}),
+    ("sensor_bias", {"chip": "max21000_1", "bias": (0.5, 0.0, -0.5), "at_s": 1.0}),
+    ("chip_fail", {"chip": "lis3dh_1", "start_s": 2.5, "duration_s": 0.7}),
+    ("chip_fail", {"chip": "vcnl4020_3", "start_s": 1.5, "duration_s": 1.0}),
+    ("branch_stuck_closed", {"sensor": 7, "at_s": 3.3}),
+    ("reset_module", {"module": "sensor", "at_s": 4.2}),
+)
+SHORT_SCRIPT = "FORWARD(300, 100)\nDELAY_MS(300)\nLEFT(90, 100)\nFORWARD(150, 80)\nSTOP()\n"
+
+
+def _report(scenario: dict[str, Any], tmp_path: Path, name: str, script: Path | None = None,
+            faults: tuple[FaultSpec, ...] = ()) -> tuple[dict[str, Any], bytes]:
+    pcap = tmp_path / f"{name}.pcap"
+    report, _rec = run_job(scenario, seed=7, script=script, faults=faults, capture=pcap)
+    for key in ("wall_time_s", "realtime_factor", "scenario", "capture"):
+        report.pop(key, None)
+    return report, pcap.read_bytes()
+
+
+@pytest.mark.timeout(300)
+def test_default_mission_same_report_and_bus_bytes(tmp_path: Path) -> None:
+    eager = _report(EAGER, tmp_path, "eager")
+    lazy = _report(LAZY, tmp_path, "lazy")
+    assert lazy[0] == eager[0]
+    assert lazy[1] == eager[1]
+
+
+@pytest.mark.timeout(300)
+def test_mission_with_sensor_faults_and_a_module_reset(tmp_path: Path) -> None:
+    script = tmp_path / "short.txt"
+    script.write_text(SHORT_SCRIPT)
+    eager = _report(EAGER, tmp_path, "eager", script, SENSOR_FAULTS)
+    lazy = _report(LAZY, tmp_path, "lazy", script, SENSOR_FAULTS)
+    assert lazy[0]["faults"] == eager[0]["faults"] and lazy[0]["faults"]
+    assert lazy == eager
+
+
+def _ask(emu: Emulator, addr: int, name: str, wait_s: float, **fields: Any) -> bytes:
+    cmd = protocol.command(name)
+    try:
+        emu.i2c.write(addr, protocol.request(name, **fields))
+        emu.clock.sleep(wait_s)
+        return emu.i2c.read(addr, cmd.response_frame_size)
+    except OSError:  # NACK: the module is booting
+        return b"NACK"
+
+
+_READS: tuple[tuple[str, dict[str, Any]], ...] = (
+    ("GET_IMU", {"unit": 0}), ("GET_IMU", {"unit": 1}), ("GET_GYRO_AUX", {"unit": 0}),
+    ("GET_GYRO_AUX", {"unit": 1}), ("GET_MAG", {}), ("GET_TEMPERATURE", {}),
+    ("GET_PROXIMITY", {}), ("GET_AMBIENT", {}), ("GET_DIGITAL", {}), ("GET_PRESENCE", {}),
+    ("GET_IMU_CONFIG", {}), ("GET_STATUS", {}), ("GET_ERRORS", {}),
+)
+
+
+def _odd_moments(scenario: dict[str, Any], seed: int) -> tuple[list[bytes], bytes]:
+    """Every sensor command at irregular times while the robot drives and turns, with
+    chip faults, an IMU reconfiguration and a RESET command on the way."""
+    emu = Emulator({**scenario, "arena": {"boxes": [{"x_min_m": 1.0, "y_min_m": -0.3,
+                                                      "x_max_m": 1.2, "y_max_m": 0.3}]}},
+                   seed=seed)
+    for kind, params in SENSOR_FAULTS[:-1]:
+        emu.faults.apply(kind, params)
+    pcap = io.BytesIO()
+    cap = PcapCapture(pcap).attach(emu.i2c)
+    rnd = random.Random(seed)
+    out: list[bytes] = []
+    emu.run_for(0.3)
+    out.append(_ask(emu, MOTOR, "SET_SPEED", 1e-4, speeds_mm_s=[90, 90, 160, 160]))
+    steps = 0
+    while emu.clock.now() < 5.5:
+        emu.clock.sleep(rnd.uniform(0.0, 0.037))
+        name, fields = rnd.choice(_READS)
+        out.append(_ask(emu, SENSOR, name, rnd.uniform(5e-5, 3e-3), **fields))
+        steps += 1
+        if steps == 40:
+            out.append(_ask(emu, SENSOR, "SET_IMU_CONFIG", 1e-4, accel_fs_g=4, gyro_fs_dps=500,
+                            odr_hz=200))
+        if steps == 90:
+            out.append(_ask(emu, MOTOR, "SET_SPEED", 1e-4, speeds_mm_s=[-50, -50, 50, 50]))
+        if steps == 150:
+            out.append(_ask(emu, SENSOR, "RESET", 1e-4))
+    cap.close()
+    return out, pcap.getvalue()
+
+
+@pytest.mark.timeout(300)
+@pytest.mark.parametrize("seed", [11, 12])
+def test_every_sensor_command_at_odd_moments_same_bytes(seed: int) -> None:
+    eager, eager_pcap = _odd_moments(EAGER, seed)
+    lazy, lazy_pcap = _odd_moments(LAZY, seed)
+    assert len(lazy) > 200
+    assert lazy == eager
+    assert lazy_pcap == eager_pcap
+
+
+def test_the_scenario_flag_selects_the_eager_model() -> None:
+    assert Emulator(EAGER, seed=1).modules["sensor_module"].eager is True
+    assert Emulator(seed=1).modules["sensor_module"].eager is False
