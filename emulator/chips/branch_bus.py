@@ -84,6 +84,20 @@ class BranchBus:
             return []
         return [(sw, br) for sw, br, _ in proxy.members if self.switches[sw].branch_closed(br)]
 
+    def sole_device(self, switch: int, branch: int, addr: int) -> I2CDevice | None:
+        """The device at ``addr`` on branch ``branch`` of switch ``switch`` if it is the only one
+        there and the branch's proxy is what the main bus has at ``addr``; else None."""
+        proxy = self._proxies.get(addr)
+        if proxy is None or self.bus.device(addr) is not proxy:
+            return None
+        found: I2CDevice | None = None
+        for sw, br, d in proxy.members:
+            if sw == switch and br == branch:
+                if found is not None:
+                    return None
+                found = d
+        return found
+
     def collisions(self, addr: int) -> int:
         proxy = self._proxies.get(addr)
         return proxy.collisions if proxy is not None else 0

@@ -16,7 +16,8 @@ at 0.25 lux per count.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -50,6 +51,26 @@ LUX_PER_COUNT = 0.25
 ALS_OD_CONVERSION_S = 0.1  # (A) one on-demand ALS conversion with default averaging
 
 
+class DeferredProx:
+    """A proximity measurement taken but not yet computed (demand-driven sweep).
+
+    Its noise is drawn and its inputs (the pose and arena of the moment, the LED
+    current) are kept when it is taken, so ``counts`` gives, whenever it is asked,
+    the result register value the eager chip computed at that moment."""
+
+    def __init__(self, chip: VCNL4020, snapshot: Any, noise: float, led_ma: int) -> None:
+        self.chip = chip
+        self.snapshot = snapshot
+        self.noise = noise
+        self.led_ma = led_ma
+        self._counts = -1
+
+    def counts(self) -> int:
+        if self._counts < 0:
+            self._counts = self.chip.counts_of(self)
+        return self._counts
+
+
 class VCNL4020(RegisterChip):
     REGMAP = REGMAP
     LINEAR_START = 0x80
@@ -74,6 +95,14 @@ class VCNL4020(RegisterChip):
         self._cmd = 0      # COMMAND bits 4:0 as written
         self._ready = 0    # COMMAND b6 ALS ready, b5 proximity ready
         self.measurements = 0
+        # demand-driven measurements need a Truth that can snapshot what a proximity
+        # target depends on (emulator/world/truth.py); a test's fake Truth measures eagerly
+        self._snapshot: Callable[[], Any] | None = getattr(truth, "proximity_snapshot", None)
+        self._target_from: Callable[[int, Any], tuple[float, float]] | None = getattr(
+            truth, "proximity_target_from", None)
+        self.can_defer = self._snapshot is not None and self._target_from is not None
+        self._deferring = False
+        self._prox_deferred: DeferredProx | None = None  # PROX_RESULT not yet written
 
     def reset(self) -> None:
         super().reset()
@@ -84,6 +113,7 @@ class VCNL4020(RegisterChip):
         self._int_status = 0
         self._cmd = 0
         self._ready = 0
+        self._prox_deferred = None
 
     def next_pointer(self, ptr: int, inc: bool) -> int:
         return ptr + 1 if ptr < 0x90 else 0x80
@@ -159,8 +189,13 @@ class VCNL4020(RegisterChip):
 
     def proximity_counts(self, distance_m: float, angle_rad: float) -> float:
         """The noiseless count of a surface at ``distance_m``, ``angle_rad`` off axis."""
+        return self._counts_at(distance_m, angle_rad, self._led_ma())
+
+    def _led_ma(self) -> int:
+        return min(self.regs[0x83] & 0x3F, 20) * 10
+
+    def _counts_at(self, distance_m: float, angle_rad: float, led: int) -> float:
         p = self.params
-        led = min(self.regs[0x83] & 0x3F, 20) * 10
         signal = 0.0
         if math.isfinite(distance_m):
             d = max(distance_m, 0.001)
@@ -169,11 +204,58 @@ class VCNL4020(RegisterChip):
 
     def _measure_prox(self) -> None:
         self.measurements += 1
+        if self._deferring and self._snapshot is not None:
+            snap = self._snapshot()
+            self._prox_deferred = DeferredProx(self, snap, self._pool.take(), self._led_ma())
+            self._ready |= 0x20
+            return
         d, theta = self.truth.proximity_target(self.index)
         c = self.proximity_counts(d, theta) + self._noise_sigma * self._pool.take()
         n = max(0, min(65535, round(c)))
         self.regs[0x87], self.regs[0x88] = n >> 8, n & 0xFF
         self._ready |= 0x20
+
+    def counts_of(self, m: DeferredProx) -> int:
+        """The PROX_RESULT value of the deferred measurement ``m`` (taken by this chip)."""
+        target_from = self._target_from
+        if target_from is None:
+            raise TypeError("this chip's Truth cannot compute deferred measurements")
+        d, theta = target_from(self.index, m.snapshot)
+        c = self._counts_at(d, theta, m.led_ma) + self._noise_sigma * m.noise
+        return max(0, min(65535, round(c)))
+
+    def materialize(self) -> None:
+        """Write PROX_RESULT of a deferred measurement (no-op when it is current)."""
+        m = self._prox_deferred
+        if m is not None:
+            self._prox_deferred = None
+            n = m.counts()
+            self.regs[0x87], self.regs[0x88] = n >> 8, n & 0xFF
+
+    def pending_prox(self) -> DeferredProx | None:
+        """The measurement PROX_RESULT stands for while it is not written yet."""
+        return self._prox_deferred
+
+    def read_deferred(self, pointer: int, length: int) -> bytes:
+        """A master's read of ``length`` bytes from register ``pointer`` (pointer write, repeated
+        START, read, STOP), any proximity measurement it takes deferred: PROX_RESULT in
+        the bytes returned is then stale (``pending_prox`` stands for it). The caller has
+        made sure this chip alone acknowledges."""
+        self._deferring = True
+        self._ptr, self._inc = self.decode_pointer(pointer)
+        out = self.i2c_read(length)
+        self._writing_first = True
+        self._deferring = False
+        return out
+
+    def i2c_read(self, length: int) -> bytes:
+        if self._prox_deferred is not None and not self._deferring:
+            self.materialize()
+        return RegisterChip.i2c_read(self, length)
+
+    def reg(self, name: str) -> int:
+        self.materialize()
+        return RegisterChip.reg(self, name)
 
     def _measure_als(self) -> None:
         p = self.params

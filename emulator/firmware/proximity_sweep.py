@@ -19,6 +19,9 @@ from typing import Any
 from emulator.bus import I2CMessage
 from emulator.chips import max4562 as mux
 from emulator.chips import vcnl4020 as vcnl
+from emulator.chips.branch_bus import BranchBus
+from emulator.chips.max4562 import MAX4562
+from emulator.chips.vcnl4020 import VCNL4020, DeferredProx
 from emulator.clock import VirtualClock
 from emulator.firmware.sensor_bus import BusMaster
 from emulator.sensors.params import SensorModuleParams
@@ -105,8 +108,13 @@ class ProximitySweep:
     """The sweep's state machine: one sensor per step, results published per whole sweep."""
 
     def __init__(self, clock: VirtualClock, switches: BranchSwitches, params: SensorModuleParams,
-                 after: Callable[[float, Callable[[], None]], Any]) -> None:
+                 after: Callable[[float, Callable[[], None]], Any], branches: BranchBus | None = None,
+                 eager: bool = True) -> None:
+        """``branches`` (the board's switched branches) and not ``eager``: the readings are
+        demand-driven (``published_prox``), the same values, computed when asked for."""
         self.clock = clock
+        self.branches = branches
+        self.eager = eager
         self.switches = switches
         self.master = switches.master
         self.params = params
@@ -125,6 +133,9 @@ class ProximitySweep:
         self._valid = 0
         self._prox = [0] * N_PROXIMITY
         self._als = [0] * N_PROXIMITY
+        # demand-driven: the measurement a sensor's reading stands for (None: _prox is it)
+        self._prox_def: list[DeferredProx | None] = [None] * N_PROXIMITY
+        self._pub_def: list[DeferredProx | None] = [None] * N_PROXIMITY
         self._corrupt = False
         self._started_ns = 0
 
@@ -150,7 +161,7 @@ class ProximitySweep:
                 self._corrupt = True
                 self.stuck_detected += 1
                 master.errors += 1
-        if present & _SENSOR_PRESENT[i]:
+        if present & _SENSOR_PRESENT[i] and (self.eager or not self._read_deferred(i)):
             self._read(i)
         i += 1
         if i < N_PROXIMITY:
@@ -163,12 +174,17 @@ class ProximitySweep:
         self.valid = valid
         self.prox_counts = [c if valid >> n & 1 else 0 for n, c in enumerate(self._prox)]
         self.als_counts = [c if valid >> n & 1 else 0 for n, c in enumerate(self._als)]
+        self._pub_def = [m if valid >> n & 1 else None for n, m in enumerate(self._prox_def)]
         self.sweeps += 1
         self.last_sweep_s = (master.free_ns - self._started_ns) / 1e9
         # paced sweeps: the next one starts a period after this one started (at once if late)
         next_ns = self._started_ns + round(self.params.sweep_period_s * 1e9)
         wait_s = max(0, next_ns - master.free_ns) / 1e9
         self.schedule(self.params.sweep_pause_s + wait_s)
+
+    def published_prox(self) -> list[int]:
+        """PROXIMITY counts of the latest complete sweep (GET_PROXIMITY)."""
+        return [c if m is None else m.counts() for c, m in zip(self.prox_counts, self._pub_def, strict=True)]
 
     def _read(self, i: int) -> None:
         # switch commands and the sensor's burst read, queued as one transaction
@@ -178,7 +194,55 @@ class ProximitySweep:
         if res is None:
             self.switches.unknown = True  # the next step rewrites every switch
             return
-        d = res[-1]
+        self._check(i, res[-1], None)
+
+    def _read_deferred(self, i: int) -> bool:
+        """``_read`` with the measurement left in the chip (computed when GET_PROXIMITY asks).
+
+        The switches and the sensor see the same accesses at the same instant and the
+        bus the same wire time. Applies when the transaction cannot go otherwise: no
+        tap on the bus, every switch attached, acknowledging, not stuck and in the state
+        the firmware believes, and sensor ``i`` alone on its branch, acknowledging;
+        False otherwise, nothing done.
+        """
+        branches = self.branches
+        master = self.master
+        bus = master.bus
+        switches = self.switches
+        if branches is None or bus.taps or switches.unknown:
+            return False
+        closed = switches.closed
+        for k in range(N_SWITCHES):
+            sw = branches.switches.get(k)
+            if (sw is None or bus.device(mux.BASE_ADDRESS + k) is not sw or not sw.powered
+                    or sw.stuck_closed):
+                return False
+            expect = mux.branch_bits(closed[1]) if closed is not None and closed[0] == k else 0
+            if sw.switches != expect:
+                return False
+        j, b = divmod(i, mux.BRANCHES)
+        chip = branches.sole_device(j, b, vcnl.ADDRESS)
+        if not isinstance(chip, VCNL4020) or not chip.powered or not chip.can_defer:
+            return False
+        now = self.clock.now_ns()
+        msgs = switches.select_msgs(i)
+        for m in msgs:  # SWITCHSET writes, each with its STOP
+            dev = bus.device(m.addr)
+            if isinstance(dev, MAX4562):
+                dev.i2c_address(False)
+                dev.i2c_write(m.data)
+                dev.i2c_stop()
+        d = chip.read_deferred(_VCNL_READ_MSGS[0].data[0], _VCNL_READ_LEN)
+        msgs += _VCNL_READ_MSGS
+        wire = bus.wire_time_of(msgs)
+        bus.account_transaction(wire)
+        master.free_ns = max(master.free_ns, now) + wire
+        self._check(i, d, chip)
+        return True
+
+    def _check(self, i: int, d: bytes, chip: VCNL4020 | None) -> None:
+        """Sensor ``i``'s burst read ``d``, checked against the configuration; ``chip``: the
+        read was deferred (its PROX_RESULT bytes may stand for a pending measurement)."""
         p = self.params
         if (d[0] & 0x9F != 0x80 | VCNL_COMMAND or d[1] != vcnl.PRODUCT_ID
                 or d[2] != p.vcnl_prox_rate & 7 or d[3] & 0x3F != self._led
@@ -188,5 +252,8 @@ class ProximitySweep:
             self.master.errors += 1
             return
         self._als[i] = (d[5] << 8) | d[6]
-        self._prox[i] = (d[7] << 8) | d[8]
+        pending = chip.pending_prox() if chip is not None else None
+        if pending is None:
+            self._prox[i] = (d[7] << 8) | d[8]
+        self._prox_def[i] = pending
         self._valid |= 1 << i

@@ -157,7 +157,8 @@ class SensorModuleFirmware(FirmwareModel):
         """The bus driver, the switches and the sweep, from their boot state."""
         self.bus = BusMaster(self.board.bus, self.clock)
         self.switches = BranchSwitches(self.bus, lambda: self.present)
-        self.sweep = ProximitySweep(self.clock, self.switches, self.params, self.after)
+        self.sweep = ProximitySweep(self.clock, self.switches, self.params, self.after,
+                                    self.board.branches, self.eager)
 
     @property
     def bus_errors(self) -> int:
@@ -473,7 +474,7 @@ class SensorModuleFirmware(FirmwareModel):
         return {"accel_fs_g": self.accel_fs_g, "gyro_fs_dps": self.gyro_fs_dps, "odr_hz": self.odr_hz}
 
     def cmd_get_proximity(self) -> dict[str, Any]:
-        return {"valid": self.sweep.valid, "counts": list(self.sweep.prox_counts)}
+        return {"valid": self.sweep.valid, "counts": self.sweep.published_prox()}
 
     def cmd_get_ambient(self) -> dict[str, Any]:
         return {"valid": self.sweep.valid, "counts": list(self.sweep.als_counts)}

@@ -67,35 +67,44 @@ class Arena:
         A proximity reading casts eleven rays and the sweep reads ~270 a second:
         one call for all of them keeps the per-ray cost to the geometry itself.
         """
-        w = self.walls
-        boxes = self.boxes
-        cos = math.cos
-        sin = math.sin
-        out = []
-        for angle_rad in angles_rad:
-            dx = cos(angle_rad)
-            dy = sin(angle_rad)
-            best = INF
-            if w is not None:
-                # from inside the walls the ray leaves through the nearest wall it points at
-                # (comparisons, not min(): the same result without a call per wall)
-                if dx > 0.0:
-                    best = (w.x_max - ox) / dx
-                elif dx < 0.0:
-                    best = (w.x_min - ox) / dx
-                if dy > 0.0:
-                    d = (w.y_max - oy) / dy
-                    if d < best:
-                        best = d
-                elif dy < 0.0:
-                    d = (w.y_min - oy) / dy
-                    if d < best:
-                        best = d
-                if best < 0.0:
-                    best = 0.0
-            for b in boxes:
-                d = _ray_box(ox, oy, dx, dy, b)
+        return ray_distances(self.walls, self.boxes, ox, oy, angles_rad)
+
+    def surfaces(self) -> tuple[Box | None, tuple[Box, ...]]:
+        """The walls and boxes as they are now (what a deferred ray query is computed against)."""
+        return self.walls, self.boxes
+
+
+def ray_distances(walls: Box | None, boxes: tuple[Box, ...], ox: float, oy: float,
+                  angles_rad: Sequence[float]) -> list[float]:
+    """``Arena.ray_distances_m`` against the given surfaces."""
+    w = walls
+    cos = math.cos
+    sin = math.sin
+    out = []
+    for angle_rad in angles_rad:
+        dx = cos(angle_rad)
+        dy = sin(angle_rad)
+        best = INF
+        if w is not None:
+            # from inside the walls the ray leaves through the nearest wall it points at
+            # (comparisons, not min(): the same result without a call per wall)
+            if dx > 0.0:
+                best = (w.x_max - ox) / dx
+            elif dx < 0.0:
+                best = (w.x_min - ox) / dx
+            if dy > 0.0:
+                d = (w.y_max - oy) / dy
                 if d < best:
                     best = d
-            out.append(best)
-        return out
+            elif dy < 0.0:
+                d = (w.y_min - oy) / dy
+                if d < best:
+                    best = d
+            if best < 0.0:
+                best = 0.0
+        for b in boxes:
+            d = _ray_box(ox, oy, dx, dy, b)
+            if d < best:
+                best = d
+        out.append(best)
+    return out

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from emulator.world.arena import Arena
+from emulator.world.arena import Arena, Box, ray_distances
 from emulator.world.body import SkidSteerBody
 
 
@@ -55,6 +55,17 @@ PROXIMITY_RAY_ANGLES_RAD = tuple(_D(a) for a in range(-50, 51, 10))
 PROXIMITY_ANGLE_GAIN = 1.24
 # (offset, cos(gain * offset)) per ray
 _PROXIMITY_RAYS = tuple((off, math.cos(PROXIMITY_ANGLE_GAIN * off)) for off in PROXIMITY_RAY_ANGLES_RAD)
+
+# (x_m, y_m, heading_rad, walls, boxes): the inputs of one proximity measurement
+ProximitySnapshot = tuple[float, float, float, Box | None, tuple[Box, ...]]
+
+
+def _mount_at(m: Mount, x_m: float, y_m: float, heading_rad: float) -> tuple[float, float, float]:
+    """A mount's world position and axis for the body pose (x_m, y_m, heading_rad)."""
+    c = math.cos(heading_rad)
+    s = math.sin(heading_rad)
+    return (x_m + m.x_m * c - m.y_m * s, y_m + m.x_m * s + m.y_m * c, heading_rad + m.axis_rad)
+
 
 FIELD_TOTAL_GAUSS = 0.50     # (A)
 FIELD_INCLINATION_DEG = 68.0  # (A)
@@ -120,20 +131,31 @@ class WorldTruth:
 
     def _mount_world(self, m: Mount) -> tuple[float, float, float]:
         b = self.body
-        c = math.cos(b.heading_rad)
-        s = math.sin(b.heading_rad)
-        return (b.x_m + m.x_m * c - m.y_m * s, b.y_m + m.x_m * s + m.y_m * c,
-                b.heading_rad + m.axis_rad)
+        return _mount_at(m, b.x_m, b.y_m, b.heading_rad)
 
     def proximity_target(self, sensor_index: int) -> tuple[float, float]:
-        ox, oy, axis = self._mount_world(self.proximity_mounts[sensor_index])
+        b = self.body
+        walls, boxes = self.arena.surfaces()
+        return self.proximity_target_from(sensor_index, (b.x_m, b.y_m, b.heading_rad, walls, boxes))
+
+    def proximity_snapshot(self) -> ProximitySnapshot:
+        """What ``proximity_target`` depends on, now: the pose and the arena's surfaces
+        (a deferred proximity measurement is computed from it later, the same numbers)."""
+        b = self.body
+        walls, boxes = self.arena.surfaces()
+        return (b.x_m, b.y_m, b.heading_rad, walls, boxes)
+
+    def proximity_target_from(self, sensor_index: int, snap: ProximitySnapshot) -> tuple[float, float]:
+        """``proximity_target`` as it was when ``snap`` was taken."""
+        x, y, heading, walls, boxes = snap
+        ox, oy, axis = _mount_at(self.proximity_mounts[sensor_index], x, y, heading)
         best_d = math.inf
         best_a = 0.0
         best_score = 0.0
         inf = math.inf
         # the sweep calls this ~270 times a second: all rays in one arena call, and the
         # cone's angular weights are constants
-        dists = self.arena.ray_distances_m(ox, oy, [axis + off for off in PROXIMITY_RAY_ANGLES_RAD])
+        dists = ray_distances(walls, boxes, ox, oy, [axis + off for off in PROXIMITY_RAY_ANGLES_RAD])
         for (off, weight), d in zip(_PROXIMITY_RAYS, dists, strict=True):
             if d == inf:
                 continue
