@@ -150,6 +150,21 @@ class L3GD20(MeasuringChip):
                 regs[a], regs[a + 1] = raw & 0xFF, raw >> 8
         regs[0x26] = round(self.model.params.t_ref_c - temp_c) & 0xFF
 
+    def read_status_deferred(self, pointer: int, length: int) -> int:
+        if pointer != 0xA7 or length != 7:
+            return MeasuringChip.read_status_deferred(self, pointer, length)
+        # the firmware's read, STATUS_REG .. OUT_Z_H, without the byte copies: reading
+        # every high byte consumes every new-data and overrun flag; the pointer stops at 0x2E
+        self._deferring = True
+        self._update()
+        self._deferring = False
+        self._unread = 0
+        self._overrun = 0
+        self._ptr = 0x2E
+        self._inc = True
+        self._writing_first = True
+        return self.regs[_STATUS]
+
     def after_read(self, addrs: Sequence[int]) -> None:
         if self._unread or self._overrun:
             for bit, a in ((1, 0x29), (2, 0x2B), (4, 0x2D)):

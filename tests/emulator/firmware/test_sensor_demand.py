@@ -86,8 +86,9 @@ _READS: tuple[tuple[str, dict[str, Any]], ...] = (
 def _odd_moments(scenario: dict[str, Any], seed: int) -> tuple[list[bytes], bytes]:
     """Every sensor command at irregular times while the robot drives and turns, with
     chip faults, an IMU reconfiguration and a RESET command on the way."""
-    emu = Emulator({**scenario, "arena": {"boxes": [{"x_min_m": 1.0, "y_min_m": -0.3,
-                                                      "x_max_m": 1.2, "y_max_m": 0.3}]}},
+    # a box the front sensors see come close (the robot passes through it: no collisions)
+    emu = Emulator({**scenario, "arena": {"boxes": [{"x_min_m": 0.32, "y_min_m": -0.3,
+                                                      "x_max_m": 0.6, "y_max_m": 0.3}]}},
                    seed=seed)
     for kind, params in SENSOR_FAULTS[:-1]:
         emu.faults.apply(kind, params)
@@ -120,6 +121,9 @@ def test_every_sensor_command_at_odd_moments_same_bytes(seed: int) -> None:
     eager, eager_pcap = _odd_moments(EAGER, seed)
     lazy, lazy_pcap = _odd_moments(LAZY, seed)
     assert len(lazy) > 200
+    prox = [protocol.parse_response("GET_PROXIMITY", r)["counts"][1] for r in eager
+            if r[:1] == bytes((protocol.command("GET_PROXIMITY").code,))]
+    assert max(prox) > 100 + min(prox)  # the readings move with the pose
     assert lazy == eager
     assert lazy_pcap == eager_pcap
 

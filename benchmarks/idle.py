@@ -1,0 +1,83 @@
+"""What an idle robot costs: the full emulated robot at rest, nobody reading the bus.
+
+This is the situation of ``await asyncio.sleep(60.0)`` against the emulator
+(issue 18): every event of the virtual minute runs, none of it is observed. The
+figure is the wall time of ``--seconds`` of virtual time, with the sensor module
+demand-driven (the default) and eager (``eager_sensors``: every chip sample
+computed when the firmware reads it), and, with ``--breakdown``, the events per
+simulated second and their wall time by callback (the clock's ``run_event`` seam).
+
+Usage: python benchmarks/idle.py [--seconds S] [--repeat N] [--breakdown]
+"""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+import sys
+import time
+from collections import defaultdict
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
+
+from emulator import Emulator  # noqa: E402
+from emulator.clock import Event  # noqa: E402
+
+MODES = {"demand-driven": {}, "eager": {"sensor_module": {"eager_sensors": True}}}
+
+
+def idle_wall_s(scenario: dict[str, object], seconds: float) -> float:
+    emu = Emulator(scenario, seed=1)
+    emu.run_for(0.3)  # boot
+    t0 = time.perf_counter()
+    emu.run_for(seconds)
+    return time.perf_counter() - t0
+
+
+def breakdown(scenario: dict[str, object], seconds: float) -> dict[str, tuple[int, float]]:
+    """(events, wall s) per callback name over ``seconds`` of idle virtual time."""
+    spent: dict[str, list[float]] = defaultdict(lambda: [0, 0.0])
+    perf = time.perf_counter
+
+    def timed(ev: Event) -> None:
+        fn = ev.callback
+        name = getattr(fn, "__qualname__", repr(fn))
+        t0 = perf()
+        try:
+            fn()
+        finally:
+            s = spent[name]
+            s[0] += 1
+            s[1] += perf() - t0
+
+    emu = Emulator(scenario, seed=1)
+    emu.run_for(0.3)
+    emu.clock.run_event = timed
+    emu.run_for(seconds)
+    return {k: (int(v[0]), v[1]) for k, v in spent.items()}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=60.0)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--breakdown", action="store_true", help="events and time per callback")
+    args = ap.parse_args()
+    for mode, scenario in MODES.items():
+        walls = sorted(idle_wall_s(scenario, args.seconds) for _ in range(args.repeat))
+        print(f"{mode:>13}: {args.seconds:g} s idle in {walls[0]:.3f} s wall best, "
+              f"{walls[len(walls) // 2]:.3f} s median of {len(walls)} "
+              f"({args.seconds / walls[0]:.0f}x real time)")
+    if not args.breakdown:
+        return
+    for mode, scenario in MODES.items():
+        spent = breakdown(scenario, args.seconds)
+        total = sum(t for _n, t in spent.values())
+        print(f"\n{mode}: events per simulated second and wall ms per simulated second")
+        for name, (n, t) in sorted(spent.items(), key=lambda kv: -kv[1][1]):
+            print(f"  {n / args.seconds:8.1f} /s  {1000 * t / args.seconds:7.3f} ms/s  {name}")
+        print(f"  {'':8}     {1000 * total / args.seconds:7.3f} ms/s  all events")
+
+
+if __name__ == "__main__":
+    main()
