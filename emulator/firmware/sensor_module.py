@@ -102,7 +102,7 @@ class SensorModuleFirmware(FirmwareModel):
         # eager: every chip sample computed when the firmware reads it off the internal bus;
         # demand-driven (default): computed when a command's answer needs it. The same bytes
         # either way (docs/sensors.md); the scenario's ``eager_sensors`` is the default
-        self.eager: bool = self.params.eager_sensors if eager is None else eager
+        self._eager: bool = self.params.eager_sensors if eager is None else eager
         self._reset_firmware_state()
         base_kwargs.setdefault("protocol_version", self.params.protocol)
         # named base, not super(): mypyc (2.4) passes the ** dict positionally in a super()
@@ -111,6 +111,16 @@ class SensorModuleFirmware(FirmwareModel):
         self.board = SensorBoard(clock, truth, self.params, self.rng, unit_rng)
         self.internal_bus = self.board.bus
         self._new_drivers()
+
+    @property
+    def eager(self) -> bool:
+        """True: chip samples computed when read off the internal bus (switchable at any time)."""
+        return self._eager
+
+    @eager.setter
+    def eager(self, value: bool) -> None:
+        self._eager = value
+        self.sweep.eager = value
 
     def inject_stuck_branch(self, sensor_index: int) -> None:
         """Fault: the switch elements of sensor ``sensor_index``'s branch stay closed."""
@@ -158,7 +168,7 @@ class SensorModuleFirmware(FirmwareModel):
         self.bus = BusMaster(self.board.bus, self.clock)
         self.switches = BranchSwitches(self.bus, lambda: self.present)
         self.sweep = ProximitySweep(self.clock, self.switches, self.params, self.after,
-                                    self.board.branches, self.eager)
+                                    self.board.branches, self._eager)
 
     @property
     def bus_errors(self) -> int:
@@ -311,7 +321,7 @@ class SensorModuleFirmware(FirmwareModel):
             return
         got_accel = [False] * IMU_UNITS
         got_gyro = [False] * IMU_UNITS
-        if not (self._imu_merged and not self.eager and self._imu_read_deferred(plan, got_accel, got_gyro)):
+        if not (self._imu_merged and not self._eager and self._imu_read_deferred(plan, got_accel, got_gyro)):
             self._imu_read(plan, got_accel, got_gyro)
         new = False
         for k in range(IMU_UNITS):

@@ -61,6 +61,7 @@ class InertialModel:
         self._pending_t: list[int] = []
         self._pending_in: tuple[float, float, float, float, int] | None = None
         self._latest: tuple[float, float, float] = (0.0, 0.0, 0.0)
+        self.max_pending = _MAX_PENDING
         self._gm_key: tuple[int, float, float] | None = None
         self._gm_step = (0.0, 0.0)
         self.noise_sigma = self.params.noise_density
@@ -109,7 +110,7 @@ class InertialModel:
         prev = self._pending_in
         if prev is not None:
             self._pending_t.append(prev[4])
-            if len(self._pending_t) >= _MAX_PENDING:
+            if len(self._pending_t) >= self.max_pending:
                 self._catch_up()  # bounded memory; the same work as measuring them
         self._pending_in = (x, y, z, temp_c, t_ns)
 

@@ -76,3 +76,24 @@ def test_internal_bus_transfer_own_matches_transfer(msgs: list[I2CMessage]) -> N
             result = e.errno
         outcomes.append((result, bus.wire_time_ns, bus.transactions, log))
     assert outcomes[0] == outcomes[1]
+
+
+@pytest.mark.parametrize("bitrate_hz", [100_000, 400_000])
+@pytest.mark.parametrize("msgs", [
+    [I2CMessage.write_msg(0x20, b"\xa7"), I2CMessage.read_msg(0x20, 7),
+     I2CMessage.write_msg(0x21, b"\x22"), I2CMessage.read_msg(0x21, 7)],              # the IMU task's
+    [I2CMessage.write_msg(0x20, b"\x81"), I2CMessage.write_msg(0x21, b"\x83"),
+     I2CMessage.write_msg(0x20, b"\x80"), I2CMessage.read_msg(0x20, 11)],             # a sweep step's
+    [I2CMessage.write_msg(0x20, b"\x01\x02"), I2CMessage.read_msg(0x20, 2)],           # STOP between
+    [I2CMessage.write_msg(0x20, b"")],                                                 # quick write
+])
+def test_wire_time_of_is_what_a_transfer_accounts(msgs: list[I2CMessage], bitrate_hz: int) -> None:
+    """The demand-driven reads account the transaction's wire time without running it."""
+    bus = InternalBus(VirtualClock(), bitrate_hz, advance_clock=False)
+    bus.attach(0x20, _Recorder([], "a"))
+    bus.attach(0x21, _Recorder([], "b"))
+    expected = bus.wire_time_of(msgs)
+    bus.transfer_own(msgs)
+    assert bus.wire_time_ns == expected > 0
+    bus.account_transaction(expected)
+    assert (bus.wire_time_ns, bus.transactions) == (2 * expected, 2)

@@ -130,4 +130,23 @@ def test_every_sensor_command_at_odd_moments_same_bytes(seed: int) -> None:
 
 def test_the_scenario_flag_selects_the_eager_model() -> None:
     assert Emulator(EAGER, seed=1).modules["sensor_module"].eager is True
-    assert Emulator(seed=1).modules["sensor_module"].eager is False
+    fw = Emulator(seed=1).modules["sensor_module"]
+    assert fw.eager is False and fw.sweep.eager is False
+
+
+def test_switching_modes_mid_run_changes_no_byte() -> None:
+    """Deferred samples taken before a switch to eager are computed as they were taken."""
+    runs = []
+    for switch in (False, True):
+        emu = Emulator(seed=3)
+        fw = emu.modules["sensor_module"]
+        emu.run_for(0.5)
+        _ask(emu, MOTOR, "SET_SPEED", 1e-4, speeds_mm_s=[80, 80, 140, 140])
+        out = []
+        for step in range(60):
+            emu.run_for(0.013 * (1 + step % 3))
+            if switch and step % 20 == 10:
+                fw.eager = not fw.eager
+            out += [_ask(emu, SENSOR, name, 1e-4, **fields) for name, fields in _READS[:8]]
+        runs.append(out)
+    assert runs[0] == runs[1]
