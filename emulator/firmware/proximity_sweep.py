@@ -115,6 +115,7 @@ class ProximitySweep:
         self.clock = clock
         self.branches = branches
         self.eager = eager
+        self._wire_ns: dict[tuple[int, int], int] = {}
         self.switches = switches
         self.master = switches.master
         self.params = params
@@ -233,8 +234,12 @@ class ProximitySweep:
                 dev.i2c_write(m.data)
                 dev.i2c_stop()
         d = chip.read_deferred(_VCNL_READ_MSGS[0].data[0], _VCNL_READ_LEN)
-        msgs += _VCNL_READ_MSGS
-        wire = bus.wire_time_of(msgs)
+        # the wire time depends on the number of SWITCHSET writes and the bit rate only
+        key = (len(msgs), bus.bit_time_ns)
+        wire = self._wire_ns.get(key, -1)
+        if wire < 0:
+            msgs += _VCNL_READ_MSGS
+            wire = self._wire_ns[key] = bus.wire_time_of(msgs)
         bus.account_transaction(wire)
         master.free_ns = max(master.free_ns, now) + wire
         self._check(i, d, chip)

@@ -8,7 +8,7 @@ the firmware's tasks schedule their next step from it (docs/sensors.md).
 
 from __future__ import annotations
 
-from emulator.bus import BITS_BYTE, BITS_START, BITS_STOP, I2CBus, I2CMessage
+from emulator.bus import BITS_BYTE, BITS_START, BITS_STOP, I2CBus, I2CDevice, I2CMessage
 from emulator.clock import VirtualClock
 
 
@@ -19,6 +19,19 @@ class InternalBus(I2CBus):
     firmware's transactions take ``I2CBus``'s untapped fast path, which is where
     the module's six chip reads every 10 ms go.
     """
+
+    def __init__(self, clock: VirtualClock | None = None, bitrate_hz: int = 100_000, *,
+                 advance_clock: bool = True, name: str = "i2c") -> None:
+        super().__init__(clock, bitrate_hz, advance_clock=advance_clock, name=name)
+        self.generation = 0  # moves on at every attach/detach: who is where may have changed
+
+    def attach(self, addr: int, device: I2CDevice) -> None:
+        super().attach(addr, device)
+        self.generation += 1
+
+    def detach(self, addr: int) -> None:
+        super().detach(addr)
+        self.generation += 1
 
     def transfer_own(self, msgs: list[I2CMessage]) -> list[bytes]:
         """``transfer`` for messages the firmware built itself: with no taps it skips the

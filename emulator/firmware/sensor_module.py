@@ -156,7 +156,10 @@ class SensorModuleFirmware(FirmwareModel):
         self.imu_ticks_dropped = 0
         self._imu_plan: list[tuple[str, int, int, int]] = []
         self._imu_msgs: list[I2CMessage] = []
-        self._imu_wire_ns = 0
+        self._imu_wire_ns = 0      # wire time of _imu_msgs at the bit time below
+        self._imu_wire_bit_ns = 0
+        self._imu_chips: list[MeasuringChip] = []  # the plan's chips, at bus generation:
+        self._imu_chips_gen = -1
         # demand-driven: the chip whose data registers hold a unit's latest sample, not
         # yet decoded (None: the list above is current)
         self._accel_src: list[MeasuringChip | None] = [None] * IMU_UNITS
@@ -307,7 +310,6 @@ class SensorModuleFirmware(FirmwareModel):
             msgs.append(I2CMessage(addr, False, bytes((reg,)), 1))
             msgs.append(I2CMessage(addr, True, b"", 7))
         self._imu_msgs = msgs
-        self._imu_wire_ns = self.internal_bus.wire_time_of(msgs)
 
     def _imu_task_run(self) -> None:
         plan = self._imu_plan
@@ -383,12 +385,19 @@ class SensorModuleFirmware(FirmwareModel):
         bus = self.internal_bus
         if bus.taps:
             return False
-        chips: list[MeasuringChip] = []
-        for _kind, _k, addr, _reg in plan:
-            dev = bus.device(addr)
-            if not isinstance(dev, MeasuringChip) or not dev.powered:
+        chips = self._imu_chips
+        if self._imu_chips_gen != bus.generation:  # resolved again after an attach/detach
+            chips = []
+            for _kind, _k, addr, _reg in plan:
+                dev = bus.device(addr)
+                if not isinstance(dev, MeasuringChip):
+                    return False
+                chips.append(dev)
+            self._imu_chips = chips
+            self._imu_chips_gen = bus.generation
+        for chip in chips:
+            if not chip.powered:
                 return False
-            chips.append(dev)
         now = self.clock.now_ns()
         for (kind, k, _addr, reg), chip in zip(plan, chips, strict=True):
             st = chip.read_status_deferred(reg, 7)
@@ -403,6 +412,9 @@ class SensorModuleFirmware(FirmwareModel):
                 else:
                     self._gyro_src[k] = chip
                     got_gyro[k] = True
+        if self._imu_wire_bit_ns != bus.bit_time_ns:
+            self._imu_wire_ns = bus.wire_time_of(self._imu_msgs)
+            self._imu_wire_bit_ns = bus.bit_time_ns
         bus.account_transaction(self._imu_wire_ns)
         self.bus.free_ns = max(self.bus.free_ns, now) + self._imu_wire_ns
         return True
