@@ -11,7 +11,8 @@ bus (the board, emulator/firmware/sensor_board.py, is what they sit on):
   configures what it found (2 g, 250 dps, 100 Hz by default);
 - IMU task at the configured rate: per unit one auto-increment read of
   STATUS_REG + the six output bytes of the LIS3DH and of the L3GD20, and of
-  SYSTEM_STATUS + GYRO data of each MAX21000; ``seq`` counts new samples;
+  SYSTEM_STATUS + GYRO data of each MAX21000 (emulator/firmware/sensor_imu.py);
+  ``seq`` counts new samples;
 - magnetometer task at its output rate: STATUS, then the six data bytes;
 - temperature task: the TMP421's four temperature bytes;
 - the proximity sweep (emulator/firmware/proximity_sweep.py).
@@ -22,13 +23,11 @@ each task's transfers start when the bus is free. See docs/sensors.md.
 
 from __future__ import annotations
 
-import struct
 from typing import Any, ClassVar
 
 import numpy as np
 from mypy_extensions import mypyc_attr
 
-from emulator.bus import I2CMessage
 from emulator.chips import hmc5883l as hmc
 from emulator.chips import l3gd20 as l3g
 from emulator.chips import lis3dh as lis
@@ -36,7 +35,6 @@ from emulator.chips import max4562 as mux
 from emulator.chips import max21000 as mx
 from emulator.chips import tmp421 as tmp
 from emulator.chips import vcnl4020 as vcnl
-from emulator.chips.measuring import MeasuringChip
 from emulator.chips.tmp421 import decode_temperature
 from emulator.clock import VirtualClock
 from emulator.firmware.base import FirmwareModel
@@ -50,6 +48,7 @@ from emulator.firmware.proximity_sweep import (
 )
 from emulator.firmware.sensor_board import SensorBoard
 from emulator.firmware.sensor_bus import BusMaster
+from emulator.firmware.sensor_imu import ImuReads
 from emulator.interfaces import Truth
 from emulator.sensors.params import SensorModuleParams
 from protocol import (
@@ -77,9 +76,6 @@ def _s16be(hi: int, lo: int) -> int:
     return v - 0x10000 if v & 0x8000 else v
 
 
-# three axes of a burst read in one call (the IMU task decodes six chips every 10 ms)
-_XYZ_S16LE = struct.Struct("<3h")
-_XYZ_S16BE = struct.Struct(">3h")
 
 
 @mypyc_attr(allow_interpreted_subclasses=True)  # users vary the shipped firmware
@@ -141,37 +137,41 @@ class SensorModuleFirmware(FirmwareModel):
         self.odr_hz = p.odr_hz
         self._state = SensorState.BOOTING
         self.imu_seq = [0] * IMU_UNITS
-        self.accel = [[0, 0, 0] for _ in range(IMU_UNITS)]
-        self.gyro = [[0, 0, 0] for _ in range(IMU_UNITS)]
         self.aux_seq = [0] * IMU_UNITS
-        self.aux = [[0, 0, 0] for _ in range(IMU_UNITS)]
         self.mag_seq = 0
         self.mag = [0, 0, 0]
         self.board_centi_c = TEMPERATURE_ABSENT
         self.probe_centi_c = TEMPERATURE_ABSENT
-        self._imu_merged = True
         self._last_imu_ns = 0
         self._imu_task: Any = None
         self.boot_wire_time_ns = 0
         self.imu_ticks_dropped = 0
-        self._imu_plan: list[tuple[str, int, int, int]] = []
-        self._imu_msgs: list[I2CMessage] = []
-        self._imu_wire_ns = 0      # wire time of _imu_msgs at the bit time below
-        self._imu_wire_bit_ns = 0
-        self._imu_chips: list[MeasuringChip] = []  # the plan's chips, at bus generation:
-        self._imu_chips_gen = -1
-        # demand-driven: the chip whose data registers hold a unit's latest sample, not
-        # yet decoded (None: the list above is current)
-        self._accel_src: list[MeasuringChip | None] = [None] * IMU_UNITS
-        self._gyro_src: list[MeasuringChip | None] = [None] * IMU_UNITS
-        self._aux_src: list[MeasuringChip | None] = [None] * IMU_UNITS
-
     def _new_drivers(self) -> None:
         """The bus driver, the switches and the sweep, from their boot state."""
         self.bus = BusMaster(self.board.bus, self.clock)
         self.switches = BranchSwitches(self.bus, lambda: self.present)
         self.sweep = ProximitySweep(self.clock, self.switches, self.params, self.after,
                                     self.board.branches, self._eager)
+        self.imu = ImuReads(self.bus, self.internal_bus, self.present)  # the plan: at boot
+
+    @property
+    def accel(self) -> list[list[int]]:
+        """Each unit's latest LIS3DH sample as GET_IMU answers it."""
+        for k in range(IMU_UNITS):
+            self.imu.settle(k)
+        return self.imu.accel
+
+    @property
+    def gyro(self) -> list[list[int]]:
+        for k in range(IMU_UNITS):
+            self.imu.settle(k)
+        return self.imu.gyro
+
+    @property
+    def aux(self) -> list[list[int]]:
+        for k in range(IMU_UNITS):
+            self.imu.settle(k)
+        return self.imu.aux
 
     @property
     def bus_errors(self) -> int:
@@ -182,7 +182,7 @@ class SensorModuleFirmware(FirmwareModel):
         self._new_drivers()
         self._last_imu_ns = self.clock.now_ns()
         self._probe()
-        self._build_imu_plan()
+        self.imu = ImuReads(self.bus, self.internal_bus, self.present)
         self._configure_imu()
         self._configure_others()
         self._start_imu_task()
@@ -294,26 +294,8 @@ class SensorModuleFirmware(FirmwareModel):
         # half a period after the chips were (re)started: every read finds one new sample
         self._imu_task = self.every(period, self._imu_task_run, start_s=self.clock.now() + 0.5 * period)
 
-    def _build_imu_plan(self) -> None:
-        """The task's reads, fixed at boot: one message pair per fitted inertial chip."""
-        plan: list[tuple[str, int, int, int]] = []
-        for k in range(IMU_UNITS):
-            if self.present & _LIS3DH[k]:
-                plan.append(("accel", k, lis.ADDRESSES[k], 0xA7))   # STATUS_REG + OUT, bit 7 = increment
-            if self.present & _L3GD20[k]:
-                plan.append(("gyro", k, l3g.ADDRESSES[k], 0xA7))
-            if self.present & _MAX21000[k]:
-                plan.append(("aux", k, mx.ADDRESSES[k], 0x22))   # SYSTEM_STATUS + GYRO, burst
-        self._imu_plan = plan
-        msgs: list[I2CMessage] = []
-        for _kind, _k, addr, reg in plan:
-            msgs.append(I2CMessage(addr, False, bytes((reg,)), 1))
-            msgs.append(I2CMessage(addr, True, b"", 7))
-        self._imu_msgs = msgs
-
     def _imu_task_run(self) -> None:
-        plan = self._imu_plan
-        if not plan:
+        if not self.imu.plan:
             return
         now = self.clock.now_ns()
         if self.bus.free_ns - now > self._imu_period_ns():
@@ -321,12 +303,11 @@ class SensorModuleFirmware(FirmwareModel):
             # with this rate (e.g. 400 Hz at 100 kHz); this tick's reads are dropped
             self.imu_ticks_dropped += 1
             return
-        got_accel = [False] * IMU_UNITS
-        got_gyro = [False] * IMU_UNITS
-        if not (self._imu_merged and not self._eager and self._imu_read_deferred(plan, got_accel, got_gyro)):
-            self._imu_read(plan, got_accel, got_gyro)
+        got_accel, got_gyro, got_aux = self.imu.read(self._eager)
         new = False
         for k in range(IMU_UNITS):
+            if got_aux[k]:
+                self.aux_seq[k] = (self.aux_seq[k] + 1) & 0xFFFF
             # a unit's sample is paced by its accelerometer (100 Hz), the gyro's 95 Hz
             # data rides along; without an accelerometer the gyro paces it
             has_accel = self.present & _LIS3DH[k]
@@ -335,104 +316,6 @@ class SensorModuleFirmware(FirmwareModel):
                 new = True
         if new:
             self._last_imu_ns = self.clock.now_ns()
-
-    def _imu_read(self, plan: list[tuple[str, int, int, int]], got_accel: list[bool],
-                  got_gyro: list[bool]) -> None:
-        """The task's reads over the internal bus, every byte decoded."""
-        # deferred samples first: a read aborted by a NACK below latches samples the
-        # firmware then never sees, which must not be taken for the ones it did see
-        for k in range(IMU_UNITS):
-            self._settle_imu(k)
-        # the MCU's driver queues the reads back to back: one bus transaction
-        res: list[bytes | None] | None = None
-        if self._imu_merged:
-            res = self.bus.transfer(self._imu_msgs, count_error=False)  # type: ignore[assignment]
-        if res is None:
-            # somebody NACKed: chip by chip from now on (until the next configuration),
-            # so one failing chip neither hides the others nor counts twice; the chips
-            # read before the NACK already gave up this period's data
-            self._imu_merged = False
-            res = [self.bus.read(addr, reg, 7) for _kind, _k, addr, reg in plan]
-        for (kind, k, _addr, _reg), d in zip(plan, res, strict=True):
-            if d is None:
-                continue
-            if kind == "aux":
-                if d[0] & 0x01:
-                    self.aux[k] = list(_XYZ_S16BE.unpack_from(d, 1))
-                    self._aux_src[k] = None
-                    self.aux_seq[k] = (self.aux_seq[k] + 1) & 0xFFFF
-            elif d[0] & 0x08:
-                v = list(_XYZ_S16LE.unpack_from(d, 1))
-                if kind == "accel":
-                    self.accel[k] = v
-                    self._accel_src[k] = None
-                    got_accel[k] = True
-                else:
-                    self.gyro[k] = v
-                    self._gyro_src[k] = None
-                    got_gyro[k] = True
-
-    def _imu_read_deferred(self, plan: list[tuple[str, int, int, int]], got_accel: list[bool],
-                           got_gyro: list[bool]) -> bool:
-        """The merged transaction of ``_imu_read`` with its data left in the chips.
-
-        Every chip sees the same register accesses at the same instant and the bus the
-        same wire time; only the status bytes are looked at now, the data registers are
-        decoded when a command answers with them (``_settle_imu``). Applies when nothing
-        can make the transaction differ: no tap on the bus (capture, faults) and every
-        chip of the plan attached and acknowledging; False otherwise, nothing done.
-        """
-        bus = self.internal_bus
-        if bus.taps:
-            return False
-        chips = self._imu_chips
-        if self._imu_chips_gen != bus.generation:  # resolved again after an attach/detach
-            chips = []
-            for _kind, _k, addr, _reg in plan:
-                dev = bus.device(addr)
-                if not isinstance(dev, MeasuringChip):
-                    return False
-                chips.append(dev)
-            self._imu_chips = chips
-            self._imu_chips_gen = bus.generation
-        for chip in chips:
-            if not chip.powered:
-                return False
-        now = self.clock.now_ns()
-        for (kind, k, _addr, reg), chip in zip(plan, chips, strict=True):
-            st = chip.read_status_deferred(reg, 7)
-            if kind == "aux":
-                if st & 0x01:
-                    self._aux_src[k] = chip
-                    self.aux_seq[k] = (self.aux_seq[k] + 1) & 0xFFFF
-            elif st & 0x08:
-                if kind == "accel":
-                    self._accel_src[k] = chip
-                    got_accel[k] = True
-                else:
-                    self._gyro_src[k] = chip
-                    got_gyro[k] = True
-        if self._imu_wire_bit_ns != bus.bit_time_ns:
-            self._imu_wire_ns = bus.wire_time_of(self._imu_msgs)
-            self._imu_wire_bit_ns = bus.bit_time_ns
-        bus.account_transaction(self._imu_wire_ns)
-        self.bus.free_ns = max(self.bus.free_ns, now) + self._imu_wire_ns
-        return True
-
-    def _settle_imu(self, unit: int) -> None:
-        """Decode unit ``unit``'s deferred samples (the bytes the eager read would have)."""
-        c = self._accel_src[unit]
-        if c is not None:
-            self._accel_src[unit] = None
-            self.accel[unit] = list(_XYZ_S16LE.unpack(c.data_bytes(0x28, 6)))
-        c = self._gyro_src[unit]
-        if c is not None:
-            self._gyro_src[unit] = None
-            self.gyro[unit] = list(_XYZ_S16LE.unpack(c.data_bytes(0x28, 6)))
-        c = self._aux_src[unit]
-        if c is not None:
-            self._aux_src[unit] = None
-            self.aux[unit] = list(_XYZ_S16BE.unpack(c.data_bytes(0x23, 6)))
 
     # -- magnetometer, temperature -------------------------------------------------------
     def _mag_task(self) -> None:
@@ -461,12 +344,14 @@ class SensorModuleFirmware(FirmwareModel):
 
     # -- commands (section 6) -------------------------------------------------------------------
     def cmd_get_imu(self, unit: int) -> dict[str, Any]:
-        self._settle_imu(unit)
-        return {"seq": self.imu_seq[unit], "accel": list(self.accel[unit]), "gyro": list(self.gyro[unit])}
+        imu = self.imu
+        imu.settle(unit)
+        return {"seq": self.imu_seq[unit], "accel": list(imu.accel[unit]), "gyro": list(imu.gyro[unit])}
 
     def cmd_get_gyro_aux(self, unit: int) -> dict[str, Any]:
-        self._settle_imu(unit)
-        return {"seq": self.aux_seq[unit], "gyro": list(self.aux[unit])}
+        imu = self.imu
+        imu.settle(unit)
+        return {"seq": self.aux_seq[unit], "gyro": list(imu.aux[unit])}
 
     def cmd_get_mag(self) -> dict[str, Any]:
         return {"seq": self.mag_seq, "mag": list(self.mag)}
@@ -483,7 +368,7 @@ class SensorModuleFirmware(FirmwareModel):
             self._imu_task.cancel()
             self._imu_task = None
         self._configure_imu()
-        self._imu_merged = True
+        self.imu.merged = True
         self.after(self.ready_time_s("SET_IMU_CONFIG"), self._reconfigured)
         return None
 
