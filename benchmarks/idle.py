@@ -34,27 +34,30 @@ def idle_wall_s(scenario: dict[str, object], seconds: float) -> float:
     return time.perf_counter() - t0
 
 
+class _Tally:
+    """The clock's ``run_event`` runner: runs each event, counting it and its wall time by
+    callback name."""
+
+    def __init__(self) -> None:
+        self.events: dict[str, int] = defaultdict(int)
+        self.wall_s: dict[str, float] = defaultdict(float)
+
+    def __call__(self, ev: Event) -> None:
+        name = getattr(ev.callback, "__qualname__", repr(ev.callback))
+        t0 = time.perf_counter()
+        ev.callback()
+        self.wall_s[name] += time.perf_counter() - t0
+        self.events[name] += 1
+
+
 def breakdown(scenario: dict[str, object], seconds: float) -> dict[str, tuple[int, float]]:
     """(events, wall s) per callback name over ``seconds`` of idle virtual time."""
-    spent: dict[str, list[float]] = defaultdict(lambda: [0, 0.0])
-    perf = time.perf_counter
-
-    def timed(ev: Event) -> None:
-        fn = ev.callback
-        name = getattr(fn, "__qualname__", repr(fn))
-        t0 = perf()
-        try:
-            fn()
-        finally:
-            s = spent[name]
-            s[0] += 1
-            s[1] += perf() - t0
-
     emu = Emulator(scenario, seed=1)
     emu.run_for(0.3)
-    emu.clock.run_event = timed
+    tally = _Tally()
+    emu.clock.run_event = tally
     emu.run_for(seconds)
-    return {k: (int(v[0]), v[1]) for k, v in spent.items()}
+    return {k: (n, tally.wall_s[k]) for k, n in tally.events.items()}
 
 
 def main() -> None:

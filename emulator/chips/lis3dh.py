@@ -71,6 +71,7 @@ class LIS3DH(MeasuringChip):
     REGMAP = REGMAP
     LINEAR_START = 0x00
     LINEAR_END = 0x80
+    STATUS_BURST = (0xA7, 7, 0x2E)
 
     def __init__(self, clock: VirtualClock, truth: Truth, params: InertialParams, rng: np.random.Generator,
                  unit_rng: np.random.Generator | None = None) -> None:
@@ -175,19 +176,11 @@ class LIS3DH(MeasuringChip):
             else:
                 regs[a], regs[a + 1] = raw & 0xFF, raw >> 8
 
-    def read_status_deferred(self, pointer: int, length: int) -> int:
-        if pointer != 0xA7 or length != 7:
-            return MeasuringChip.read_status_deferred(self, pointer, length)
-        # the firmware's read, STATUS_REG .. OUT_Z_H, without the byte copies: reading
-        # every high byte consumes every new-data and overrun flag; the pointer stops at 0x2E
-        self._deferring = True
+    def status_burst(self) -> int:
+        # STATUS_REG .. OUT_Z_H: reading every high byte consumes every new-data and overrun flag
         self._update()
-        self._deferring = False
         self._unread = 0
         self._overrun = 0
-        self._ptr = 0x2E
-        self._inc = True
-        self._writing_first = True
         return self.regs[_STATUS]
 
     def after_read(self, addrs: Sequence[int]) -> None:

@@ -63,6 +63,7 @@ class MAX21000(MeasuringChip):
     REGMAP = REGMAP
     LINEAR_START = 0x00
     LINEAR_END = 0x40
+    STATUS_BURST = (0x22, 7, 0x29)
 
     def __init__(self, clock: VirtualClock, truth: Truth, params: InertialParams, rng: np.random.Generator,
                  unit_rng: np.random.Generator | None = None) -> None:
@@ -150,21 +151,12 @@ class MAX21000(MeasuringChip):
         t = round(temp_c * 256) & 0xFFFF
         regs[0x29], regs[0x2A] = t >> 8, t & 0xFF
 
-    def read_status_deferred(self, pointer: int, length: int) -> int:
-        if pointer != 0x22 or length != 7:
-            return MeasuringChip.read_status_deferred(self, pointer, length)
-        # the firmware's read, SYSTEM_STATUS .. GYRO_Z_L (common bank), without the byte
-        # copies: SYSTEM_STATUS is cleared by the read; the pointer stops at 0x29
-        self._deferring = True
+    def status_burst(self) -> int:
+        # SYSTEM_STATUS .. GYRO_Z_L (common bank): SYSTEM_STATUS is cleared by the read
         self.before_read(0x22, 7)
-        self._deferring = False
-        status = self.regs[0x22]
         self._unread = False
         self._overrun = False
-        self._ptr = 0x29
-        self._inc = True
-        self._writing_first = True
-        return status
+        return self.regs[0x22]
 
     def after_read(self, addrs: Sequence[int]) -> None:
         if 0x22 in addrs:

@@ -12,6 +12,8 @@ is computed then is bit for bit what latching it eagerly would have written.
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 from mypy_extensions import mypyc_attr
 
@@ -24,6 +26,10 @@ from emulator.sensors.params import InertialParams
 
 @mypyc_attr(allow_interpreted_subclasses=True)  # a user's own sensor chip in Python
 class MeasuringChip(RegisterChip):
+    # the firmware's status + data burst read, served by ``status_burst``: (sub-address
+    # byte, length, register pointer after it); (-1, 0, 0): none, the generic path
+    STATUS_BURST: ClassVar[tuple[int, int, int]] = (-1, 0, 0)
+
     def __init__(self, clock: VirtualClock, truth: Truth, params: InertialParams,
                  rng: np.random.Generator, unit_rng: np.random.Generator | None = None) -> None:
         super().__init__()
@@ -36,6 +42,7 @@ class MeasuringChip(RegisterChip):
         self._deferring = False   # inside read_status_deferred
         self._out_stale = False   # the latest sample's data registers are not written yet
         self._stale_temp_c = 0.0  # that sample's temperature (some chips report it)
+        self._status_burst: tuple[int, int, int] = getattr(type(self), "STATUS_BURST")  # noqa: B009
 
     def reset(self) -> None:
         super().reset()
@@ -77,11 +84,22 @@ class MeasuringChip(RegisterChip):
 
         The caller has made sure the chip acknowledges (attached and powered)."""
         self._deferring = True
-        self._ptr, self._inc = self.decode_pointer(pointer)
-        out = self.i2c_read(length)
+        burst_pointer, burst_length, pointer_after = self._status_burst
+        if pointer == burst_pointer and length == burst_length:
+            status = self.status_burst()  # the firmware's read, without the byte copies
+            self._ptr = pointer_after
+            self._inc = True
+        else:
+            self._ptr, self._inc = self.decode_pointer(pointer)
+            status = self.i2c_read(length)[0]
         self._writing_first = True
         self._deferring = False
-        return out[0]
+        return status
+
+    def status_burst(self) -> int:
+        """The register effects of the ``STATUS_BURST`` read but the pointer's: the status
+        byte it returns (data-ready flags consumed as reading every data byte does)."""
+        raise NotImplementedError
 
     def data_bytes(self, first: int, count: int) -> bytes:
         """Registers ``first`` .. ``first + count - 1`` as they are now (deferred data written)."""

@@ -30,9 +30,12 @@ _MAX21000 = tuple(Presence.of("MAX21000", k) for k in range(IMU_UNITS))
 _XYZ_S16LE = struct.Struct("<3h")
 _XYZ_S16BE = struct.Struct(">3h")
 _READ_LEN = 7
-_ST_DATA, _MAX_DATA = 0x28, 0x23  # the output registers after the status byte read
+ACCEL, GYRO, AUX = 0, 1, 2  # the kinds of sample: LIS3DH, L3GD20, MAX21000
+_NEW_DATA = (0x08, 0x08, 0x01)  # per kind: the status bit of a new sample (ZYXDA, new data)
+_FORMAT = (_XYZ_S16LE, _XYZ_S16LE, _XYZ_S16BE)
+_DATA_ADDR = (0x28, 0x28, 0x23)  # the output registers after the status byte
 
-PlanEntry = tuple[str, int, int, int]  # (kind, unit, address, sub-address byte)
+PlanEntry = tuple[int, int, int, int]  # (kind, unit, address, sub-address byte)
 
 
 class ImuReads:
@@ -44,11 +47,11 @@ class ImuReads:
         plan: list[PlanEntry] = []
         for k in range(IMU_UNITS):
             if present & _LIS3DH[k]:
-                plan.append(("accel", k, lis.ADDRESSES[k], 0xA7))   # STATUS_REG + OUT, bit 7 = increment
+                plan.append((ACCEL, k, lis.ADDRESSES[k], 0xA7))   # STATUS_REG + OUT, bit 7 = increment
             if present & _L3GD20[k]:
-                plan.append(("gyro", k, l3g.ADDRESSES[k], 0xA7))
+                plan.append((GYRO, k, l3g.ADDRESSES[k], 0xA7))
             if present & _MAX21000[k]:
-                plan.append(("aux", k, mx.ADDRESSES[k], 0x22))   # SYSTEM_STATUS + GYRO, burst
+                plan.append((AUX, k, mx.ADDRESSES[k], 0x22))   # SYSTEM_STATUS + GYRO, burst
         self.plan = plan  # fixed at boot: one message pair per fitted inertial chip
         msgs: list[I2CMessage] = []
         for _kind, _k, addr, reg in plan:
@@ -56,42 +59,32 @@ class ImuReads:
             msgs.append(I2CMessage(addr, True, b"", _READ_LEN))
         self.msgs = msgs
         self.merged = True  # one transaction for all (False after a NACK)
-        self.accel = [[0, 0, 0] for _ in range(IMU_UNITS)]
-        self.gyro = [[0, 0, 0] for _ in range(IMU_UNITS)]
-        self.aux = [[0, 0, 0] for _ in range(IMU_UNITS)]
-        # demand-driven: the chip whose data registers hold a unit's latest sample, not
-        # yet decoded (None: the list above is current)
-        self._accel_src: list[MeasuringChip | None] = [None] * IMU_UNITS
-        self._gyro_src: list[MeasuringChip | None] = [None] * IMU_UNITS
-        self._aux_src: list[MeasuringChip | None] = [None] * IMU_UNITS
+        # per kind and unit, the latest sample; demand-driven, the chip whose data
+        # registers hold a newer one not yet decoded (None: the sample here is current)
+        self.samples = [[[0, 0, 0] for _ in range(IMU_UNITS)] for _kind in range(3)]
+        self._src: list[list[MeasuringChip | None]] = [[None] * IMU_UNITS for _kind in range(3)]
+        self.accel, self.gyro, self.aux = self.samples
         self._chips: list[MeasuringChip] = []  # the plan's chips, at bus generation:
         self._chips_gen = -1
         self._wire_ns = 0  # the merged transaction's wire time, at the bit time:
         self._wire_bit_ns = 0
 
-    def read(self, eager: bool) -> tuple[list[bool], list[bool], list[bool]]:
-        """One tick's reads: which units got a new accelerometer, gyro and MAX21000 sample."""
-        got = ([False] * IMU_UNITS, [False] * IMU_UNITS, [False] * IMU_UNITS)
-        if eager or not self.merged or not self._read_deferred(*got):
-            self._read(*got)
+    def read(self, eager: bool) -> list[list[bool]]:
+        """One tick's reads: per kind (ACCEL, GYRO, AUX), which units got a new sample."""
+        got = [[False] * IMU_UNITS for _kind in range(3)]
+        if eager or not self.merged or not self._read_deferred(got):
+            self._read(got)
         return got
 
     def settle(self, unit: int) -> None:
         """Decode unit ``unit``'s deferred samples (the bytes the eager read would have)."""
-        c = self._accel_src[unit]
-        if c is not None:
-            self._accel_src[unit] = None
-            self.accel[unit] = list(_XYZ_S16LE.unpack(c.data_bytes(_ST_DATA, 6)))
-        c = self._gyro_src[unit]
-        if c is not None:
-            self._gyro_src[unit] = None
-            self.gyro[unit] = list(_XYZ_S16LE.unpack(c.data_bytes(_ST_DATA, 6)))
-        c = self._aux_src[unit]
-        if c is not None:
-            self._aux_src[unit] = None
-            self.aux[unit] = list(_XYZ_S16BE.unpack(c.data_bytes(_MAX_DATA, 6)))
+        for kind in (ACCEL, GYRO, AUX):
+            c = self._src[kind][unit]
+            if c is not None:
+                self._src[kind][unit] = None
+                self.samples[kind][unit] = list(_FORMAT[kind].unpack(c.data_bytes(_DATA_ADDR[kind], 6)))
 
-    def _read(self, got_accel: list[bool], got_gyro: list[bool], got_aux: list[bool]) -> None:
+    def _read(self, got: list[list[bool]]) -> None:
         """The reads over the internal bus, every byte decoded."""
         # deferred samples first: a read aborted by a NACK below latches samples the
         # firmware then never sees, which must not be taken for the ones it did see
@@ -110,22 +103,11 @@ class ImuReads:
             self.merged = False
             res = [master.read(addr, reg, _READ_LEN) for _kind, _k, addr, reg in plan]
         for (kind, k, _addr, _reg), d in zip(plan, res, strict=True):
-            if d is None:
-                continue
-            if kind == "aux":
-                if d[0] & 0x01:
-                    self.aux[k] = list(_XYZ_S16BE.unpack_from(d, 1))
-                    got_aux[k] = True
-            elif d[0] & 0x08:
-                v = list(_XYZ_S16LE.unpack_from(d, 1))
-                if kind == "accel":
-                    self.accel[k] = v
-                    got_accel[k] = True
-                else:
-                    self.gyro[k] = v
-                    got_gyro[k] = True
+            if d is not None and d[0] & _NEW_DATA[kind]:
+                self.samples[kind][k] = list(_FORMAT[kind].unpack_from(d, 1))
+                got[kind][k] = True
 
-    def _read_deferred(self, got_accel: list[bool], got_gyro: list[bool], got_aux: list[bool]) -> bool:
+    def _read_deferred(self, got: list[list[bool]]) -> bool:
         """The merged transaction of ``_read`` with its data left in the chips.
 
         Applies when nothing can make the transaction differ: no tap on the bus
@@ -150,18 +132,9 @@ class ImuReads:
                 return False
         now = self.master.clock.now_ns()
         for (kind, k, _addr, reg), chip in zip(self.plan, chips, strict=True):
-            st = chip.read_status_deferred(reg, _READ_LEN)
-            if kind == "aux":
-                if st & 0x01:
-                    self._aux_src[k] = chip
-                    got_aux[k] = True
-            elif st & 0x08:
-                if kind == "accel":
-                    self._accel_src[k] = chip
-                    got_accel[k] = True
-                else:
-                    self._gyro_src[k] = chip
-                    got_gyro[k] = True
+            if chip.read_status_deferred(reg, _READ_LEN) & _NEW_DATA[kind]:
+                self._src[kind][k] = chip
+                got[kind][k] = True
         if self._wire_bit_ns != bus.bit_time_ns:
             self._wire_ns = bus.wire_time_of(self.msgs)
             self._wire_bit_ns = bus.bit_time_ns

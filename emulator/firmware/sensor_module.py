@@ -48,7 +48,7 @@ from emulator.firmware.proximity_sweep import (
 )
 from emulator.firmware.sensor_board import SensorBoard
 from emulator.firmware.sensor_bus import BusMaster
-from emulator.firmware.sensor_imu import ImuReads
+from emulator.firmware.sensor_imu import ACCEL, AUX, GYRO, ImuReads
 from emulator.interfaces import Truth
 from emulator.sensors.params import SensorModuleParams
 from protocol import (
@@ -154,24 +154,23 @@ class SensorModuleFirmware(FirmwareModel):
                                     self.board.branches, self._eager)
         self.imu = ImuReads(self.bus, self.internal_bus, self.present)  # the plan: at boot
 
-    @property
-    def accel(self) -> list[list[int]]:
-        """Each unit's latest LIS3DH sample as GET_IMU answers it."""
+    def _settled(self, kind: int) -> list[list[int]]:
         for k in range(IMU_UNITS):
             self.imu.settle(k)
-        return self.imu.accel
+        return self.imu.samples[kind]
+
+    @property
+    def accel(self) -> list[list[int]]:
+        """Each unit's latest LIS3DH sample, as GET_IMU answers it."""
+        return self._settled(ACCEL)
 
     @property
     def gyro(self) -> list[list[int]]:
-        for k in range(IMU_UNITS):
-            self.imu.settle(k)
-        return self.imu.gyro
+        return self._settled(GYRO)
 
     @property
     def aux(self) -> list[list[int]]:
-        for k in range(IMU_UNITS):
-            self.imu.settle(k)
-        return self.imu.aux
+        return self._settled(AUX)
 
     @property
     def bus_errors(self) -> int:
