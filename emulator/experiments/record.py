@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import operator
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -43,6 +44,8 @@ LINK_COUNTERS = {
 }
 
 _EVENT_KEYS = (*LINK_COUNTERS, "reboots")
+# a driver's LINK_COUNTERS, then its reboot count, as one tuple (read before every bus message)
+_COUNTERS = operator.attrgetter(*(f"client.stats.{k}" for k in LINK_COUNTERS), "reboots")
 
 LINK_EVENT = {"title": "robot_fil.LinkEvent", "type": "object", "properties": {
     "module": {"type": "string"}, "event": {"type": "string", "enum": [*LINK_COUNTERS, "reboots"]},
@@ -56,18 +59,17 @@ class RunRecording:
 
     def __init__(self, rig: Any, mcap_path: str | Path | None = None, *,
                  foxglove_port: int | None = None) -> None:
-        from foxglove.channels import PoseInFrameChannel
-
         from emulator.recording import schemas
+        from emulator.recording.recorder import messages
 
         self.rig = rig
         self.session = EmulatorRecording(rig.emu, mcap_path, foxglove_port=foxglove_port)
         rec = self.rec = self.session.rec
-        rec.typed_channel(HOST_POSE_TOPIC, PoseInFrameChannel)
+        rec.foxglove_channel(HOST_POSE_TOPIC, messages().PoseInFrame)
         rec.json_channel(HOST_TICK_TOPIC, schemas.ESTIMATE)
         rec.json_channel(LINK_EVENTS_TOPIC, LINK_EVENT)
         self.drivers = {"motor": rig.robot.motor, "sensor": rig.robot.sensors}
-        self._seen = {name: self._counters(drv) for name, drv in self.drivers.items()}
+        self._seen = {name: _COUNTERS(drv) for name, drv in self.drivers.items()}
         self.session.syncs.append(self._link)
         rig.tick_observers.append(self.on_tick)
         self.ticks = 0
@@ -75,14 +77,13 @@ class RunRecording:
     @staticmethod
     def _counters(drv: Any) -> tuple[int, ...]:
         """The LINK_COUNTERS, then the reboot count (checked before every bus message)."""
-        st = drv.client.stats
-        return (st.rereads, st.busy_retries, st.resends, st.nacks, st.module_errors,
-                st.exhausted, drv.reboots)
+        return tuple(_COUNTERS(drv))
 
     def _link(self, t_ns: int) -> None:
+        seen_by = self._seen
         for name, drv in self.drivers.items():
-            now = self._counters(drv)
-            seen = self._seen[name]
+            now = _COUNTERS(drv)
+            seen = seen_by[name]
             if now == seen:
                 continue
             self._seen[name] = now

@@ -24,6 +24,9 @@ from emulator.recording.recorder import Recorder
 FRAMES_TOPIC = "/bus/frames"
 BATTERY_TOPIC = "/host/battery"
 _REQUEST_CACHE_MAX = 256
+# messages held by the tap before they are decoded and logged; the truth sampler flushes
+# too (25 times a simulated second), so a live viewer sees the frames within 40 ms
+FLUSH_EVERY = 512
 _NO_FIELDS: dict[str, Any] = {}
 
 
@@ -50,6 +53,7 @@ class BusFrames(BusTap):
         self._adc_channel = 0
         self._sweep: dict[int, int] = {}
         self._bus: I2CBus | None = None
+        self._batch: list[MessageRecord] = []
         rec.json_channel(FRAMES_TOPIC, schemas.FRAME)
         for addr, table in self._tables.items():
             for cmd in table.values():
@@ -61,6 +65,8 @@ class BusFrames(BusTap):
                     rec.json_channel(command_topic(module, cmd), schemas.command_schema(cmd, "request"))
         if as1540 is not None:
             rec.json_channel(BATTERY_TOPIC, schemas.BATTERY)
+        self._log_frame = rec.writer(FRAMES_TOPIC)
+        self._dumps = rec.encode
 
     def attach(self, bus: I2CBus) -> BusFrames:
         bus.add_tap(self)
@@ -68,37 +74,54 @@ class BusFrames(BusTap):
         return self
 
     def close(self) -> None:
+        self.flush()
         if self._bus is not None:
             self._bus.remove_tap(self)
             self._bus = None
 
     # -- the tap -------------------------------------------------------------------------
     def on_message(self, bus: I2CBus, record: MessageRecord) -> None:
-        t = record.end_ns
+        # the hot path (every host transfer): keep the record, decode later in a batch
+        batch = self._batch
+        batch.append(record)
         if self.before_log is not None:
-            self.before_log(t)
-        frame: dict[str, Any] = {
-            "address": record.addr, "direction": "read" if record.read else "write",
-            "acked": record.acked, "repeated_start": record.repeated_start,
-            "raw": record.data.hex(), "command": None, "kind": "unknown", "check_ok": None,
-            "error": None, "fields": _NO_FIELDS, "wire_time_us": (t - record.start_ns) / 1000.0,
-        }
-        if not record.acked:
-            frame["kind"] = "probe" if not record.data else "unknown"
-            frame["error"] = "NACK"
-        elif record.addr in self._tables:
-            self._protocol(record, frame, t)
-        elif self.as1540 is not None and record.addr == self.as1540.address:
-            self._adc(record, frame, t)
-        elif not record.data:
-            frame["kind"] = "probe"
-        self.rec.log(FRAMES_TOPIC, frame, t)
+            self.before_log(record.end_ns)
+        if len(batch) >= FLUSH_EVERY:
+            self.flush()
+
+    def flush(self) -> None:
+        """Decode and log the messages held so far, in bus order, at their own times."""
+        batch = self._batch
+        if not batch:
+            return
+        self._batch = []
+        dumps, log_frame, tables = self._dumps, self._log_frame, self._tables
+        adc_addr = self.as1540.address if self.as1540 is not None else None
+        for record in batch:
+            t = record.end_ns
+            addr, data = record.addr, record.data
+            frame: dict[str, Any] = {
+                "address": addr, "direction": "read" if record.read else "write",
+                "acked": record.acked, "repeated_start": record.repeated_start,
+                "raw": data.hex(), "command": None, "kind": "unknown", "check_ok": None,
+                "error": None, "fields": _NO_FIELDS, "wire_time_us": (t - record.start_ns) / 1000.0,
+            }
+            if not record.acked:
+                frame["kind"] = "probe" if not data else "unknown"
+                frame["error"] = "NACK"
+            elif not data:
+                frame["kind"] = "probe"
+            elif addr in tables:
+                self._protocol(record, frame, t)
+            elif addr == adc_addr:
+                self._adc(record, frame, t)
+            log_frame(dumps(frame), t)
+        rec = self.rec
+        rec.counts[FRAMES_TOPIC] += len(batch)
+        rec.last_ns = max(rec.last_ns, batch[-1].end_ns)
 
     def _protocol(self, record: MessageRecord, frame: dict[str, Any], t: int) -> None:
         addr, data = record.addr, record.data
-        if not data:
-            frame["kind"] = "probe"
-            return
         if not record.read:
             cmd = self._tables[addr].get(data[0])
             frame["kind"] = "request"
@@ -142,9 +165,6 @@ class BusFrames(BusTap):
 
     def _adc(self, record: MessageRecord, frame: dict[str, Any], t: int) -> None:
         data = record.data
-        if not data:
-            frame["kind"] = "probe"
-            return
         if not record.read:
             sel = CHANNEL_BY_CODE.get((data[-1] >> CMD_CHANNEL_SHIFT) & 0b111)
             self._adc_channel = sel.index if sel is not None else 0  # as the chip does

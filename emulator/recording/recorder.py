@@ -10,6 +10,7 @@ derived from the data declarations (see ``emulator.recording.schemas``).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -30,19 +31,38 @@ def _sdk() -> Any:
     return foxglove
 
 
-def timestamp(t_ns: int) -> Any:
-    from foxglove.messages import Timestamp
+_MESSAGES: Any = None
 
+
+def messages() -> Any:
+    """``foxglove.messages``, imported once on first use (not with this module: see _sdk)."""
+    global _MESSAGES
+    if _MESSAGES is None:
+        from foxglove import messages as m
+
+        _MESSAGES = m
+    return _MESSAGES
+
+
+def timestamp(t_ns: int) -> Any:
     sec, nsec = divmod(t_ns, NS_PER_S)
-    return Timestamp(sec, nsec)
+    return (_MESSAGES or messages()).Timestamp(sec, nsec)
 
 
 class Recorder:
     """Channels by topic over a private context; sinks: an MCAP file and/or a live server.
 
-    ``log(topic, msg, t_ns)`` is the only way in. ``last_ns`` is the newest time
-    logged, so producers that learn of something late (the fault log) can keep
-    every topic's times in order.
+    ``log(topic, msg, t_ns)`` logs one message; ``writer(topic)`` is the raw
+    ``(data, t_ns)`` logger of a channel, for producers that encode their own
+    batches (the bus frames). ``last_ns`` is the newest time logged through
+    ``log``, so producers that learn of something late (the fault log) can keep
+    their topics' times in order.
+
+    Every channel is a plain SDK channel logged with bytes: JSON topics take
+    orjson's encoding (the stdlib encoder was most of what recording cost), the
+    Foxglove schemas the message's own protobuf ``encode()`` under its
+    ``get_schema()``. That is what the SDK's typed channels do, less their
+    per-message Python wrapper.
     """
 
     def __init__(self, mcap_path: str | Path | None = None, *, foxglove_port: int | None = None,
@@ -57,6 +77,7 @@ class Recorder:
         self.context = fg.Context()
         self.channels: dict[str, Any] = {}
         self.counts: dict[str, int] = {}
+        self._writers: dict[str, Callable[[bytes, int], None]] = {}
         self.last_ns = 0
         self.mcap_path = None if mcap_path is None else Path(mcap_path)
         self._writer = None
@@ -83,23 +104,43 @@ class Recorder:
     def port(self) -> int | None:
         return None if self.server is None else int(self.server.port)
 
-    def typed_channel(self, topic: str, channel_cls: Any) -> None:
-        """A channel of one of foxglove-sdk's typed channels (``foxglove.channels.*Channel``)."""
+    def _add(self, topic: str, channel: Any) -> None:
+        self.channels[topic] = channel
+        self.counts[topic] = 0
+        self._writers[topic] = channel.base.log
+
+    def foxglove_channel(self, topic: str, message_cls: Any) -> None:
+        """A channel of one of Foxglove's schemas (a ``foxglove.messages`` class)."""
         if topic not in self.channels:
-            self.channels[topic] = channel_cls(topic, context=self.context)
-            self.counts[topic] = 0
+            self._add(topic, self._fg.Channel(topic, message_encoding="protobuf",
+                                              schema=message_cls.get_schema(),
+                                              context=self.context))
+
+    def typed_channel(self, topic: str, channel_cls: Any) -> None:
+        """``foxglove_channel`` by the SDK's typed channel class (``foxglove.channels.*Channel``)."""
+        from foxglove import messages
+
+        self.foxglove_channel(topic, getattr(messages, channel_cls.__name__.removesuffix("Channel")))
 
     def json_channel(self, topic: str, schema: dict[str, Any]) -> None:
         if topic not in self.channels:
-            self.channels[topic] = self._fg.Channel(topic, schema=schema, context=self.context)
-            self.counts[topic] = 0
+            self._add(topic, self._fg.Channel(topic, schema=schema, context=self.context))
+
+    def writer(self, topic: str) -> Callable[[bytes, int], None]:
+        """The channel's raw logger: ``(encoded message, t_ns)``; the caller adds to ``counts``."""
+        return self._writers[topic]
+
+    def encode(self, msg: Any) -> bytes:
+        """A dict as JSON, a foxglove message as protobuf, bytes as they are."""
+        if isinstance(msg, dict):
+            return self._dumps(msg, option=self._numpy)
+        if isinstance(msg, bytes):
+            return msg
+        return msg.encode()  # type: ignore[no-any-return]
 
     def log(self, topic: str, msg: Any, t_ns: int) -> None:
-        """``msg``: a foxglove message for a typed channel, a dict for a JSON one."""
-        if isinstance(msg, dict):
-            # orjson: the stdlib encoder was most of the cost of recording (~300 messages/s)
-            msg = self._dumps(msg, option=self._numpy)
-        self.channels[topic].log(msg, log_time=t_ns)
+        """``msg``: a foxglove message for a Foxglove channel, a dict for a JSON one."""
+        self._writers[topic](self.encode(msg), t_ns)
         self.counts[topic] += 1
         if t_ns > self.last_ns:
             self.last_ns = t_ns

@@ -14,7 +14,7 @@ from typing import Any
 from emulator.clock import seconds_to_ns
 from emulator.recording import schemas
 from emulator.recording.frames import BusFrames
-from emulator.recording.recorder import Recorder, timestamp
+from emulator.recording.recorder import Recorder, messages, timestamp
 from emulator.recording.truth import DEFAULT_RATE_HZ, TruthSampler
 
 LOG_TOPIC = "/log"
@@ -23,10 +23,9 @@ FAULTS_TOPIC = "/faults"
 
 
 def log_line(t_ns: int, name: str, message: str, warning: bool = True) -> Any:
-    from foxglove.messages import Log, LogLevel
-
-    return Log(timestamp=timestamp(t_ns), level=LogLevel.Warning if warning else LogLevel.Info,
-               message=message, name=name)
+    m = messages()
+    return m.Log(timestamp=timestamp(t_ns), level=m.LogLevel.Warning if warning else m.LogLevel.Info,
+                 message=message, name=name)
 
 
 class EmulatorRecording:
@@ -35,19 +34,17 @@ class EmulatorRecording:
     def __init__(self, emu: Any, mcap_path: str | Path | None = None, *,
                  foxglove_port: int | None = None, truth_rate_hz: float = DEFAULT_RATE_HZ,
                  recorder: Recorder | None = None) -> None:
-        from foxglove.channels import LogChannel
-
         self.emu = emu
         self.rec = recorder or Recorder(mcap_path, foxglove_port=foxglove_port)
         self.syncs: list[Callable[[int], None]] = [self._faults]
         self._fault_index = 0
         self._syncing = False
-        self.rec.typed_channel(LOG_TOPIC, LogChannel)
+        self.rec.foxglove_channel(LOG_TOPIC, messages().Log)
         self.rec.json_channel(FAULTS_TOPIC, schemas.FAULT)
         try:
             self.frames = BusFrames(self.rec, as1540=getattr(emu, "as1540", None),
                                     before_log=self.sync).attach(emu.i2c)
-            self.truth = TruthSampler(self.rec, emu, rate_hz=truth_rate_hz, before_log=self.sync)
+            self.truth = TruthSampler(self.rec, emu, rate_hz=truth_rate_hz, before_log=self._sample)
         except BaseException:
             self.rec.close()
             raise
@@ -66,6 +63,12 @@ class EmulatorRecording:
                 fn(t_ns)
         finally:
             self._syncing = False
+
+    def _sample(self, t_ns: int) -> None:
+        """Before each truth sample: the frames held so far go out with it (the live view
+        sees them within one sample period)."""
+        self.sync(t_ns)
+        self.frames.flush()
 
     def log(self, t_ns: int, name: str, message: str, warning: bool = True) -> None:
         """A line on ``/log`` (after ``sync``, so it stays in time order)."""

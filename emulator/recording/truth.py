@@ -15,7 +15,7 @@ from typing import Any
 
 from emulator.plant.drivetrain import WHEEL_NAMES, wheel_positions_m
 from emulator.recording import schemas
-from emulator.recording.recorder import Recorder, timestamp
+from emulator.recording.recorder import Recorder, messages, timestamp
 
 TRUTH_POSE_TOPIC = "/truth/pose"
 TRUTH_BODY_TOPIC = "/truth/body"
@@ -31,23 +31,21 @@ DEFAULT_RATE_HZ = 25.0  # truth for plots and the 3D view; the host estimate has
 
 
 def quaternion_z(yaw_rad: float) -> Any:
-    from foxglove.messages import Quaternion
-
-    return Quaternion(x=0.0, y=0.0, z=math.sin(yaw_rad / 2.0), w=math.cos(yaw_rad / 2.0))
+    half = yaw_rad / 2.0
+    return messages().Quaternion(x=0.0, y=0.0, z=math.sin(half), w=math.cos(half))
 
 
 def pose_msg(t_ns: int, x_m: float, y_m: float, yaw_rad: float, frame: str = WORLD_FRAME) -> Any:
-    from foxglove.messages import Pose, PoseInFrame, Vector3
-
-    return PoseInFrame(timestamp=timestamp(t_ns), frame_id=frame,
-                       pose=Pose(position=Vector3(x=x_m, y=y_m, z=0.0), orientation=quaternion_z(yaw_rad)))
+    m = messages()
+    return m.PoseInFrame(timestamp=timestamp(t_ns), frame_id=frame,
+                         pose=m.Pose(position=m.Vector3(x=x_m, y=y_m, z=0.0),
+                                     orientation=quaternion_z(yaw_rad)))
 
 
 def transform(t_ns: int, parent: str, child: str, x_m: float, y_m: float, yaw_rad: float) -> Any:
-    from foxglove.messages import FrameTransform, Vector3
-
-    return FrameTransform(timestamp=timestamp(t_ns), parent_frame_id=parent, child_frame_id=child,
-                          translation=Vector3(x=x_m, y=y_m, z=0.0), rotation=quaternion_z(yaw_rad))
+    m = messages()
+    return m.FrameTransform(timestamp=timestamp(t_ns), parent_frame_id=parent, child_frame_id=child,
+                            translation=m.Vector3(x=x_m, y=y_m, z=0.0), rotation=quaternion_z(yaw_rad))
 
 
 class TruthSampler:
@@ -55,8 +53,7 @@ class TruthSampler:
 
     def __init__(self, rec: Recorder, emu: Any, *, rate_hz: float = DEFAULT_RATE_HZ,
                  before_log: Callable[[int], None] | None = None) -> None:
-        from foxglove.channels import FrameTransformsChannel, PoseInFrameChannel
-
+        m = messages()
         if not rate_hz > 0:
             raise ValueError(f"truth sample rate must be positive, got {rate_hz!r} Hz")
         self.rec, self.emu, self.before_log = rec, emu, before_log
@@ -64,9 +61,9 @@ class TruthSampler:
         r = emu.scenario.robot
         self._positions = wheel_positions_m(r.track_mm / 1000.0, r.wheelbase_mm / 1000.0)
         self._static_next_ns = 0
-        rec.typed_channel(TRUTH_POSE_TOPIC, PoseInFrameChannel)
-        rec.typed_channel(TF_TOPIC, FrameTransformsChannel)
-        rec.typed_channel(TF_STATIC_TOPIC, FrameTransformsChannel)
+        rec.foxglove_channel(TRUTH_POSE_TOPIC, m.PoseInFrame)
+        rec.foxglove_channel(TF_TOPIC, m.FrameTransforms)
+        rec.foxglove_channel(TF_STATIC_TOPIC, m.FrameTransforms)
         rec.json_channel(TRUTH_BODY_TOPIC, schemas.BODY)
         rec.json_channel(WHEELS_TOPIC, schemas.WHEELS)
         rec.json_channel(POWER_TOPIC, schemas.POWER)
@@ -81,7 +78,7 @@ class TruthSampler:
         t = emu.clock.now_ns()
         if self.before_log is not None:
             self.before_log(t)
-        from foxglove.messages import FrameTransforms
+        FrameTransforms = messages().FrameTransforms  # noqa: N806 - the message's own name
 
         x, y, h = (float(v) for v in emu.truth.pose)
         rec.log(TRUTH_POSE_TOPIC, pose_msg(t, x, y, h), t)
