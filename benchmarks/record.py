@@ -1,8 +1,13 @@
 """What ``--record`` costs: real-time factor of the default ``robot-emu run`` with and without it.
 
-Runs alternate (plain, recorded, plain, recorded...) in this process so a busy
-machine slows both alike; the figures are the best and the median of
-``--repeat`` runs each, plus the recording's size and message count.
+Runs alternate (plain, recorded, plain, recorded...) in this process, after one
+warm-up run of each, so a busy machine slows both alike. A recorded run is
+timed to the end of the recording (the file closed), not to the end of the
+host's script as the run's own report is. Printed: the best and the median
+real-time factor of ``--repeat`` runs each, the overhead in % of wall time
+(best against best, median against median) and the same in CPU time of this
+process (all threads, the SDK's writer included), which a loaded machine
+disturbs less than wall time, and the recording's size and message count.
 
 Usage: python benchmarks/record.py [--repeat N]
 """
@@ -10,49 +15,71 @@ Usage: python benchmarks/record.py [--repeat N]
 from __future__ import annotations
 
 import argparse
+import os
 import pathlib
 import statistics
 import sys
 import tempfile
+import time
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
+import protocol._native  # noqa: E402
 from emulator.experiments.record import recording_rigs  # noqa: E402
 from emulator.experiments.run import run_job  # noqa: E402
 
 
-def one_run(record: pathlib.Path | None) -> float:
+def one_run(record: pathlib.Path | None) -> tuple[float, float, float]:
+    """(simulated s, wall s, CPU s) of one default run, recording included."""
+    wall0, cpu0 = time.perf_counter(), time.process_time()
     with recording_rigs(record):
         report, _rec = run_job(None, seed=0)
-    return report["sim_time_s"] / report["wall_time_s"]
+    return report["sim_time_s"], time.perf_counter() - wall0, time.process_time() - cpu0
+
+
+def overhead(plain: list[float], recorded: list[float], pick: str) -> float:
+    """% more time recorded than plain, best against best or median against median."""
+    f = min if pick == "best" else statistics.median
+    return 100.0 * (f(recorded) / f(plain) - 1.0)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=2, help="runs of each kind (default 2)")
+    ap.add_argument("--repeat", type=int, default=3, help="runs of each kind (default 3)")
     args = ap.parse_args()
-    plain: list[float] = []
-    recorded: list[float] = []
+    if args.repeat < 1:
+        ap.error(f"--repeat must be at least 1, got {args.repeat}")
+    wall: dict[str, list[float]] = {"plain": [], "recorded": []}
+    cpu: dict[str, list[float]] = {"plain": [], "recorded": []}
+    rtf: dict[str, list[float]] = {"plain": [], "recorded": []}
     with tempfile.TemporaryDirectory() as tmp:
         path = pathlib.Path(tmp) / "run.mcap"
+        one_run(None)  # warm-up: imports, caches
+        one_run(path)
         for i in range(args.repeat):
-            plain.append(one_run(None))
-            recorded.append(one_run(path))
-            print(f"run {i + 1}/{args.repeat}: plain {plain[-1]:.2f}x, recorded {recorded[-1]:.2f}x",
-                  file=sys.stderr)
+            for kind, target in (("plain", None), ("recorded", path)):
+                sim, w, c = one_run(target)
+                wall[kind].append(w)
+                cpu[kind].append(c)
+                rtf[kind].append(sim / w)
+            print(f"run {i + 1}/{args.repeat}: plain {rtf['plain'][-1]:.2f}x, "
+                  f"recorded {rtf['recorded'][-1]:.2f}x", file=sys.stderr)
         size_mb = path.stat().st_size / 1e6
         from mcap.reader import make_reader
 
         with open(path, "rb") as f:
             summary = make_reader(f).get_summary()
         messages = summary.statistics.message_count if summary and summary.statistics else 0
-    best_p, best_r = max(plain), max(recorded)
-    med_p, med_r = statistics.median(plain), statistics.median(recorded)
-    print("default robot-emu run (900 mm square), real-time factor, simulated s per wall s")
-    print(f"  without --record: best {best_p:.2f}x, median {med_p:.2f}x")
-    print(f"  with --record:    best {best_r:.2f}x, median {med_r:.2f}x")
-    print(f"  recording costs {100 * (best_p / best_r - 1):.0f} % more wall time (best runs); "
-          f"file {size_mb:.1f} MB, {messages} messages")
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"default robot-emu run (900 mm square), {protocol._native.BUILD} build, "
+          f"{args.repeat} interleaved runs each, load average {load:.1f}")
+    print("real-time factor (simulated s per wall s):")
+    for kind, label in (("plain", "without --record"), ("recorded", "with --record:  ")):
+        print(f"  {label} best {max(rtf[kind]):.2f}x, median {statistics.median(rtf[kind]):.2f}x")
+    for name, d in (("wall", wall), ("CPU", cpu)):
+        print(f"recording costs {overhead(d['plain'], d['recorded'], 'best'):+.1f} % {name} time "
+              f"(best runs), {overhead(d['plain'], d['recorded'], 'median'):+.1f} % (medians)")
+    print(f"recording: {size_mb:.1f} MB, {messages} messages")
 
 
 if __name__ == "__main__":

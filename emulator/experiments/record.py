@@ -44,8 +44,13 @@ LINK_COUNTERS = {
 }
 
 _EVENT_KEYS = (*LINK_COUNTERS, "reboots")
-# a driver's LINK_COUNTERS, then its reboot count, as one tuple (read before every bus message)
-_COUNTERS = operator.attrgetter(*(f"client.stats.{k}" for k in LINK_COUNTERS), "reboots")
+# a driver's LINK_COUNTERS, then its reboot count, as one tuple
+_COUNTER_PATHS = (*(f"client.stats.{k}" for k in LINK_COUNTERS), "reboots")
+_COUNTERS = operator.attrgetter(*_COUNTER_PATHS)
+_DRIVERS = {"motor": "motor", "sensor": "sensors"}  # module -> the HostRig robot's driver
+# every driver's counters from the rig in one call: read before every bus message
+_ALL_COUNTERS = operator.attrgetter(*(f"robot.{attr}.{path}" for attr in _DRIVERS.values()
+                                      for path in _COUNTER_PATHS))
 
 LINK_EVENT = {"title": "robot_fil.LinkEvent", "type": "object", "properties": {
     "module": {"type": "string"}, "event": {"type": "string", "enum": [*LINK_COUNTERS, "reboots"]},
@@ -68,8 +73,9 @@ class RunRecording:
         rec.foxglove_channel(HOST_POSE_TOPIC, messages().PoseInFrame)
         rec.json_channel(HOST_TICK_TOPIC, schemas.ESTIMATE)
         rec.json_channel(LINK_EVENTS_TOPIC, LINK_EVENT)
-        self.drivers = {"motor": rig.robot.motor, "sensor": rig.robot.sensors}
+        self.drivers = {name: getattr(rig.robot, attr) for name, attr in _DRIVERS.items()}
         self._seen = {name: _COUNTERS(drv) for name, drv in self.drivers.items()}
+        self._all_seen = _ALL_COUNTERS(rig)
         self.session.syncs.append(self._link)
         rig.tick_observers.append(self.on_tick)
         self.ticks = 0
@@ -80,10 +86,13 @@ class RunRecording:
         return tuple(_COUNTERS(drv))
 
     def _link(self, t_ns: int) -> None:
-        seen_by = self._seen
+        now_all = _ALL_COUNTERS(self.rig)
+        if now_all == self._all_seen:  # the hot path: nothing new (one C call, one compare)
+            return
+        self._all_seen = now_all
         for name, drv in self.drivers.items():
             now = _COUNTERS(drv)
-            seen = seen_by[name]
+            seen = self._seen[name]
             if now == seen:
                 continue
             self._seen[name] = now
