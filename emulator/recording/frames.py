@@ -8,11 +8,16 @@ fields the host decoded (the same ``protocol.parse_response``), and every
 four-channel sweep of the AS1540 to ``/host/battery``. Being a tap it costs the
 host nothing and needs no hook in host code: it works the same for an
 in-process host (``run``) and for a program on ``/dev/i2c-1`` (``serve``).
+
+The tap runs for every transfer, so it only keeps the message's record (and
+runs ``before_log``); ``flush()`` decodes the records held, each once for both
+of its topics, and logs them in bus order at their own times. It runs every
+``FLUSH_EVERY`` messages, before each truth sample and at ``close()``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import protocol
@@ -24,6 +29,7 @@ from emulator.recording.recorder import Recorder
 FRAMES_TOPIC = "/bus/frames"
 BATTERY_TOPIC = "/host/battery"
 _REQUEST_CACHE_MAX = 256
+_IDENTIFY_CODE = protocol.command("IDENTIFY").code  # the discovery request (protocol v2)
 # messages held by the tap before they are decoded and logged; the truth sampler flushes
 # too (25 times a simulated second), so a live viewer sees the frames within 40 ms
 FLUSH_EVERY = 512
@@ -39,7 +45,9 @@ class BusFrames(BusTap):
     """Decodes the host bus into ``rec``; ``before_log(t_ns)`` runs before each message."""
 
     def __init__(self, rec: Recorder, *, as1540: AS1540 | None = None,
-                 before_log: Callable[[int], None] | None = None) -> None:
+                 before_log: Callable[[int], None] | None = None,
+                 framings: Mapping[int, protocol.Framing] | None = None) -> None:
+        """``framings``: each module's framing by address (version 1 where not given)."""
         self.rec = rec
         self.before_log = before_log
         self.modules = {addr: m for m, addr in protocol.MODULE_ADDRESS.items()}
@@ -47,8 +55,11 @@ class BusFrames(BusTap):
         self._topics = {addr: {code: command_topic(self.modules[addr], cmd)
                                for code, cmd in table.items()}
                         for addr, table in self._tables.items()}
-        self._pending: dict[int, protocol.Command] = {}
-        self._requests: dict[bytes, dict[str, Any]] = {}  # decoded request frames by bytes
+        self._framings = {addr: (framings or {}).get(addr, protocol.framing(1, addr))
+                          for addr in self.modules}
+        # per address: the command asked and the check its answer is framed with
+        self._pending: dict[int, tuple[protocol.Command, protocol.FrameCheck]] = {}
+        self._requests: dict[tuple[int, bytes], dict[str, Any]] = {}  # decoded requests
         self.as1540 = as1540
         self._adc_channel = 0
         self._sweep: dict[int, int] = {}
@@ -130,28 +141,30 @@ class BusFrames(BusTap):
                 self._pending.pop(addr, None)
                 return
             frame["command"] = cmd.name
-            self._pending[addr] = cmd
-            fields = self._requests.get(data)
+            check, answer = _checks(self._framings[addr], data)
+            self._pending[addr] = (cmd, answer)
+            fields = self._requests.get((addr, data))
             if fields is None:
                 try:
-                    fields = protocol.decode_request(cmd, data)
+                    fields = protocol.decode_request(cmd, data, check)
                 except protocol.FrameError as e:
                     frame["check_ok"], frame["error"] = False, str(e)
                     return
                 if len(self._requests) >= _REQUEST_CACHE_MAX:
                     self._requests.clear()
-                self._requests[data] = fields
+                self._requests[addr, data] = fields
             frame["check_ok"], frame["fields"] = True, fields
             if cmd.request and not cmd.response:
                 self.rec.log(self._topics[addr][cmd.code], fields, t)
             return
-        cmd = self._pending.get(addr)
+        pending = self._pending.get(addr)
         frame["kind"] = "response"
-        if cmd is None:
+        if pending is None:
             return
+        cmd, answer = pending
         frame["command"] = cmd.name
         try:
-            fields = protocol.parse_response(cmd, data)
+            fields = protocol.parse_response(cmd, data, answer)
         except protocol.FrameError as e:
             frame["check_ok"], frame["error"] = False, str(e)
             return
@@ -192,6 +205,17 @@ class BusFrames(BusTap):
             "cells_v": [tap1, tap2 - tap1, pack - tap2], "pack_v": pack, "logic_v": logic,
         }, t)
         self._sweep = {}
+
+
+def _checks(fr: protocol.Framing, data: bytes) -> tuple[protocol.FrameCheck, protocol.FrameCheck]:
+    """The checks of a request to a module of framing ``fr`` and of its answer: the
+    module's own, but version 1's for the discovery IDENTIFY a version 2 module takes
+    in version 1 (``protocol.Framing.validate``'s rule)."""
+    if (fr.version >= 2 and data[0] == _IDENTIFY_CODE
+            and not protocol.check_matches(data, fr.request)
+            and protocol.check_matches(data, protocol.checksum)):
+        return protocol.checksum, protocol.checksum
+    return fr.request, fr.response
 
 
 def _error_name(code: int) -> str:

@@ -42,8 +42,11 @@ class EmulatorRecording:
         self.rec.foxglove_channel(LOG_TOPIC, messages().Log)
         self.rec.json_channel(FAULTS_TOPIC, schemas.FAULT)
         try:
+            # each module's framing (protocol version) as built, to check its frames by
+            framings = {fw.address: fw.framing for fw in getattr(emu, "modules", {}).values()
+                        if hasattr(fw, "framing")}
             self.frames = BusFrames(self.rec, as1540=getattr(emu, "as1540", None),
-                                    before_log=self.sync).attach(emu.i2c)
+                                    before_log=self.sync, framings=framings).attach(emu.i2c)
             self.truth = TruthSampler(self.rec, emu, rate_hz=truth_rate_hz, before_log=self._sample)
         except BaseException:
             self.rec.close()

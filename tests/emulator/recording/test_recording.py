@@ -95,3 +95,75 @@ def test_a_taken_port_is_a_clear_error():
     with Recorder(foxglove_port=0) as first:
         with pytest.raises(OSError, match=f"Foxglove server on 127.0.0.1:{first.port}"):
             Recorder(foxglove_port=first.port)
+
+
+def test_frames_held_in_batches_keep_bus_order_and_times(tmp_path, monkeypatch):
+    """The tap decodes in batches: batch edges and flushes at truth samples lose nothing."""
+    from emulator.recording import frames
+
+    monkeypatch.setattr(frames, "FLUSH_EVERY", 3)
+    emu = Emulator(seed=2)
+    path, pcap = tmp_path / "emu.mcap", tmp_path / "emu.pcap"
+    cap = PcapCapture(pcap).attach(emu.i2c)
+    with EmulatorRecording(emu, path, truth_rate_hz=200):
+        _probe_and_read(emu)
+    cap.close()
+    r = read_recording(path)
+    records = read_pcap(pcap.read_bytes())
+    frames_ = r.json["/bus/frames"]
+    assert [f["raw"] for f in frames_] == [msg[1:].hex() for *_, msg in records]
+    assert r.times["/bus/frames"] == sorted(r.times["/bus/frames"])
+    assert r.times["/bus/frames"][-1] <= emu.clock.now_ns()
+    assert [e["module"] for e in r.json["/host/motor/identify"]] == [ord("M")]
+    assert len(r.json["/host/battery"]) == 1
+
+
+def test_live_server_streams_bus_frames_while_the_robot_runs():
+    """Frames held by the tap reach a live viewer with the next truth sample, not at close."""
+    import protocol
+
+    emu = Emulator(seed=1)
+    emu.run_for(0.3)  # modules boot
+
+    def exchange() -> None:
+        emu.i2c.write(0x10, protocol.request("GET_SPEED"))
+        emu.run_for(0.001)
+        emu.i2c.read(0x10, 32)
+        emu.run_for(0.05)
+
+    with EmulatorRecording(emu, foxglove_port=0) as rec:
+        got = receive_topic(rec.port, "/bus/frames", 4, drive=exchange)
+    import json
+
+    frames_ = [json.loads(payload) for _, payload in got]
+    assert {f["command"] for f in frames_} == {"GET_SPEED"}
+    assert [t for t, _ in got] == sorted(t for t, _ in got)
+
+
+def test_protocol_v2_frames_are_checked_with_their_crc(tmp_path):
+    """Modules built with protocol 2: frames decode with each module's CRC, and the v1
+    discovery IDENTIFY (answered in v1) with the checksum."""
+    from pathlib import Path
+
+    import protocol
+
+    scenario = Path(__file__).resolve().parents[3] / "emulator" / "scenarios" / "v2.toml"
+    emu = Emulator(scenario, seed=2)
+    path = tmp_path / "v2.mcap"
+    with EmulatorRecording(emu, path):
+        emu.run_for(0.3)
+        for framing in (protocol.framing(1, 0x10), protocol.framing(2, 0x10)):
+            emu.i2c.write(0x10, protocol.request("IDENTIFY", check=framing.request))
+            emu.run_for(0.001)
+            emu.i2c.read(0x10, 32)
+        emu.i2c.write(0x10, protocol.request("GET_SPEED", check=protocol.framing(2, 0x10).request))
+        emu.run_for(0.001)
+        emu.i2c.read(0x10, 32)
+        emu.run_for(0.05)
+    r = read_recording(path)
+    frames_ = [f for f in r.json["/bus/frames"] if f["address"] == 0x10]
+    assert [(f["kind"], f["command"], f["check_ok"]) for f in frames_] == [
+        (kind, cmd, True) for cmd in ("IDENTIFY", "IDENTIFY", "GET_SPEED")
+        for kind in ("request", "response")]
+    assert [e["protocol"] for e in r.json["/host/motor/identify"]] == [2, 2]
+    assert len(r.json["/host/motor/get_speed"]) == 1
