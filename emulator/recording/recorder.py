@@ -136,7 +136,7 @@ class Recorder:
             return self._dumps(msg, option=self._numpy)
         if isinstance(msg, bytes):
             return msg
-        return msg.encode()  # type: ignore[no-any-return]
+        return msg.encode()
 
     def log(self, topic: str, msg: Any, t_ns: int) -> None:
         """``msg``: a foxglove message for a Foxglove channel, a dict for a JSON one."""
