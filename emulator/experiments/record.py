@@ -80,11 +80,6 @@ class RunRecording:
         rig.tick_observers.append(self.on_tick)
         self.ticks = 0
 
-    @staticmethod
-    def _counters(drv: Any) -> tuple[int, ...]:
-        """The LINK_COUNTERS, then the reboot count (checked before every bus message)."""
-        return tuple(_COUNTERS(drv))
-
     def _link(self, t_ns: int) -> None:
         now_all = _ALL_COUNTERS(self.rig)
         if now_all == self._all_seen:  # the hot path: nothing new (one C call, one compare)

@@ -61,8 +61,8 @@ class Recorder:
     Every channel is a plain SDK channel logged with bytes: JSON topics take
     orjson's encoding (the stdlib encoder was most of what recording cost), the
     Foxglove schemas the message's own protobuf ``encode()`` under its
-    ``get_schema()``. That is what the SDK's typed channels do, less their
-    per-message Python wrapper.
+    ``get_schema()``: the bytes the SDK's typed channels write, logged through
+    the channel's raw logger without ``Channel.log``'s Python wrapper.
     """
 
     def __init__(self, mcap_path: str | Path | None = None, *, foxglove_port: int | None = None,
