@@ -8,11 +8,16 @@ fields the host decoded (the same ``protocol.parse_response``), and every
 four-channel sweep of the AS1540 to ``/host/battery``. Being a tap it costs the
 host nothing and needs no hook in host code: it works the same for an
 in-process host (``run``) and for a program on ``/dev/i2c-1`` (``serve``).
+
+The tap runs for every transfer, so it only keeps the message's record (and
+runs ``before_log``); ``flush()`` decodes the records held, each once for both
+of its topics, and logs them in bus order at their own times. It runs every
+``FLUSH_EVERY`` messages, before each truth sample and at ``close()``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import protocol
@@ -24,6 +29,10 @@ from emulator.recording.recorder import Recorder
 FRAMES_TOPIC = "/bus/frames"
 BATTERY_TOPIC = "/host/battery"
 _REQUEST_CACHE_MAX = 256
+_IDENTIFY_CODE = protocol.command("IDENTIFY").code  # the discovery request (protocol v2)
+# messages held by the tap before they are decoded and logged; the truth sampler flushes
+# too (25 times a simulated second), so a live viewer sees the frames within 40 ms
+FLUSH_EVERY = 512
 _NO_FIELDS: dict[str, Any] = {}
 
 
@@ -36,7 +45,9 @@ class BusFrames(BusTap):
     """Decodes the host bus into ``rec``; ``before_log(t_ns)`` runs before each message."""
 
     def __init__(self, rec: Recorder, *, as1540: AS1540 | None = None,
-                 before_log: Callable[[int], None] | None = None) -> None:
+                 before_log: Callable[[int], None] | None = None,
+                 framings: Mapping[int, protocol.Framing] | None = None) -> None:
+        """``framings``: each module's framing by address (version 1 where not given)."""
         self.rec = rec
         self.before_log = before_log
         self.modules = {addr: m for m, addr in protocol.MODULE_ADDRESS.items()}
@@ -44,12 +55,16 @@ class BusFrames(BusTap):
         self._topics = {addr: {code: command_topic(self.modules[addr], cmd)
                                for code, cmd in table.items()}
                         for addr, table in self._tables.items()}
-        self._pending: dict[int, protocol.Command] = {}
-        self._requests: dict[bytes, dict[str, Any]] = {}  # decoded request frames by bytes
+        self._framings = {addr: (framings or {}).get(addr, protocol.framing(1, addr))
+                          for addr in self.modules}
+        # per address: the command asked and the check its answer is framed with
+        self._pending: dict[int, tuple[protocol.Command, protocol.FrameCheck]] = {}
+        self._requests: dict[tuple[int, bytes], dict[str, Any]] = {}  # decoded requests
         self.as1540 = as1540
         self._adc_channel = 0
         self._sweep: dict[int, int] = {}
         self._bus: I2CBus | None = None
+        self._batch: list[MessageRecord] = []
         rec.json_channel(FRAMES_TOPIC, schemas.FRAME)
         for addr, table in self._tables.items():
             for cmd in table.values():
@@ -61,6 +76,8 @@ class BusFrames(BusTap):
                     rec.json_channel(command_topic(module, cmd), schemas.command_schema(cmd, "request"))
         if as1540 is not None:
             rec.json_channel(BATTERY_TOPIC, schemas.BATTERY)
+        self._log_frame = rec.writer(FRAMES_TOPIC)
+        self._dumps = rec.encode
 
     def attach(self, bus: I2CBus) -> BusFrames:
         bus.add_tap(self)
@@ -68,37 +85,54 @@ class BusFrames(BusTap):
         return self
 
     def close(self) -> None:
+        self.flush()
         if self._bus is not None:
             self._bus.remove_tap(self)
             self._bus = None
 
     # -- the tap -------------------------------------------------------------------------
     def on_message(self, bus: I2CBus, record: MessageRecord) -> None:
-        t = record.end_ns
+        # the hot path (every host transfer): keep the record, decode later in a batch
+        batch = self._batch
+        batch.append(record)
         if self.before_log is not None:
-            self.before_log(t)
-        frame: dict[str, Any] = {
-            "address": record.addr, "direction": "read" if record.read else "write",
-            "acked": record.acked, "repeated_start": record.repeated_start,
-            "raw": record.data.hex(), "command": None, "kind": "unknown", "check_ok": None,
-            "error": None, "fields": _NO_FIELDS, "wire_time_us": (t - record.start_ns) / 1000.0,
-        }
-        if not record.acked:
-            frame["kind"] = "probe" if not record.data else "unknown"
-            frame["error"] = "NACK"
-        elif record.addr in self._tables:
-            self._protocol(record, frame, t)
-        elif self.as1540 is not None and record.addr == self.as1540.address:
-            self._adc(record, frame, t)
-        elif not record.data:
-            frame["kind"] = "probe"
-        self.rec.log(FRAMES_TOPIC, frame, t)
+            self.before_log(record.end_ns)
+        if len(batch) >= FLUSH_EVERY:
+            self.flush()
+
+    def flush(self) -> None:
+        """Decode and log the messages held so far, in bus order, at their own times."""
+        batch = self._batch
+        if not batch:
+            return
+        self._batch = []
+        dumps, log_frame, tables = self._dumps, self._log_frame, self._tables
+        adc_addr = self.as1540.address if self.as1540 is not None else None
+        for record in batch:
+            t = record.end_ns
+            addr, data = record.addr, record.data
+            frame: dict[str, Any] = {
+                "address": addr, "direction": "read" if record.read else "write",
+                "acked": record.acked, "repeated_start": record.repeated_start,
+                "raw": data.hex(), "command": None, "kind": "unknown", "check_ok": None,
+                "error": None, "fields": _NO_FIELDS, "wire_time_us": (t - record.start_ns) / 1000.0,
+            }
+            if not record.acked:
+                frame["kind"] = "probe" if not data else "unknown"
+                frame["error"] = "NACK"
+            elif not data:
+                frame["kind"] = "probe"
+            elif addr in tables:
+                self._protocol(record, frame, t)
+            elif addr == adc_addr:
+                self._adc(record, frame, t)
+            log_frame(dumps(frame), t)
+        rec = self.rec
+        rec.counts[FRAMES_TOPIC] += len(batch)
+        rec.last_ns = max(rec.last_ns, batch[-1].end_ns)
 
     def _protocol(self, record: MessageRecord, frame: dict[str, Any], t: int) -> None:
         addr, data = record.addr, record.data
-        if not data:
-            frame["kind"] = "probe"
-            return
         if not record.read:
             cmd = self._tables[addr].get(data[0])
             frame["kind"] = "request"
@@ -107,28 +141,30 @@ class BusFrames(BusTap):
                 self._pending.pop(addr, None)
                 return
             frame["command"] = cmd.name
-            self._pending[addr] = cmd
-            fields = self._requests.get(data)
+            check, answer = _checks(self._framings[addr], data)
+            self._pending[addr] = (cmd, answer)
+            fields = self._requests.get((addr, data))
             if fields is None:
                 try:
-                    fields = protocol.decode_request(cmd, data)
+                    fields = protocol.decode_request(cmd, data, check)
                 except protocol.FrameError as e:
                     frame["check_ok"], frame["error"] = False, str(e)
                     return
                 if len(self._requests) >= _REQUEST_CACHE_MAX:
                     self._requests.clear()
-                self._requests[data] = fields
+                self._requests[addr, data] = fields
             frame["check_ok"], frame["fields"] = True, fields
             if cmd.request and not cmd.response:
                 self.rec.log(self._topics[addr][cmd.code], fields, t)
             return
-        cmd = self._pending.get(addr)
+        pending = self._pending.get(addr)
         frame["kind"] = "response"
-        if cmd is None:
+        if pending is None:
             return
+        cmd, answer = pending
         frame["command"] = cmd.name
         try:
-            fields = protocol.parse_response(cmd, data)
+            fields = protocol.parse_response(cmd, data, answer)
         except protocol.FrameError as e:
             frame["check_ok"], frame["error"] = False, str(e)
             return
@@ -142,9 +178,6 @@ class BusFrames(BusTap):
 
     def _adc(self, record: MessageRecord, frame: dict[str, Any], t: int) -> None:
         data = record.data
-        if not data:
-            frame["kind"] = "probe"
-            return
         if not record.read:
             sel = CHANNEL_BY_CODE.get((data[-1] >> CMD_CHANNEL_SHIFT) & 0b111)
             self._adc_channel = sel.index if sel is not None else 0  # as the chip does
@@ -172,6 +205,17 @@ class BusFrames(BusTap):
             "cells_v": [tap1, tap2 - tap1, pack - tap2], "pack_v": pack, "logic_v": logic,
         }, t)
         self._sweep = {}
+
+
+def _checks(fr: protocol.Framing, data: bytes) -> tuple[protocol.FrameCheck, protocol.FrameCheck]:
+    """The checks of a request to a module of framing ``fr`` and of its answer: the
+    module's own, but version 1's for the discovery IDENTIFY a version 2 module takes
+    in version 1 (``protocol.Framing.validate``'s rule)."""
+    if (fr.version >= 2 and data[0] == _IDENTIFY_CODE
+            and not protocol.check_matches(data, fr.request)
+            and protocol.check_matches(data, protocol.checksum)):
+        return protocol.checksum, protocol.checksum
+    return fr.request, fr.response
 
 
 def _error_name(code: int) -> str:
