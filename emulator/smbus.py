@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import ctypes
 import errno
+import sys
 from collections.abc import Sequence
 
 from smbus2 import i2c_msg
@@ -38,6 +39,11 @@ from emulator.smbus_xfer import (
 
 I2C_M_TEN = 0x0010
 SMBUS_DATA_SIZE = I2C_SMBUS_BLOCK_MAX + 2  # union i2c_smbus_data: block[34]
+# struct i2c_msg as ctypes lays it out on a 64-bit little-endian host (linux/i2c.h): u16 addr,
+# flags, len, then the buffer pointer at 8; ``_MsgView`` reads it so, anything else the slow way
+_MSG_VIEWS = (sys.byteorder == "little" and ctypes.sizeof(i2c_msg) == 16
+              and i2c_msg.flags.offset == 2 and i2c_msg.len.offset == 4 and i2c_msg.buf.offset == 8)
+_MAX_VIEWS = 64  # messages are reused (host.link.MessageCache): a few dozen at most
 
 
 def _byte(name: str, value: int) -> int:
@@ -59,6 +65,42 @@ def _word(name: str, value: int) -> int:
     return value
 
 
+class _MsgView:
+    """Fast reads and writes of one (reused) ``i2c_msg``.
+
+    ctypes' field descriptors and its foreign calls (``string_at``, ``memmove``) cost
+    more than the emulated transfer itself; views over the struct's and the buffer's
+    memory do the same for a fraction. The header and the buffer address are read
+    again on every use, so a message whose fields or buffer were changed is seen
+    as it is now; the buffer view touches exactly the bytes ``memmove`` would.
+    """
+
+    __slots__ = ("msg", "_head", "_ptr", "_buf_addr", "_buf")
+
+    def __init__(self, msg: i2c_msg) -> None:
+        base = ctypes.addressof(msg)
+        self.msg = msg  # keeps the struct (and so the views' memory) alive
+        self._head = ctypes.c_uint64.from_address(base)
+        self._ptr = ctypes.c_void_p.from_address(base + 8)
+        self._buf_addr = 0
+        self._buf: memoryview | None = None
+
+    def head(self) -> int:
+        """addr | flags << 16 | len << 32."""
+        return self._head.value
+
+    def buffer(self, length: int) -> memoryview:
+        """The first ``length`` bytes the message's buffer pointer points at."""
+        addr = self._ptr.value or 0
+        buf = self._buf
+        if buf is None or addr != self._buf_addr or len(buf) < length:
+            if not addr:
+                raise OSError(errno.EFAULT, "i2c_msg buffer is NULL")
+            buf = self._buf = memoryview((ctypes.c_char * length).from_address(addr)).cast("B")
+            self._buf_addr = addr
+        return buf[:length]
+
+
 class SMBus:
     """Drop-in for ``smbus2.SMBus`` on an emulated bus."""
 
@@ -69,6 +111,7 @@ class SMBus:
         self.fd: int | None = None  # no file descriptor: there is no kernel device
         self.funcs = BCM2835_FUNCS
         self.pec = 0
+        self._views: dict[int, _MsgView] = {}
 
     # -- lifecycle -------------------------------------------------------------
     def __enter__(self) -> SMBus:
@@ -185,7 +228,44 @@ class SMBus:
     # -- plain I2C -------------------------------------------------------------
     def i2c_rdwr(self, *i2c_msgs: i2c_msg) -> None:
         """Combined transaction; read messages' buffers are filled in place, as smbus2 does."""
-        # every host request and response passes here: each ctypes field is read once
+        if not _MSG_VIEWS:
+            self._i2c_rdwr_ctypes(i2c_msgs)
+            return
+        # every host request and response passes here: through views, not ctypes fields
+        msgs: list[I2CMessage] = []
+        reads: list[tuple[_MsgView, int]] = []
+        views = self._views
+        for m in i2c_msgs:
+            view = views.get(id(m))
+            if view is None or view.msg is not m:
+                if not isinstance(m, i2c_msg):  # some other message type: its own fields
+                    self._i2c_rdwr_ctypes(i2c_msgs)
+                    return
+                if len(views) >= _MAX_VIEWS:
+                    views.clear()
+                view = views[id(m)] = _MsgView(m)
+            head = view.head()
+            addr = head & 0xFFFF
+            flags = (head >> 16) & 0xFFFF
+            length = (head >> 32) & 0xFFFF
+            if flags & I2C_M_TEN:
+                raise OSError(errno.EINVAL, "10-bit addresses are not supported")
+            if flags & I2C_M_RD:
+                msgs.append(I2CMessage(addr, True, b"", length))
+                reads.append((view, length))
+            else:
+                data = view.buffer(length).tobytes() if length else b""
+                msgs.append(I2CMessage(addr, False, data, length))
+        results = self.i2c_bus.transfer(msgs)
+        for (view, length), data in zip(reads, results, strict=True):
+            if length:
+                if len(data) == length:
+                    view.buffer(length)[:] = data
+                else:  # a device that answered short: what memmove copies, as smbus2 would
+                    ctypes.memmove(view.msg.buf, data, length)
+
+    def _i2c_rdwr_ctypes(self, i2c_msgs: Sequence[i2c_msg]) -> None:
+        """``i2c_rdwr`` through the ctypes fields (a host whose struct layout is not known)."""
         msgs: list[I2CMessage] = []
         reads: list[tuple[i2c_msg, int]] = []
         for m in i2c_msgs:

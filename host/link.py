@@ -34,8 +34,9 @@ is a generator that is sent ``(command name, fields)`` and yields I/O actions -
 ``(WRITE, frame)``, ``(READ, n)``, ``(SLEEP, seconds)`` - then ``(DONE, result)``;
 it is sent each action's result (``None``, the bytes read, ``None``); an
 ``OSError`` of the bus is thrown into it. Two thin drivers
-run it: ``ProtocolClient`` here (a blocking bus and a clock) and
-``host.aio.AsyncProtocolClient`` (the ready-time waits are ``await asyncio.sleep``).
+run it: ``ProtocolClient`` here (a blocking bus and a clock, a subclass) and
+``host.aio.AsyncProtocolClient`` (the ready-time waits are ``await asyncio.sleep``;
+it holds a ``LinkRules``, so the compiled rules need no interpreted subclasses).
 
 Errors: ``NoAcknowledge`` (the address was not acknowledged: module absent,
 unpowered or booting), ``ModuleError`` (an error response that reached the
@@ -51,7 +52,6 @@ from collections.abc import Generator
 from dataclasses import dataclass, field, fields
 from typing import Any, Protocol
 
-from mypy_extensions import mypyc_attr
 from smbus2 import i2c_msg
 
 import protocol
@@ -129,7 +129,6 @@ def _foreign_error(raw: bytes, code: int, check: protocol.FrameCheck) -> tuple[i
     return None
 
 
-@mypyc_attr(allow_interpreted_subclasses=True)  # the async client (host.aio) is built on it
 class LinkRules:
     """The link's rules for one module address, free of I/O: see ``exchange``."""
 

@@ -155,6 +155,48 @@ class SkidSteerBody:
         vx = self.vx_m_s
         vy = self.vy_m_s
         wz = self.yaw_rate_rad_s
+        if vx == 0.0 and vy == 0.0 and wz == 0.0 and self._contacts_at_rest():
+            # at rest and undriven (idle, calibrating): every contact force, wheel speed and
+            # patch travel would come out 0.0 again and every angle unchanged, so the loop is
+            # skipped. Exact because the state's zeros are never -0.0 (accumulators and
+            # forces that start at +0.0 cannot reach -0.0), so the sums are the loop's floats.
+            fx_sum = fy_sum = mz = 0.0
+        else:
+            fx_sum, fy_sum, mz = self._contact_forces(dt_s, vx, vy, wz)
+        m = self.mass_kg
+        ax = fx_sum / m
+        ay = fy_sum / m
+        self.ax_mps2 = ax
+        self.ay_mps2 = ay
+        # body-frame velocity: dv/dt = a - omega x v
+        vx += dt_s * (ax + wz * vy)
+        vy += dt_s * (ay - wz * vx)
+        wz += dt_s * mz / self.yaw_inertia_kg_m2
+        self.vx_m_s = vx
+        self.vy_m_s = vy
+        self.yaw_rate_rad_s = wz
+        h = self.heading_rad
+        cos_h = math.cos(h)
+        sin_h = math.sin(h)
+        self.x_m += dt_s * (vx * cos_h - vy * sin_h)
+        self.y_m += dt_s * (vx * sin_h + vy * cos_h)
+        self.heading_rad = h + dt_s * wz
+
+    def _contacts_at_rest(self) -> bool:
+        """No wheel turns or is driven and no contact force is left from the last step
+        (a zero grip is left to the full step, whose division reports it)."""
+        if self.mu_x * self.normal_n == 0.0 or self.mu_y * self.normal_n == 0.0:
+            return False
+        for c in self._contacts:
+            w = c.wheel
+            if (w.omega_rad_s != 0.0 or w.torque_nm != 0.0 or c.fx != 0.0 or c.fy != 0.0
+                    or w.grip == 0.0):
+                return False
+        return True
+
+    def _contact_forces(self, dt_s: float, vx: float, vy: float,
+                        wz: float) -> tuple[float, float, float]:
+        """Each tyre's force, and its wheel's rotation, for one step: the force and moment sums."""
         kx0 = self.stiffness_x
         ky0 = self.stiffness_y
         fmax_x = self.mu_x * self.normal_n
@@ -213,21 +255,4 @@ class SkidSteerBody:
             fx_sum += fx
             fy_sum += fy
             mz += px * fy - py * fx
-        m = self.mass_kg
-        ax = fx_sum / m
-        ay = fy_sum / m
-        self.ax_mps2 = ax
-        self.ay_mps2 = ay
-        # body-frame velocity: dv/dt = a - omega x v
-        vx += dt_s * (ax + wz * vy)
-        vy += dt_s * (ay - wz * vx)
-        wz += dt_s * mz / self.yaw_inertia_kg_m2
-        self.vx_m_s = vx
-        self.vy_m_s = vy
-        self.yaw_rate_rad_s = wz
-        h = self.heading_rad
-        cos_h = math.cos(h)
-        sin_h = math.sin(h)
-        self.x_m += dt_s * (vx * cos_h - vy * sin_h)
-        self.y_m += dt_s * (vx * sin_h + vy * cos_h)
-        self.heading_rad = h + dt_s * wz
+        return fx_sum, fy_sum, mz

@@ -5,10 +5,10 @@ from __future__ import annotations
 import asyncio
 from typing import Any
 
-from host.link import DONE, SLEEP, WRITE, Bus, LinkRules, MessageCache
+from host.link import DONE, SLEEP, WRITE, Bus, LinkRules, LinkStats, MessageCache, Rules
 
 
-class AsyncProtocolClient(LinkRules):
+class AsyncProtocolClient:
     """``await client.call(name, **fields)``: one command, the rules of ``ProtocolClient``.
 
     Exchanges of one client are serialised (a lock): a module holds one answer, so a
@@ -27,6 +27,9 @@ class AsyncProtocolClient(LinkRules):
     yielding spin instead (``await asyncio.sleep(0)`` until ``loop.time()`` reaches
     the deadline): other tasks still run, the wait ends on time. Keep it 0 under
     ``VirtualTimeLoop``, whose time moves only when the loop would otherwise sleep.
+
+    The rules are ``self.link``, a ``LinkRules`` (composed, not inherited: the compiled
+    rules stay a final native class); ``address``, ``stats`` and ``version`` are its.
     """
 
     def __init__(
@@ -35,12 +38,31 @@ class AsyncProtocolClient(LinkRules):
     ) -> None:
         """``limits``: ``max_rereads``, ``max_busy_retries``, ``busy_retry_s``,
         ``max_resends``, ``version``, as for ``ProtocolClient``."""
-        super().__init__(address, **limits)
+        self.link = LinkRules(address, **limits)
         self.bus = bus
         self.offload = offload
         self.spin_below_s = spin_below_s
         self._msgs = MessageCache(address)
         self._lock: asyncio.Lock | None = None
+        self._gen: Rules | None = None  # the running rules (None: start a new one)
+
+    @property
+    def address(self) -> int:
+        return self.link.address
+
+    @property
+    def stats(self) -> LinkStats:
+        return self.link.stats
+
+    @property
+    def version(self) -> int | None:
+        """The protocol version the module speaks; None until discovery."""
+        return self.link.version
+
+    def _restart(self) -> Rules:
+        gen = self._gen = self.link.rules()
+        next(gen)
+        return gen
 
     async def call(self, name: str, **fields: Any) -> dict[str, Any]:
         """Send one command and return its decoded response fields."""

@@ -82,6 +82,25 @@ def test_i2c_rdwr_fills_read_buffers_in_place(rig):
     assert bytes(r) == b"\x05\x06\x07\x08"
 
 
+def test_reused_messages_see_their_current_fields_and_buffers(rig):
+    """The host reuses its i2c_msg objects; one changed in between is used as it is now."""
+    smb, dev = rig
+    w = i2c_msg.write(0x20, [0x05])
+    r = i2c_msg.read(0x20, 4)
+    smb.i2c_rdwr(w, r)
+    w.buf = i2c_msg.write(0x20, [0x10, 0xAA]).buf  # a new buffer, longer
+    w.len = 2
+    smb.i2c_rdwr(w)
+    assert dev.writes[-1] == b"\x10\xaa" and dev.regs[0x10] == 0xAA
+    fresh = i2c_msg.read(0x20, 6)
+    r.buf, r.len = fresh.buf, 6
+    smb.i2c_rdwr(i2c_msg.write(0x20, [0x20]), r)
+    assert bytes(r) == bytes(range(0x20, 0x26)) and bytes(fresh) == bytes(r)
+    r.len = 2  # shorter than its buffer: only those bytes change
+    smb.i2c_rdwr(i2c_msg.write(0x20, [0x30]), r)
+    assert bytes(fresh) == b"\x30\x31" + bytes(range(0x22, 0x26))
+
+
 def test_write_quick_probes(rig):
     smb, dev = rig
     smb.write_quick(0x20)
