@@ -21,18 +21,19 @@ import errno
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Final
 
 from mypy_extensions import mypyc_attr
 
 from emulator.clock import NS_PER_S, VirtualClock
 
 # i2c-dev limits (linux/i2c-dev.h, drivers/i2c/i2c-dev.c)
-I2C_RDWR_IOCTL_MAX_MSGS = 42
-I2C_MSG_MAX_LEN = 8192
+I2C_RDWR_IOCTL_MAX_MSGS: Final = 42
+I2C_MSG_MAX_LEN: Final = 8192
 
-BITS_START = 1
-BITS_BYTE = 9  # 8 data bits + ACK
-BITS_STOP = 1
+BITS_START: Final = 1
+BITS_BYTE: Final = 9  # 8 data bits + ACK
+BITS_STOP: Final = 1
 
 BUS_SPEEDS_HZ = (100_000, 400_000)
 

@@ -14,15 +14,16 @@ from __future__ import annotations
 import heapq
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Final
 
 from mypy_extensions import mypyc_attr
 
-NS_PER_S = 1_000_000_000
+NS_PER_S: Final = 1_000_000_000
 
-PRIORITY_PHYSICS = 0
-PRIORITY_POWER = 5
-PRIORITY_FIRMWARE = 10
-PRIORITY_DEFAULT = 50
+PRIORITY_PHYSICS: Final = 0
+PRIORITY_POWER: Final = 5
+PRIORITY_FIRMWARE: Final = 10
+PRIORITY_DEFAULT: Final = 50
 
 
 def seconds_to_ns(t_s: float) -> int:

@@ -50,7 +50,7 @@ import errno
 from collections import Counter
 from collections.abc import Generator
 from dataclasses import dataclass, field, fields
-from typing import Any, Protocol
+from typing import Any, Final, Protocol
 
 from smbus2 import i2c_msg
 
@@ -65,13 +65,13 @@ from host.errors import (
     error_label,
 )
 
-ERROR_RESPONSE_LEN = 4  # CODE|0x80, LEN=1, error byte, CHK
+ERROR_RESPONSE_LEN: Final = 4  # CODE|0x80, LEN=1, error byte, CHK
 
 # I/O actions the rules yield; ints compare fastest in the drivers' loops
-WRITE = 0  # arg: the frame (bytes); result: None
-READ = 1  # arg: the length to read; result: the bytes read
-SLEEP = 2  # arg: seconds to wait; result: None
-DONE = 3  # arg: the decoded response fields of the command (None before the first)
+WRITE: Final = 0  # arg: the frame (bytes); result: None
+READ: Final = 1  # arg: the length to read; result: the bytes read
+SLEEP: Final = 2  # arg: seconds to wait; result: None
+DONE: Final = 3  # arg: the decoded response fields of the command (None before the first)
 
 Action = tuple[int, Any]
 Exchange = Generator[Action, Any, dict[str, Any]]
@@ -107,7 +107,7 @@ class LinkStats:
         return d
 
 
-_RESEND_CODES = {protocol.ErrorCode.BAD_CHECKSUM, protocol.ErrorCode.BAD_LENGTH}
+_RESEND_CODES: Final = {protocol.ErrorCode.BAD_CHECKSUM, protocol.ErrorCode.BAD_LENGTH}
 
 
 class _WrongVersion(RetriesExhausted):
@@ -115,7 +115,7 @@ class _WrongVersion(RetriesExhausted):
     perhaps the frames are in the wrong version (the rules discover again before giving up)."""
 
 
-_IDENTIFY = protocol.command("IDENTIFY")
+_IDENTIFY: Final = protocol.command("IDENTIFY")
 
 
 def _foreign_error(raw: bytes, code: int, check: protocol.FrameCheck) -> tuple[int, int] | None:

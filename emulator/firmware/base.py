@@ -12,7 +12,7 @@ booting, all state gone at power loss or reset).
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Final
 
 import numpy as np
 from mypy_extensions import mypyc_attr
@@ -22,15 +22,15 @@ from emulator.bus import I2CDevice
 from emulator.clock import NS_PER_S, PRIORITY_FIRMWARE, Event, VirtualClock, seconds_to_ns
 from protocol import ErrorCode, Module, ModuleId, ResetCause
 
-_U16_MAX = 0xFFFF
-_COUNTER_FOR = {
+_U16_MAX: Final = 0xFFFF
+_COUNTER_FOR: Final = {
     ErrorCode.BAD_CHECKSUM: "bad_checksum",
     ErrorCode.BAD_LENGTH: "bad_length",
     ErrorCode.UNKNOWN_COMMAND: "unknown_command",
     ErrorCode.BAD_VALUE: "bad_value",
 }
 Handler = Callable[..., "dict[str, Any] | ErrorCode | None"]
-_BUSY_RESPONSES: dict[tuple[int, object], bytes] = {}  # (CODE, check) -> its BUSY response
+_BUSY_RESPONSES: Final[dict[tuple[int, object], bytes]] = {}  # (CODE, check) -> its BUSY response
 
 
 class _Slave(I2CDevice):
@@ -305,7 +305,10 @@ class FirmwareModel:
         code, req, self._answer_check = self.framing.validate(raw, self._commands)
         if isinstance(req, ErrorCode):
             return code, req
-        result = self._handlers[code](**req.fields)
+        fields = req.fields
+        handler = self._handlers[code]
+        # most requests carry no fields (reads): a plain call, no keyword-dict unpacking
+        result = handler(**fields) if fields else handler()
         if isinstance(result, ErrorCode):
             return code, result
         self.on_request_accepted(req.command.name)

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Final
 
 import numpy as np
 from mypy_extensions import mypyc_attr
@@ -43,8 +43,8 @@ from emulator.firmware.pid import Pid
 from emulator.interfaces import BridgeMode, MotorSupply, WheelIO
 from protocol import ALL_WHEELS, N_WHEELS, DriveMode, ErrorCode, Module, MotorFault
 
-_I32 = 1 << 32
-_I32_HALF = 1 << 31
+_I32: Final = 1 << 32
+_I32_HALF: Final = 1 << 31
 
 
 def _wrap_i32(x: int) -> int:

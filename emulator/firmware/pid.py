@@ -28,14 +28,16 @@ overflow, and the output clamp bounds everything that leaves the controller.
 
 from __future__ import annotations
 
+from typing import Final
+
 # Q8.8: the common scaling of every term (AVR221 uses SCALING_FACTOR = 128 for
 # its own gain format; the protocol fixes 256).
-GAIN_SCALE = 256
-OUTPUT_MAX = 1000  # duty per mille
+GAIN_SCALE: Final = 256
+OUTPUT_MAX: Final = 1000  # duty per mille
 # Largest integral term, in output units x GAIN_SCALE: the integral alone may
 # drive the output to full scale but no further (wind-up bound).
-MAX_I_TERM = OUTPUT_MAX * GAIN_SCALE
-_US_PER_S = 1_000_000
+MAX_I_TERM: Final = OUTPUT_MAX * GAIN_SCALE
+_US_PER_S: Final = 1_000_000
 
 
 def _div_trunc(num: int, den: int) -> int:

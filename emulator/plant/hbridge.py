@@ -25,11 +25,12 @@ Model choices (A):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Final
 
 from emulator.interfaces import BridgeMode
 from emulator.params import param
 
-BRIDGES_PER_MOTOR = 2           # hardware.md sec 3 (T)
+BRIDGES_PER_MOTOR: Final = 2           # hardware.md sec 3 (T)
 PEAK_CURRENT_A = 4.5            # per bridge, hardware.md sec 3 (T/D)
 AVERAGE_CURRENT_A = 1.5         # per bridge, hardware.md sec 3 (T/D)
 UNDERVOLTAGE_V = 10.0           # VM minimum, hardware.md sec 3 (D)
@@ -43,9 +44,9 @@ OVERCURRENT_TIME_S = 0.002      # (A) detection filter; the datasheet's is micro
 #                                  the averaged model has no PWM ripple to filter
 AMBIENT_C = 25.0                # (A) reference ambient of the thermal rating
 
-ALERT_NONE = 0
-ALERT_OVERCURRENT = 1
-ALERT_THERMAL = 2
+ALERT_NONE: Final = 0
+ALERT_OVERCURRENT: Final = 1
+ALERT_THERMAL: Final = 2
 
 
 @dataclass

@@ -14,6 +14,8 @@ wheel direction (``GearMotor.fwd`` / ``bwd``).
 
 from __future__ import annotations
 
+from typing import Final
+
 import numpy as np
 
 from emulator.interfaces import BridgeMode
@@ -25,10 +27,10 @@ from emulator.plant.motor import GearMotor
 
 WHEEL_INERTIA_KG_M2 = 1.8e-4  # (A) 0.1 kg of a 120 mm wheel as a disc, 0.5 m r^2
 
-_FORWARD = BridgeMode.FORWARD
-_REVERSE = BridgeMode.REVERSE
-_OFF = BridgeMode.OFF
-_BRAKE = BridgeMode.BRAKE
+_FORWARD: Final = BridgeMode.FORWARD
+_REVERSE: Final = BridgeMode.REVERSE
+_OFF: Final = BridgeMode.OFF
+_BRAKE: Final = BridgeMode.BRAKE
 
 
 class Wheel:

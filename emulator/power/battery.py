@@ -9,6 +9,7 @@ in parallel plus wiring, fuse and MOSFETs.
 from __future__ import annotations
 
 import bisect
+from typing import Final
 
 CELLS_SERIES = 3              # (T)
 PACKS_PARALLEL = 2            # (T)
@@ -22,8 +23,9 @@ CELL_OCV_TABLE: tuple[tuple[float, float], ...] = (
     (0.40, 3.79), (0.50, 3.83), (0.60, 3.87), (0.70, 3.92), (0.80, 4.00), (0.90, 4.08),
     (1.00, 4.20),
 )
-_SOC = [p[0] for p in CELL_OCV_TABLE]
-_OCV = [p[1] for p in CELL_OCV_TABLE]
+# Final: the compiled module keeps them in C statics (read every physics step), no dict lookup
+_SOC: Final[tuple[float, ...]] = tuple(p[0] for p in CELL_OCV_TABLE)
+_OCV: Final[tuple[float, ...]] = tuple(p[1] for p in CELL_OCV_TABLE)
 
 
 def cell_ocv_v(soc: float) -> float:
