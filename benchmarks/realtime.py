@@ -10,7 +10,11 @@ step, firmware tasks) by name; what is left is the host software, the host bus
 and the slave engine answering requests. The timing wrappers cost a little, so
 the breakdown run is slower than the measured ones and is not counted.
 
-Usage: python benchmarks/realtime.py [--repeat N] [--breakdown]
+``--idle`` adds the idle figure: ``Emulator(seed=1).run_for(10.0)`` with no host (the
+robot at rest, every firmware task and the 500 Hz physics still running), best and
+median of ``--repeat``.
+
+Usage: python benchmarks/realtime.py [--repeat N] [--breakdown] [--idle]
 """
 
 from __future__ import annotations
@@ -24,7 +28,9 @@ from collections import defaultdict
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
+import protocol  # noqa: E402
 from emulator.clock import Event  # noqa: E402
+from emulator.emulator import Emulator  # noqa: E402
 from emulator.experiments.rig import HostRig, shipped_script  # noqa: E402
 from emulator.experiments.run import run_job  # noqa: E402
 from host.motion.script import load_script  # noqa: E402
@@ -36,6 +42,17 @@ def measure(repeat: int) -> list[tuple[float, float]]:
     for _ in range(repeat):
         report, _rec = run_job(None, seed=0)
         out.append((report["sim_time_s"], report["wall_time_s"]))
+    return out
+
+
+def idle(repeat: int, sim_s: float = 10.0) -> list[float]:
+    """Wall seconds of ``repeat`` idle runs of ``sim_s`` (no host: nothing on the bus)."""
+    out = []
+    for _ in range(repeat):
+        emu = Emulator(seed=1)
+        t0 = time.perf_counter()
+        emu.run_for(sim_s)
+        out.append(time.perf_counter() - t0)
     return out
 
 
@@ -67,7 +84,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--breakdown", action="store_true", help="also time the event callbacks")
+    ap.add_argument("--idle", action="store_true", help="also time 10 s of an idle robot")
     args = ap.parse_args()
+    print(f"build: {protocol._native.BUILD} ({protocol._native.REASON})")
     runs = measure(args.repeat)
     factors = sorted(sim / wall for sim, wall in runs)
     sim = runs[0][0]
@@ -75,6 +94,11 @@ def main() -> None:
     print(f"robot-emu run (square, seed 0): {sim:.1f} s simulated, wall {walls[0]:.3f} s best, "
           f"{statistics.median(walls):.3f} s median of {len(runs)}")
     print(f"real-time factor: {factors[-1]:.1f}x best, {statistics.median(factors):.1f}x median")
+    if args.idle:
+        walls_i = sorted(idle(args.repeat))
+        print(f"idle robot, 10 s simulated (Emulator(seed=1).run_for(10.0)): wall "
+              f"{walls_i[0]:.3f} s best, {statistics.median(walls_i):.3f} s median "
+              f"({10.0 / walls_i[0]:.0f}x real time best)")
     if not args.breakdown:
         return
     sim_b, wall_b, spent = breakdown()

@@ -169,6 +169,15 @@ def test_exchanges_of_one_client_do_not_interleave(rig: Rig) -> None:
     assert client.stats.rereads == client.stats.resends == 0
 
 
+def test_the_client_reports_its_rules_counters_and_version(rig: Rig) -> None:
+    """The async client holds a LinkRules: its address, counters and discovered version."""
+    client = AsyncProtocolClient(rig.bus, ADDR)
+    assert client.address == ADDR and client.version is None
+    run(rig, client.call("IDENTIFY"))
+    assert client.version == 1 and client.stats is client.link.stats
+    assert client.stats.calls == client.stats.ok == client.stats.discoveries == 1
+
+
 class _InstantBus:
     """A bus that answers every read at once with one fixed frame, as a fast device would."""
 

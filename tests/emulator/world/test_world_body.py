@@ -243,3 +243,38 @@ def test_proximity_sees_a_box_and_the_sharp_detectors_see_ahead() -> None:
     assert t.proximity_target(1)[0] == pytest.approx(0.14)
     assert t.digital_proximity(0) == pytest.approx(0.14)
     assert t.digital_proximity(1) == pytest.approx(0.14)
+
+
+def _state(r: Robot) -> tuple[float, ...]:
+    b = r.body
+    out = [b.x_m, b.y_m, b.heading_rad, b.vx_m_s, b.vy_m_s, b.yaw_rate_rad_s, b.ax_mps2, b.ay_mps2]
+    for w in r.wheels:
+        out += [w.omega_rad_s, w.angle_rad, w.torque_nm]
+    return tuple(out)
+
+
+def test_a_robot_at_rest_stays_exactly_at_rest_and_the_skipped_step_is_exact() -> None:
+    """At rest and undriven the step skips the contact loop; its floats must be the loop's."""
+    r = Robot(floor_sigma=0.1)
+    r.body.x_m, r.body.y_m, r.body.heading_rad = -1.25, 0.5, 2.0
+    before = _state(r)
+    for _ in range(200):
+        r.dt.update_drive(12.0, DT)
+        r.body.step(DT)
+    after = _state(r)
+    assert after[:3] == before[:3]
+    assert all(math.copysign(1.0, v) == 1.0 for v in after[3:] if v == 0.0)  # no -0.0 appears
+    # what the full contact loop gives from this state: no force, nothing turns
+    twin = Robot(floor_sigma=0.1)
+    assert twin.body._contact_forces(DT, 0.0, 0.0, 0.0) == (0.0, 0.0, 0.0)
+    assert _state(twin) == _state(Robot(floor_sigma=0.1))
+
+
+def test_a_robot_at_rest_moves_as_soon_as_its_bridges_drive() -> None:
+    r = Robot()
+    r.drive([0] * 4, 0.05)  # undriven: at rest, the bridges' undervoltage lockout released
+    assert _state(r)[3:6] == (0.0, 0.0, 0.0)
+    r.drive([500] * 4, DT)
+    assert all(w.omega_rad_s > 0.0 for w in r.wheels)
+    r.drive([500] * 4, 0.2)
+    assert r.body.x_m > 0.0
