@@ -34,8 +34,9 @@ is a generator that is sent ``(command name, fields)`` and yields I/O actions -
 ``(WRITE, frame)``, ``(READ, n)``, ``(SLEEP, seconds)`` - then ``(DONE, result)``;
 it is sent each action's result (``None``, the bytes read, ``None``); an
 ``OSError`` of the bus is thrown into it. Two thin drivers
-run it: ``ProtocolClient`` here (a blocking bus and a clock) and
-``host.aio.AsyncProtocolClient`` (the ready-time waits are ``await asyncio.sleep``).
+run it: ``ProtocolClient`` here (a blocking bus and a clock, a subclass) and
+``host.aio.AsyncProtocolClient`` (the ready-time waits are ``await asyncio.sleep``;
+it holds a ``LinkRules``, so the compiled rules need no interpreted subclasses).
 
 Errors: ``NoAcknowledge`` (the address was not acknowledged: module absent,
 unpowered or booting), ``ModuleError`` (an error response that reached the
@@ -49,9 +50,8 @@ import errno
 from collections import Counter
 from collections.abc import Generator
 from dataclasses import dataclass, field, fields
-from typing import Any, Protocol
+from typing import Any, Final, Protocol
 
-from mypy_extensions import mypyc_attr
 from smbus2 import i2c_msg
 
 import protocol
@@ -65,13 +65,13 @@ from host.errors import (
     error_label,
 )
 
-ERROR_RESPONSE_LEN = 4  # CODE|0x80, LEN=1, error byte, CHK
+ERROR_RESPONSE_LEN: Final = 4  # CODE|0x80, LEN=1, error byte, CHK
 
 # I/O actions the rules yield; ints compare fastest in the drivers' loops
-WRITE = 0  # arg: the frame (bytes); result: None
-READ = 1  # arg: the length to read; result: the bytes read
-SLEEP = 2  # arg: seconds to wait; result: None
-DONE = 3  # arg: the decoded response fields of the command (None before the first)
+WRITE: Final = 0  # arg: the frame (bytes); result: None
+READ: Final = 1  # arg: the length to read; result: the bytes read
+SLEEP: Final = 2  # arg: seconds to wait; result: None
+DONE: Final = 3  # arg: the decoded response fields of the command (None before the first)
 
 Action = tuple[int, Any]
 Exchange = Generator[Action, Any, dict[str, Any]]
@@ -107,7 +107,7 @@ class LinkStats:
         return d
 
 
-_RESEND_CODES = {protocol.ErrorCode.BAD_CHECKSUM, protocol.ErrorCode.BAD_LENGTH}
+_RESEND_CODES: Final = {protocol.ErrorCode.BAD_CHECKSUM, protocol.ErrorCode.BAD_LENGTH}
 
 
 class _WrongVersion(RetriesExhausted):
@@ -115,7 +115,7 @@ class _WrongVersion(RetriesExhausted):
     perhaps the frames are in the wrong version (the rules discover again before giving up)."""
 
 
-_IDENTIFY = protocol.command("IDENTIFY")
+_IDENTIFY: Final = protocol.command("IDENTIFY")
 
 
 def _foreign_error(raw: bytes, code: int, check: protocol.FrameCheck) -> tuple[int, int] | None:
@@ -129,7 +129,6 @@ def _foreign_error(raw: bytes, code: int, check: protocol.FrameCheck) -> tuple[i
     return None
 
 
-@mypyc_attr(allow_interpreted_subclasses=True)  # the async client (host.aio) is built on it
 class LinkRules:
     """The link's rules for one module address, free of I/O: see ``exchange``."""
 
