@@ -16,14 +16,19 @@ Exchange (protocol-v1.md section 3), as done here:
 
 Version (protocol-v2.md section 2): a module speaks version 1 (popcount CHK) or 2
 (CRC-8 over the address byte and the frame), fixed by its build. The rules find out
-by discovery: the first exchange with a module whose version is unknown is a version
-1 IDENTIFY (the call itself when it is IDENTIFY, as ``ModuleDriver.start`` makes it),
-and its ``protocol`` field decides how every later frame is built and checked. The
+by discovery: the first exchanges with a module whose version is unknown are version
+1 IDENTIFYs (the call itself when it is IDENTIFY, as ``ModuleDriver.start`` makes it),
+until two answers agree (only the popcount guards them), and their ``protocol`` field
+decides how every later frame is built and checked. The
 version is remembered across the module's reboots (its build did not change). When
 every try of a request comes back BAD_CHECKSUM, the version may be wrong (a
 corrupted discovery answer, a swapped module): the rules discover again and, if the
 version changed, send the request once more in the new framing. So do re-reads used
 up: a module's answers in the other version fail the check every time.
+
+Confirm read (``host.link_confirm``): a version 2 answer with pairs of bits the CRC
+cannot see (``host.crc_blind``: GET_ENCODERS, GET_PROXIMITY, GET_AMBIENT) is taken
+only once a second read of its first bytes agrees.
 
 Write and read are separate ``i2c_rdwr`` calls so the host waits the ready
 time itself; that works at 100 and 400 kHz alike, where a combined write+read
@@ -47,7 +52,7 @@ from __future__ import annotations
 
 import errno
 from collections import Counter
-from collections.abc import Generator
+from collections.abc import Callable, Generator
 from dataclasses import dataclass, field, fields
 from typing import Any, Protocol
 
@@ -56,6 +61,7 @@ from smbus2 import i2c_msg
 
 import protocol
 from host.clock import Clock
+from host.crc_blind import confirm_table
 from host.errors import (
     LinkError,
     ModuleError,
@@ -64,6 +70,7 @@ from host.errors import (
     UnsupportedVersion,
     error_label,
 )
+from host.link_confirm import confirmed
 
 ERROR_RESPONSE_LEN = 4  # CODE|0x80, LEN=1, error byte, CHK
 
@@ -99,6 +106,9 @@ class LinkStats:
     version: int = 0  # the protocol version the module speaks, as discovered (0: not yet)
     discoveries: int = 0  # version 1 IDENTIFY exchanges that set the module's version
     rediscoveries: int = 0  # of those, the ones every-request-BAD_CHECKSUM triggered
+    confirm_reads: int = 0  # prefix re-reads of v2 answers the CRC cannot fully guard (link_confirm)
+    unconfirmed: int = 0  # answers that passed the check but a confirm read or a second
+    # discovery answer contradicted: rejected and read again (note_rejected)
     errors_by_code: Counter[str] = field(default_factory=Counter)  # of module_errors
 
     def as_dict(self) -> dict[str, Any]:
@@ -153,6 +163,10 @@ class LinkRules:
         self._gen: Rules | None = None  # the drivers' running rules generator
         self._commands: dict[str, tuple[protocol.Command, int, bytes | None]] = {}
         self.framing: protocol.Framing | None = None
+        self._confirm_len: dict[int, int] = {}  # CODE -> prefix a confirm read covers (v2 only)
+        self.on_rejected: list[Callable[[str, dict[str, Any]], None]] = []
+        """Told of every answer that passed the link's check and was then rejected (by the
+        link's confirm read or discovery, or by a driver's plausibility rule)."""
         if version is not None:
             self._set_version(version)
 
@@ -168,6 +182,12 @@ class LinkRules:
         if self.framing is None or self.framing.version != version:
             self.framing = protocol.framing(version, self.address)
             self._commands.clear()  # their prebuilt frames carry the old check
+            self._confirm_len = confirm_table() if version >= 2 else {}
+
+    def note_rejected(self, command: str, fields: dict[str, Any]) -> None:
+        """An answer of ``command`` that passed the frame check is not used: tell the listeners."""
+        for hook in self.on_rejected:
+            hook(command, fields)
 
     def rules(self) -> Rules:
         """The link's rules as one long-lived generator of I/O actions.
@@ -210,6 +230,9 @@ class LinkRules:
             except _WrongVersion as again:
                 self.stats.exhausted += 1
                 raise RetriesExhausted(self.address, cmd.name, again.reason) from None
+        if cmd.code in self._confirm_len:  # an answer with pairs of bits the CRC cannot see
+            result = yield from confirmed(self, cmd, result, read_len,
+                                          self._confirm_len[cmd.code], self._check())
         self.stats.ok += 1
         return result
 
@@ -236,26 +259,50 @@ class LinkRules:
     def _discover(self, name: str, why: str) -> Exchange:
         """A version 1 IDENTIFY (every module answers it in version 1); its ``protocol`` is kept.
 
-        Ahead of command ``name``: its failure is ``name``'s, ``why`` says what came before."""
+        The answer is version 1 framed even from a version 2 module, so only the popcount
+        guards it, and it misses every 0->1 plus 1->0 pair. The rules therefore take an
+        answer only when a second exchange returns the same one (a rare exchange: at start
+        and after every-request-BAD_CHECKSUM), and never one whose ``protocol`` and CRC8
+        capability contradict each other. Ahead of command ``name``: its failure is
+        ``name``'s, ``why`` says what came before."""
         frame = protocol.request(_IDENTIFY)
         read_len = _IDENTIFY.response_frame_size
-        for _ in range(self.max_rereads + 1):
+        answers: list[dict[str, Any]] = []
+        for _ in range(self.max_rereads + 2):
             try:
                 ident = yield from self._transact(_IDENTIFY, frame, read_len, protocol.checksum)
             except _WrongVersion as exc:  # every module accepts a v1 IDENTIFY: a bad line
+                self._unconfirmed(answers)
                 self.stats.exhausted += 1
                 raise RetriesExhausted(self.address, name,
                                        f"{why}version discovery (v1 IDENTIFY): {exc.reason}") from None
+            except BaseException:
+                self._unconfirmed(answers)
+                raise
             version = ident["protocol"]
             crc8 = bool(ident["capabilities"] & protocol.Capability.CRC8)
-            if version in protocol.PROTOCOL_VERSIONS and crc8 == (version >= 2):
-                self._set_version(version)
+            if version in protocol.PROTOCOL_VERSIONS and crc8 != (version >= 2):
+                # an answer that contradicts itself got past the popcount: ask again
+                self.stats.unconfirmed += 1
+                self.note_rejected(_IDENTIFY.name, ident)
+                continue
+            if ident in answers:
+                for other in answers:
+                    if other != ident:
+                        self.stats.unconfirmed += 1
+                        self.note_rejected(_IDENTIFY.name, other)
+                self._set_version(version)  # an unknown version, stated twice, raises here
                 self.stats.discoveries += 1
                 return ident
-            # an answer that contradicts itself got past the popcount: ask again
-            self.stats.rereads += 1
-        self._set_version(ident["protocol"])  # an unknown version, stated consistently
-        return ident
+            answers.append(ident)
+        self._unconfirmed(answers)
+        self.stats.exhausted += 1
+        raise RetriesExhausted(self.address, name, f"{why}version discovery (v1 IDENTIFY): "
+                               f"no two of {self.max_rereads + 2} answers agreed")
+
+    def _unconfirmed(self, answers: list[dict[str, Any]]) -> None:
+        for other in answers:  # a discovery that failed uses none of its answers
+            self.note_rejected(_IDENTIFY.name, other)
 
     def _transact(
         self, cmd: protocol.Command, frame: bytes, read_len: int, check: protocol.FrameCheck

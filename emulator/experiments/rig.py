@@ -11,11 +11,13 @@ import math
 import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, replace
+from functools import partial
 from pathlib import Path
 from typing import Any
 
 from emulator.emulator import Emulator
 from emulator.experiments.metrics import Sample
+from emulator.faults.oracle import mark_host_rejected
 from host.errors import HostError
 from host.gpio import adapt_power_switches
 from host.localization import Pose
@@ -75,6 +77,9 @@ class HostRig:
         for kind, params in faults:
             self.emu.faults.apply(kind, params)
         self.robot = Robot(self.emu.bus, self.emu.clock, adapt_power_switches(self.emu.gpio))
+        for drv in (self.robot.motor, self.robot.sensors):  # the fault oracle's host_rejected
+            drv.client.on_rejected.append(partial(mark_host_rejected, self.emu.faults.log,
+                                                  drv.client.address))
         self.started = False
         self.tick_observers: list[TickObserver] = []
         """Called on every tick of the host's motion loop with the estimate in the world frame."""

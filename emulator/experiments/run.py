@@ -122,10 +122,13 @@ def report_text(r: dict[str, Any]) -> str:
         lines.append("faults: none injected")
     for module, by_dir in r.get("fault_counts", {}).items():
         for direction, c in by_dir.items():
-            wrong = c.get("wrong_commands", c.get("wrong_data", 0))
-            what = "wrong commands executed" if direction == "request" else "wrong data accepted"
+            if direction == "request":
+                what = f"{c['wrong_commands']} wrong commands executed"
+            else:
+                what = (f"{c['wrong_data']} passed with changed data, {c['wrong_data_used']} of "
+                        "them used by the host")
             lines.append(f"corrupted {module} {direction}s: {c['hits']}, {c['undetected']} passed "
-                         f"the check, {wrong} {what}")
+                         f"the check, {what}")
     for name, c in r["link"].items():
         lines.append(
             f"host link {name}: {c['calls']} calls, {c['rereads']} re-reads (checksum caught), "

@@ -11,14 +11,25 @@ module at that address speaks:
   state) may still refuse it; a command that passed rules 1-5 is counted as executed;
 - responses, ``wrong_data``: the host's ``parse_response`` for the command the original
   answers returns different fields (or another error) from the corrupted bytes than from
-  the original: the host would have taken data the module never sent.
+  the original: the host's link would have passed on data the module never sent. Any
+  changed field counts, whether or not the host looks at it. Such a record also carries
+  ``command``, the corrupted ``fields`` and ``host_rejected``;
+- ``host_rejected``: set afterwards by ``mark_host_rejected`` when the host, past its
+  frame check, refused exactly that answer and read again - its confirm read, its
+  discovery's second answer or a plausibility rule (the run's rig connects the host's
+  ``on_rejected`` listeners to it). A ``wrong_data`` record the host did not refuse is
+  ``wrong_data_used``: a corrupted response that changed the host's data.
+
+A read of only the first bytes of a response (the host's confirm read) holds no whole
+frame: its corruption is never ``undetected`` nor ``wrong_data`` (the host compares it,
+takes nothing from it).
 
 ``fault_counts`` sums them per module and direction for ``robot-emu run --json``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 import protocol
@@ -68,8 +79,12 @@ def _response_verdict(f: Framing, original: bytes, corrupted: bytes) -> dict[str
     except (KeyError, ValueError):
         cmd = protocol.command("IDENTIFY")  # NO_REQUEST (CODE 0x80): any command's read
     after = _outcome(cmd, corrupted, check)
-    return {"undetected": _passes(corrupted, check),
-            "wrong_data": after is not None and after != _outcome(cmd, original, check)}
+    wrong = after is not None and after != _outcome(cmd, original, check)
+    out: dict[str, Any] = {"undetected": _passes(corrupted, check), "wrong_data": wrong}
+    if wrong:
+        out.update(command=cmd.name, fields=after if isinstance(after, dict) else
+                   {"error": after[1]}, host_rejected=False)
+    return out
 
 
 def _passes(raw: bytes, check: protocol.FrameCheck) -> bool:
@@ -92,9 +107,28 @@ def corruption_verdict(modules: Mapping[str, Any], address: int, direction: str,
     return _response_verdict(f, original, corrupted)
 
 
+_MATCH_WINDOW = 64  # records back from the newest: the host refuses an answer soon after reading it
+
+
+def mark_host_rejected(log: Sequence[Any], address: int, command: str,
+                       fields: Mapping[str, Any]) -> bool:
+    """The host refused an answer of ``command`` from ``address`` that had passed its frame
+    check: mark the corrupted response it came from (the newest unmarked ``wrong_data``
+    record with exactly these fields). False when none is: the host refused a true answer."""
+    target = f"0x{address:02X}"
+    for rec in reversed(log[-_MATCH_WINDOW:]):
+        d = rec.detail
+        if (rec.kind == "corrupt" and rec.target == target and d.get("wrong_data")
+                and not d["host_rejected"] and d["command"] == command and d["fields"] == fields):
+            d["host_rejected"] = True
+            return True
+    return False
+
+
 def fault_counts(log: Iterable[Any]) -> dict[str, Any]:
     """Corrupted frames per module and direction: ``hits``, ``undetected`` and, for requests,
-    ``wrong_commands``, for responses ``wrong_data`` (see the module doc)."""
+    ``wrong_commands``, for responses ``wrong_data`` and, of those, ``wrong_data_used``
+    (the host did not refuse them; see the module doc)."""
     out: dict[str, Any] = {}
     for rec in log:
         if rec.kind != "corrupt" or "undetected" not in rec.detail:
@@ -103,9 +137,14 @@ def fault_counts(log: Iterable[Any]) -> dict[str, Any]:
         key = module.value if module is not None else rec.target
         direction = rec.detail["direction"]
         extra = "wrong_commands" if direction == "request" else "wrong_data"
-        c = out.setdefault(key, {}).setdefault(direction, {"hits": 0, "undetected": 0, extra: 0})
+        zero = {"hits": 0, "undetected": 0, extra: 0}
+        if direction == "response":
+            zero["wrong_data_used"] = 0
+        c = out.setdefault(key, {}).setdefault(direction, zero)
+        d = rec.detail
         c["hits"] += 1
-        c["undetected"] += int(rec.detail["undetected"])
-        c[extra] += int(rec.detail.get("wrong_command" if direction == "request" else "wrong_data",
-                                       False))
+        c["undetected"] += int(d["undetected"])
+        c[extra] += int(d.get("wrong_command" if direction == "request" else "wrong_data", False))
+        if direction == "response" and d.get("wrong_data"):
+            c["wrong_data_used"] += int(not d["host_rejected"])
     return out

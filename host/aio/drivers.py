@@ -9,13 +9,15 @@ the battery monitor runs the sync ``BatteryMonitor`` itself (one combined
 Reboot detection follows host.drivers.base: a GET_STATUS whose uptime went back
 (the u32 wrap excepted) or whose reset cause changed is a reboot; it is checked
 after a NACK and when GET_ENCODERS' timestamp goes back, and answered with
-``epoch += 1`` and ``initialise()`` again.
+``epoch += 1`` and ``initialise()`` again. GET_ENCODERS readings pass the sync driver's
+plausibility rules (``host.plausibility.EncoderCheck``, one implementation).
 """
 
 from __future__ import annotations
 
 import asyncio
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from typing import Any
 
 from host.aio.link import AsyncProtocolClient
@@ -23,8 +25,10 @@ from host.drivers.base import Identity, ModuleStatus, uptime_floor_ms, uptime_we
 from host.drivers.battery import BatteryMonitor, BatteryReading
 from host.drivers.motor import DEFAULT_WATCHDOG_MS, DriveState, MotorController
 from host.drivers.sensors import ImuConfig, RawImu, SensorModule
+from host.errors import RetriesExhausted
 from host.link import Bus, NoAcknowledge
 from host.motion.interfaces import EncoderReading
+from host.plausibility import IMPLAUSIBLE_RETRIES, PLAUSIBLE, WENT_BACK, EncoderCheck, EncoderSample
 from host.robot_constants import BATTERY_ADC_ADDRESS, DEFAULT_IMU_CONFIG
 
 
@@ -113,6 +117,8 @@ class AsyncMotorController(AsyncModuleDriver):
     def __init__(self, client: AsyncProtocolClient, watchdog_ms: int = DEFAULT_WATCHDOG_MS) -> None:
         super().__init__(client)
         self.watchdog_ms = watchdog_ms
+        self.encoder_check = EncoderCheck()
+        self.implausible = 0
 
     async def initialise(self) -> None:
         await self.call("SET_WATCHDOG", timeout_ms=self.watchdog_ms)
@@ -127,10 +133,26 @@ class AsyncMotorController(AsyncModuleDriver):
         await self.call("BRAKE")
 
     async def read_encoders(self) -> EncoderReading:
-        r = await self.call("GET_ENCODERS")
-        c = r["counts"]
-        await self.observe_uptime(r["timestamp_ms"])
-        return EncoderReading((c[0], c[1], c[2], c[3]), r["timestamp_ms"], self.epoch)
+        """The sync driver's ``encoders``: the same ``host.plausibility`` rules, awaited."""
+        now = asyncio.get_running_loop().time
+        for _ in range(IMPLAUSIBLE_RETRIES + 1):
+            t0 = now()
+            r = await self.call("GET_ENCODERS")
+            s = EncoderSample(self.epoch, r["timestamp_ms"], tuple(r["counts"]), t0, now())
+            verdict = self.encoder_check.judge(s)
+            if verdict == WENT_BACK:
+                verdict = PLAUSIBLE if await self.check_reboot() else verdict
+            if verdict == PLAUSIBLE:
+                break
+            self.implausible += 1
+            self.client.note_rejected("GET_ENCODERS", r)
+        else:
+            raise RetriesExhausted(self.client.address, "GET_ENCODERS",
+                                   f"{IMPLAUSIBLE_RETRIES + 1} readings no wheel could produce")
+        await self.observe_uptime(s.timestamp_ms)
+        self.encoder_check.accept(replace(s, epoch=self.epoch))
+        c = s.counts
+        return EncoderReading((c[0], c[1], c[2], c[3]), s.timestamp_ms, self.epoch)
 
     async def drive(self) -> DriveState:
         r = await self.call("GET_DRIVE")

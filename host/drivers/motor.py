@@ -3,17 +3,23 @@
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import IntFlag
 from typing import ClassVar
 
-from host.drivers.base import ModuleDriver, uptime_went_back
+from host.drivers.base import ModuleDriver
+from host.errors import RetriesExhausted
 from host.link import ProtocolClient
 from host.motion.interfaces import EncoderReading
-from host.robot_constants import MM_PER_COUNT
+from host.plausibility import (
+    IMPLAUSIBLE_RETRIES,
+    PLAUSIBLE,
+    WENT_BACK,
+    EncoderCheck,
+    EncoderSample,
+)
 from protocol import (
     DEFAULT_WATCHDOG_MS,
-    MAX_SPEED_MM_S,
     DriveMode,
     ModuleId,
     MotorFault,
@@ -53,18 +59,6 @@ class DriveState:
         return value_name(DriveMode, self.mode)
 
 
-# Defence in depth beyond the frame check: no wheel of the robot turns at 3 x the SET_SPEED
-# limit (protocol MAX_SPEED_MM_S, 1 m/s; the gear motors' free speed at the pack's full
-# charge is below 1.5 x), so an encoder step beyond that is a corrupted reading.
-MAX_PLAUSIBLE_WHEEL_SPEED_MM_S = 3 * MAX_SPEED_MM_S
-ENCODER_SLACK_MS = 20  # two control periods: counts and timestamp latch at the period
-IMPLAUSIBLE_RETRIES = 3  # fresh GET_ENCODERS reads (a read changes nothing) before taking one
-
-
-def _wrap_i32(v: int) -> int:
-    return (v + (1 << 31)) % (1 << 32) - (1 << 31)
-
-
 class MotorController(ModuleDriver):
     EXPECTED_MODULE_ID: ClassVar[int] = ModuleId.MOTOR
     FAULTS: ClassVar[type[IntFlag] | None] = MotorFault
@@ -76,7 +70,7 @@ class MotorController(ModuleDriver):
         gains: Mapping[int, PidGains] | None = None,
     ) -> None:
         super().__init__(client)
-        self._last_encoders: tuple[int, int, tuple[int, ...]] | None = None  # (epoch, ms, counts)
+        self.encoder_check = EncoderCheck()
         self.watchdog_ms = watchdog_ms
         self.gains = dict(gains or {})  # wheel (0..3, 0xFF all) -> gains; empty = firmware defaults
 
@@ -118,32 +112,26 @@ class MotorController(ModuleDriver):
         self.call("CLEAR_FAULTS")
 
     def encoders(self) -> tuple[int, tuple[int, int, int, int]]:
-        """Latch time and counts; a reading no wheel could produce is read again (bounded)."""
-        for _ in range(IMPLAUSIBLE_RETRIES):
+        """Latch time and counts; a reading no wheel could produce (``host.plausibility``) is
+        read again, up to ``IMPLAUSIBLE_RETRIES`` times, then ``RetriesExhausted``."""
+        for _ in range(IMPLAUSIBLE_RETRIES + 1):
+            t0 = self.clock.now()
             r = self.call("GET_ENCODERS")
-            if self._plausible(r["timestamp_ms"], r["counts"]):
+            s = EncoderSample(self.epoch, r["timestamp_ms"], tuple(r["counts"]), t0, self.clock.now())
+            verdict = self.encoder_check.judge(s)
+            if verdict == WENT_BACK:  # a reboot restarts timestamp and counts; else it was hit
+                verdict = PLAUSIBLE if self.check_reboot() else verdict
+            if verdict == PLAUSIBLE:
                 break
             self.implausible += 1  # a corruption the frame check missed: ask again
-        c = r["counts"]
-        self.observe_uptime(r["timestamp_ms"])
-        self._last_encoders = (self.epoch, r["timestamp_ms"], tuple(c))
-        return r["timestamp_ms"], (c[0], c[1], c[2], c[3])
-
-    def _plausible(self, ts_ms: int, counts: Sequence[int]) -> bool:
-        """Whether ``counts`` is reachable from the last reading in the time between them.
-
-        Only a later reading of the same boot is judged (a reboot restarts the counts; the
-        timestamp going back without a reboot is a corrupted reading too), against a wheel speed no motor
-        of the robot reaches, so true data is never refused."""
-        last = self._last_encoders
-        if last is None or last[0] != self.epoch:
-            return True
-        if uptime_went_back(ts_ms, last[1]):
-            # a reboot restarts timestamp and counts; without one, the timestamp was hit
-            return self.check_reboot()
-        dt_ms = ts_ms - last[1] + ENCODER_SLACK_MS
-        limit = MAX_PLAUSIBLE_WHEEL_SPEED_MM_S * dt_ms / 1000.0 / MM_PER_COUNT + 2
-        return all(abs(_wrap_i32(c - p)) <= limit for c, p in zip(counts, last[2], strict=True))
+            self.client.note_rejected("GET_ENCODERS", r)
+        else:
+            raise RetriesExhausted(self.client.address, "GET_ENCODERS",
+                                   f"{IMPLAUSIBLE_RETRIES + 1} readings no wheel could produce")
+        self.observe_uptime(s.timestamp_ms)
+        self.encoder_check.accept(replace(s, epoch=self.epoch))  # the epoch after any reboot
+        c = s.counts
+        return s.timestamp_ms, (c[0], c[1], c[2], c[3])
 
     def read_encoders(self) -> EncoderReading:
         ts, counts = self.encoders()

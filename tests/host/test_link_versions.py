@@ -1,4 +1,4 @@
-"""The link's version handling (protocol-v2.md section 2): discovery by a version 1 IDENTIFY,
+"""The link's version handling (protocol-v2.md section 2): discovery by version 1 IDENTIFYs,
 the version kept across module reboots, discovery again when every request is BAD_CHECKSUM."""
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ def robot(motor: int) -> Emulator:
 
 
 @pytest.mark.parametrize("version", [1, 2])
-def test_discovery_is_one_v1_identify_then_frames_in_the_modules_version(version):
+def test_discovery_is_two_agreeing_v1_identifies_then_frames_in_the_modules_version(version):
     emu = robot(version)
     sent: list[bytes] = []
     emu.i2c.add_tap(_Recorder(sent))
@@ -28,9 +28,10 @@ def test_discovery_is_one_v1_identify_then_frames_in_the_modules_version(version
     assert client.version is None
     client.call("GET_STATUS")
     assert client.version == version and client.stats.discoveries == 1
-    assert sent[0] == protocol.request("IDENTIFY")  # the discovery, in version 1
+    # the discovery, in version 1: two answers that agree (only the popcount guards them)
+    assert sent[:2] == [protocol.request("IDENTIFY")] * 2
     f = protocol.framing(version, ADDR)
-    assert sent[1] == protocol.request("GET_STATUS", check=f.request)
+    assert sent[2:] == [protocol.request("GET_STATUS", check=f.request)]
     assert client.stats.calls == client.stats.ok == 1
 
 
@@ -50,7 +51,7 @@ def test_a_wrong_version_is_found_again_when_every_request_is_bad_checksum():
     st = client.call("GET_STATUS")
     assert client.version == 2
     # its CRC-framed BAD_CHECKSUM answer fails the popcount: re-read until the rules suspect
-    # the version, then one v1 IDENTIFY and the request again in CRC frames
+    # the version, then the v1 IDENTIFYs and the request again in CRC frames
     assert client.stats.rediscoveries == 1 and client.stats.rereads == client.max_rereads
     assert st["rx_errors"] == 1  # the popcount GET_STATUS, rejected unexecuted
     assert client.stats.exhausted == 0 and client.stats.ok == client.stats.calls == 1
