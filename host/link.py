@@ -164,7 +164,7 @@ class LinkRules:
         self._commands: dict[str, tuple[protocol.Command, int, bytes | None]] = {}
         self.framing: protocol.Framing | None = None
         self._confirm_len: dict[int, int] = {}  # CODE -> prefix a confirm read covers (v2 only)
-        self.on_rejected: list[Callable[[str, dict[str, Any]], None]] = []
+        self.on_rejected: list[Callable[[str, dict[str, Any], bool], None]] = []
         """Told of every answer that passed the link's check and was then rejected (by the
         link's confirm read or discovery, or by a driver's plausibility rule)."""
         if version is not None:
@@ -184,10 +184,11 @@ class LinkRules:
             self._commands.clear()  # their prebuilt frames carry the old check
             self._confirm_len = confirm_table() if version >= 2 else {}
 
-    def note_rejected(self, command: str, fields: dict[str, Any]) -> None:
-        """An answer of ``command`` that passed the frame check is not used: tell the listeners."""
+    def note_rejected(self, command: str, fields: dict[str, Any], gave_up: bool = False) -> None:
+        """An answer of ``command`` that passed the frame check is not used: tell the listeners.
+        ``gave_up``: not found wrong, but the exchange ended before any answer was confirmed."""
         for hook in self.on_rejected:
-            hook(command, fields)
+            hook(command, fields, gave_up)
 
     def rules(self) -> Rules:
         """The link's rules as one long-lived generator of I/O actions.
@@ -302,7 +303,7 @@ class LinkRules:
 
     def _unconfirmed(self, answers: list[dict[str, Any]]) -> None:
         for other in answers:  # a discovery that failed uses none of its answers
-            self.note_rejected(_IDENTIFY.name, other)
+            self.note_rejected(_IDENTIFY.name, other, gave_up=True)
 
     def _transact(
         self, cmd: protocol.Command, frame: bytes, read_len: int, check: protocol.FrameCheck

@@ -60,7 +60,7 @@ def confirmed(
                     rules.note_rejected(cmd.name, rejected)
             return answers[prefix]
     for rejected in answers.values():  # none confirmed: none is used
-        rules.note_rejected(cmd.name, rejected)
+        rules.note_rejected(cmd.name, rejected, gave_up=True)
     stats.exhausted += 1
     raise RetriesExhausted(rules.address, cmd.name,
                            f"no two reads of the answer agreed on its first {prefix_len} bytes")

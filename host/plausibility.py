@@ -24,7 +24,9 @@ Rules, within one boot of the module (a reboot restarts timestamp and counts):
    the driver asks GET_STATUS (``WENT_BACK``).
 
 The reference can itself be wrong (a corrupted reading a version 1 frame let through):
-two readings in a row that agree with each other but not with it outvote it.
+two readings in a row that agree with each other but not with it outvote it. (So the
+same corruption in two fresh readings in a row would pass: random bus errors do not
+repeat; a stuck bus line is a single-bit error, which both checks see.)
 """
 
 from __future__ import annotations

@@ -77,14 +77,18 @@ class HostRig:
         for kind, params in faults:
             self.emu.faults.apply(kind, params)
         self.robot = Robot(self.emu.bus, self.emu.clock, adapt_power_switches(self.emu.gpio))
+        self.true_rejected: dict[int, int] = {}  # answers the host found wrong that were not corrupted
         for drv in (self.robot.motor, self.robot.sensors):  # the fault oracle's host_rejected
-            drv.client.on_rejected.append(partial(mark_host_rejected, self.emu.faults.log,
-                                                  drv.client.address))
+            drv.client.on_rejected.append(partial(self._host_rejected, drv.client.address))
         self.started = False
         self.tick_observers: list[TickObserver] = []
         """Called on every tick of the host's motion loop with the estimate in the world frame."""
         for observe in list(RIG_OBSERVERS):
             observe(self)
+
+    def _host_rejected(self, address: int, command: str, fields: dict[str, Any], gave_up: bool) -> None:
+        if not mark_host_rejected(self.emu.faults.log, address, command, fields) and not gave_up:
+            self.true_rejected[address] = self.true_rejected.get(address, 0) + 1
 
     def start(self) -> None:
         self.robot.start()
@@ -158,5 +162,6 @@ class HostRig:
         out: dict[str, Any] = {}
         for name, drv in (("motor", self.robot.motor), ("sensor", self.robot.sensors)):
             out[name] = {**drv.client.stats.as_dict(), "reboots_recovered": drv.reboots,
-                         "implausible_rejected": drv.implausible}
+                         "implausible_rejected": drv.implausible,
+                         "rejected_uncorrupted": self.true_rejected.get(drv.client.address, 0)}
         return out

@@ -44,3 +44,30 @@ def test_v2_executes_no_wrong_command_where_v1_does(tmp_path):
     assert total(c2, "request", "undetected") == 0 and total(c2, "request", "wrong_commands") == 0
     # CRC-8 misses only 2-bit errors 127 bits apart (frames over 15 bytes) and LEN hits
     assert total(c2, "response", "wrong_data") * 20 < total(c1, "response", "wrong_data")
+    # and the host's confirm read and discovery refuse what it misses: none is used on v2
+    assert total(c2, "response", "wrong_data_used") == 0 < total(c1, "response", "wrong_data_used")
+    for f in v2["faults"]:
+        if f.get("wrong_data"):
+            assert f["host_rejected"] and f["command"] and f["fields"], f
+    assert all(c["rejected_uncorrupted"] == 0 for c in v2["link"].values())
+
+
+class _Rec:
+    def __init__(self, target: str, **detail: object) -> None:
+        self.kind, self.target, self.detail = "corrupt", target, detail
+
+
+def test_the_host_refusing_an_answer_marks_the_corruption_it_came_from():
+    from emulator.faults.oracle import fault_counts, mark_host_rejected
+
+    wrong = {"direction": "response", "undetected": True, "wrong_data": True,
+             "command": "GET_ENCODERS", "host_rejected": False}
+    log = [_Rec("0x10", **wrong, fields={"timestamp_ms": 5, "counts": [1, 2, 3, 4]}),
+           _Rec("0x10", **wrong, fields={"timestamp_ms": 9, "counts": [1, 2, 3, 4]}),
+           _Rec("0x10", direction="response", undetected=False, wrong_data=False)]
+    assert not mark_host_rejected(log, 0x10, "GET_ENCODERS", {"timestamp_ms": 6, "counts": [1, 2, 3, 4]})
+    assert not mark_host_rejected(log, 0x11, "GET_ENCODERS", {"timestamp_ms": 5, "counts": [1, 2, 3, 4]})
+    assert mark_host_rejected(log, 0x10, "GET_ENCODERS", {"timestamp_ms": 5, "counts": [1, 2, 3, 4]})
+    assert not mark_host_rejected(log, 0x10, "GET_ENCODERS", {"timestamp_ms": 5, "counts": [1, 2, 3, 4]})
+    c = fault_counts(log)["motor"]["response"]
+    assert c == {"hits": 3, "undetected": 2, "wrong_data": 2, "wrong_data_used": 1}
