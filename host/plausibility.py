@@ -33,7 +33,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from host.drivers.base import UPTIME_RATE_TOLERANCE, UPTIME_SLACK_MS, UPTIME_WRAP_MS, uptime_went_back
+from host.drivers.base import (
+    UPTIME_RATE_TOLERANCE,
+    UPTIME_SLACK_MS,
+    UPTIME_WRAP_MS,
+    uptime_went_back,
+)
 from host.robot_constants import MM_PER_COUNT
 from protocol import MAX_SPEED_MM_S
 

@@ -8,7 +8,14 @@ import pytest
 
 import protocol
 from host import crc_blind
-from host.crc_blind import CONFIRM, STRUCTURE, blind_pairs, confirm_prefix_len, flip, sample_response
+from host.crc_blind import (
+    CONFIRM,
+    STRUCTURE,
+    blind_pairs,
+    confirm_prefix_len,
+    flip,
+    sample_response,
+)
 
 
 def test_the_order_of_the_smbus_polynomial_is_127():

@@ -53,7 +53,7 @@ def test_no_undetected_pair_changes_the_identity(position):
         bus.corrupt = [None] * position + [flips(pair)]
         client = ProtocolClient(bus, ADDR, bus.clock)
         rejected: list[dict] = []
-        client.on_rejected.append(lambda cmd, got, gave_up: rejected.append(fields_of(got)))
+        client.on_rejected.append(lambda cmd, got, gave_up, out=rejected: out.append(fields_of(got)))
         assert client.call("IDENTIFY") == TRUE, pair
         assert client.version == 2 and len(rejected) == 1 and rejected[0] != TRUE, pair
 
