@@ -12,7 +12,7 @@ Exchange (protocol-v1.md section 3), as done here:
    module that reports BAD_CHECKSUM or BAD_LENGTH received a corrupted
    request, which changed no state, so that request is re-sent (bounded). So
    is one answered by an error frame for *another* CODE (the request's CODE
-   byte was hit), once a re-read has shown the module really holds it.
+   byte was hit), once a second read of it has shown the module really holds it.
 
 Version (protocol-v2.md section 2): a module speaks version 1 (popcount CHK) or 2
 (CRC-8 over the address byte and the frame), fixed by its build. The rules find out
@@ -152,13 +152,18 @@ class LinkRules:
         busy_retry_s: float = 100e-6,
         max_resends: int = 2,
         version: int | None = None,
+        max_read_resends: int = 5,
     ) -> None:
-        """``version`` None: discover it (protocol-v2.md section 2); 1 or 2: the module's, known."""
+        """``version`` None: discover it (protocol-v2.md section 2); 1 or 2: the module's, known.
+        ``max_read_resends``: the resend budget of a command that answers data (IDENTIFY, the
+        GET_ commands): it changes nothing, so sending it again is always safe, and each try
+        costs ~1 ms of a 10 ms tick."""
         self.address = address
         self.max_rereads = max_rereads
         self.max_busy_retries = max_busy_retries
         self.busy_retry_s = busy_retry_s
         self.max_resends = max_resends
+        self.max_read_resends = max_read_resends
         self.stats = LinkStats()
         self._gen: Rules | None = None  # the drivers' running rules generator
         self._commands: dict[str, tuple[protocol.Command, int, bytes | None]] = {}
@@ -222,7 +227,9 @@ class LinkRules:
             before = self.version
             self.stats.rediscoveries += 1
             yield from self._discover(name, exc.reason + "; ")
-            if self.version == before:
+            if self.version == before and not cmd.response_size:
+                # the line is bad, not the version; a command that answers data changes
+                # nothing, so only it may be sent once more (the tries may have executed)
                 self.stats.exhausted += 1
                 raise RetriesExhausted(self.address, cmd.name, exc.reason) from None
             cmd, read_len, frame = self._frame(name, fields)
@@ -269,14 +276,21 @@ class LinkRules:
         frame = protocol.request(_IDENTIFY)
         read_len = _IDENTIFY.response_frame_size
         answers: list[dict[str, Any]] = []
+        unreadable = 0
         for _ in range(self.max_rereads + 2):
             try:
                 ident = yield from self._transact(_IDENTIFY, frame, read_len, protocol.checksum)
-            except _WrongVersion as exc:  # every module accepts a v1 IDENTIFY: a bad line
-                self._unconfirmed(answers)
-                self.stats.exhausted += 1
-                raise RetriesExhausted(self.address, name,
-                                       f"{why}version discovery (v1 IDENTIFY): {exc.reason}") from None
+            except _WrongVersion as exc:
+                # every module accepts a v1 IDENTIFY, but a v2 module answers a corrupted one
+                # BAD_CHECKSUM in a CRC frame, which fails the popcount: ask once more
+                # (IDENTIFY changes nothing); twice is a bad line
+                unreadable += 1
+                if unreadable >= 2:
+                    self._unconfirmed(answers)
+                    self.stats.exhausted += 1
+                    raise RetriesExhausted(self.address, name, f"{why}version discovery (v1 "
+                                           f"IDENTIFY): {exc.reason}") from None
+                continue
             except BaseException:
                 self._unconfirmed(answers)
                 raise
@@ -320,7 +334,7 @@ class LinkRules:
                 raise self._os_error(exc, cmd.name, "request") from None
             yield SLEEP, cmd.ready_time_s
             rereads = busy = 0
-            last_foreign: tuple[int, int] | None = None
+            foreign_seen: list[tuple[int, int]] = []
             rejected = 0  # the error code if the module rejected this request unexecuted
             while True:  # one response read
                 try:
@@ -331,12 +345,13 @@ class LinkRules:
                     result = parse(cmd, raw, check)
                 except protocol.FrameError as exc:
                     foreign = _foreign_error(raw, cmd.code, check)
-                    if foreign is not None and foreign == last_foreign:
+                    if foreign is not None and foreign in foreign_seen:
                         # the same well-formed error for another CODE, twice: the module really
                         # holds it, so our request arrived garbled (and was rejected unexecuted)
                         rejected = foreign[1]
                         break
-                    last_foreign = foreign
+                    if foreign is not None:
+                        foreign_seen.append(foreign)
                     # corrupted on the way back: the module still holds the answer
                     if rereads >= self.max_rereads:
                         # what a module answers in the other version looks corrupted, every time
@@ -363,7 +378,7 @@ class LinkRules:
                 return result
             # the module rejected the request unexecuted: it may be sent again
             all_bad_checksum = all_bad_checksum and rejected == protocol.ErrorCode.BAD_CHECKSUM
-            if resends >= self.max_resends:
+            if resends >= (self.max_read_resends if cmd.response_size else self.max_resends):
                 if all_bad_checksum:
                     raise _WrongVersion(self.address, cmd.name, f"request rejected as corrupted "
                                         f"(BAD_CHECKSUM) {resends + 1} times")
@@ -404,9 +419,11 @@ class ProtocolClient(LinkRules):
         busy_retry_s: float = 100e-6,
         max_resends: int = 2,
         version: int | None = None,
+        max_read_resends: int = 5,
     ) -> None:
         super().__init__(address, max_rereads=max_rereads, max_busy_retries=max_busy_retries,
-                         busy_retry_s=busy_retry_s, max_resends=max_resends, version=version)
+                         busy_retry_s=busy_retry_s, max_resends=max_resends, version=version,
+                         max_read_resends=max_read_resends)
         self.bus = bus
         self.clock = clock
         self._msgs = MessageCache(address)

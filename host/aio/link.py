@@ -34,7 +34,7 @@ class AsyncProtocolClient(LinkRules):
         **limits: Any,
     ) -> None:
         """``limits``: ``max_rereads``, ``max_busy_retries``, ``busy_retry_s``,
-        ``max_resends``, ``version``, as for ``ProtocolClient``."""
+        ``max_resends``, ``version``, ``max_read_resends``, as for ``ProtocolClient``."""
         super().__init__(address, **limits)
         self.bus = bus
         self.offload = offload

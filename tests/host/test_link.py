@@ -138,8 +138,9 @@ def test_always_corrupted_response_exhausts_rereads(rig: Rig) -> None:
     client = ProtocolClient(rig.bus, ADDR, rig.clock, version=1, max_rereads=3)
     with pytest.raises(RetriesExhausted, match="4 corrupted responses"):
         client.call("GET_STATUS")
-    # 3 re-reads of the answer, then 3 of the version discovery the rules try before giving up
-    assert (client.stats.rereads, client.stats.rediscoveries, client.stats.exhausted) == (6, 1, 1)
+    # 3 re-reads of the answer, then 3 of each of the two v1 IDENTIFYs the version discovery
+    # tries before giving up
+    assert (client.stats.rereads, client.stats.rediscoveries, client.stats.exhausted) == (9, 1, 1)
 
 
 @pytest.mark.parametrize("factor", [5.0, 30.0])
