@@ -145,12 +145,118 @@ def v2_examples() -> list[str]:
     return lines
 
 
+DEFENCE_BEGIN = "<!-- BEGIN GENERATED: python docs/gen_protocol_md.py (defence in depth) -->"
+
+
+def _base(field_bit: str) -> str:
+    return field_bit.split(" bit ")[0]
+
+
+def _groups(name: str) -> list[tuple[str, str, str, int]]:
+    """(field, field, caught by, pairs) of ``name``'s CRC-blind pairs, in wire order."""
+    from host.crc_blind import blind_pairs
+
+    out: dict[tuple[str, str, str], int] = {}
+    for p in blind_pairs(name):
+        key = (_base(p.fields[0]), _base(p.fields[1]), p.caught_by)
+        out[key] = out.get(key, 0) + 1
+    return [(*k, n) for k, n in out.items()]
+
+
+def _popcount_blind_identify() -> tuple[int, int]:
+    """(changed answers the popcount passes, all 2-bit errors) of the motor's v1 IDENTIFY answer."""
+    import itertools
+
+    from host.crc_blind import flip
+
+    answer = {"module": protocol.MODULE_ID[Module.MOTOR], "protocol": 2, "fw_major": 1,
+              "fw_minor": 0, "capabilities": int(protocol.Capability.CRC8)}
+    frame = protocol.response("IDENTIFY", **answer)
+    pairs = list(itertools.combinations(range(len(frame) * 8), 2))
+    blind = 0
+    for pair in pairs:
+        try:
+            blind += protocol.parse_response("IDENTIFY", flip(frame, pair)) != answer
+        except protocol.FrameError:
+            pass
+    return blind, len(pairs)
+
+
+def v2_defence() -> str:
+    """docs/protocol.md's v2 defence in depth part, from host.crc_blind and host.plausibility."""
+    from host.crc_blind import CONFIRM, ORDER, STRUCTURE, confirm_prefix_len
+    from host.drivers.base import UPTIME_RATE_TOLERANCE, UPTIME_SLACK_MS
+    from host.plausibility import MAX_PLAUSIBLE_WHEEL_SPEED_MM_S
+    from host.robot_constants import MM_PER_COUNT
+
+    longest_request = max(c.request_frame_size for c in protocol.COMMANDS)
+    lines = [DEFENCE_BEGIN, "",
+             f"CRC-8/SMBUS's polynomial has order {ORDER}: two flipped bits pass the check exactly "
+             f"when they are a multiple of {ORDER} bits apart. The address byte is in the CRC but "
+             "never on the wire, so only responses of more than 15 wire bytes have such pairs. "
+             f"Requests are at most {longest_request} bytes: every 2-bit error in a request is "
+             "BAD_CHECKSUM, no corrupted request is executed.", "",
+             "| response (wire bytes, undetectable 2-bit errors) | fields of the two bits | errors "
+             "| caught by |", "|---|---|---|---|"]
+    names = [c.name for c in protocol.COMMANDS if _groups(c.name)]
+    for name in names:
+        groups = _groups(name)
+        head = (f"{name} ({protocol.command(name).response_frame_size}, "
+                f"{sum(g[3] for g in groups)})")
+        for i, (a, b, by, n) in enumerate(groups):
+            lines.append(f"| {head if i == 0 else ''} | `{a}` x `{b}` | {n} | {by} |")
+    ts_bit = UPTIME_SLACK_MS.bit_length()  # the first timestamp bit beyond the slack
+    c0_bit = min(int(p.split(" bit ")[1]) for p in _counts0_bits())
+    blind, all_pairs = _popcount_blind_identify()
+    enc = confirm_prefix_len("GET_ENCODERS")
+    lines += [
+        "",
+        f"- **{STRUCTURE}**: a CODE or LEN bit flipped; `parse_response` refuses the frame (another "
+        "CODE, a LEN that is not the command's, an error frame of the wrong size) and the link "
+        "re-reads.",
+        f"- **{CONFIRM}** (`host/link_confirm.py`): the first bit of every other pair lies in the "
+        "response's first "
+        + ", ".join(f"{confirm_prefix_len(n)} bytes ({n})" for n in names if confirm_prefix_len(n))
+        + ". The link reads that prefix again (a read returns the same response until the next "
+        "request) and takes the answer only when it is the same; otherwise it reads whole "
+        "responses until two agree on the prefix, and the answer they agree on is taken. A true "
+        f"answer is never refused. Cost at 100 kHz: {1 + 9 + 9 * enc + 1} bit times "
+        f"({(11 + 9 * enc) / 100:.2f} ms) per GET_ENCODERS, version 2 only.",
+        "- **plausibility** (`host/plausibility.py`, both motor drivers): GET_ENCODERS' timestamp "
+        f"must advance with the host's clock (within {UPTIME_RATE_TOLERANCE:.0%} and "
+        f"{UPTIME_SLACK_MS} ms: one control period of latch delay plus the read) and no count "
+        f"may move faster than {MAX_PLAUSIBLE_WHEEL_SPEED_MM_S} mm/s. Without the confirm read "
+        f"it would still refuse every flip of timestamp bit {ts_bit} or above "
+        f"(>= {1 << ts_bit} ms) and of counts[0] bit {c0_bit} or above "
+        f"(>= {(1 << c0_bit) * MM_PER_COUNT / 1000:.0f} m of wheel travel); timestamp bits "
+        f"0-{ts_bit - 1} with counts[3] bits 1-{ts_bit} (<= {1 << (ts_bit - 1)} ms, "
+        f"<= {1 << ts_bit} counts = {(1 << ts_bit) * MM_PER_COUNT:.1f} mm) look like true data, "
+        "which is why the confirm read exists.",
+        "- **discovery** (`host/link.py`): the version 1 IDENTIFY answer is guarded by the popcount "
+        f"only, which passes {blind} of the {all_pairs} 2-bit errors of the motor controller's "
+        "answer with changed fields. The host takes it only when a second exchange returns the "
+        "same answer (two identical corruptions do not happen), and never one whose `protocol` "
+        "and CRC8 capability contradict each other.",
+        "",
+        "A refused answer is read again, counted (`unconfirmed`, `implausible_rejected`) and "
+        "reported to the link's `on_rejected` listeners; it is never used.", "", END]
+    return "\n".join(lines)
+
+
+def _counts0_bits() -> list[str]:
+    from host.crc_blind import blind_pairs
+
+    return [p.fields[0] for p in blind_pairs("GET_ENCODERS") if p.fields[0].startswith("counts[0]")]
+
+
 def render(current: str) -> str:
-    if BEGIN not in current or END not in current:
+    if BEGIN not in current or END not in current or DEFENCE_BEGIN not in current:
         raise SystemExit(f"{PATH}: markers missing")
     head, rest = current.split(BEGIN, 1)
     _, tail = rest.split(END, 1)
-    return head + tables() + tail
+    before, block = head.split(DEFENCE_BEGIN, 1)
+    _, after = block.split(END, 1)
+    return before + v2_defence() + after + BEGIN + tables()[len(BEGIN):] + tail
 
 
 if __name__ == "__main__":

@@ -80,8 +80,11 @@ FAULT_COUNTERS = (
                  "(emulator/faults/oracle.py)", lambda r: bool(r.get("undetected"))),
     FaultCounter("wrong_commands", "corrupt", "corrupted requests the module executed as "
                  "another command or with other values", lambda r: bool(r.get("wrong_command"))),
-    FaultCounter("wrong_data", "corrupt", "corrupted responses the host accepted with "
-                 "changed data", lambda r: bool(r.get("wrong_data"))),
+    FaultCounter("wrong_data", "corrupt", "corrupted responses that passed the host's frame "
+                 "check with changed data", lambda r: bool(r.get("wrong_data"))),
+    FaultCounter("wrong_data_used", "corrupt", "of those, the ones the host used (its confirm "
+                 "read, discovery and plausibility rules did not refuse them)",
+                 lambda r: bool(r.get("wrong_data")) and not r.get("host_rejected")),
     FaultCounter("nacks", "nack", "addressings answered with a NACK by the nack fault"),
     FaultCounter("reboots", "reset_module", "module resets injected (reset_module)"),
 )

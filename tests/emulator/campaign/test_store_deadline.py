@@ -54,14 +54,18 @@ def test_undeclared_column_is_refused(tmp_path: Path) -> None:
 
 def test_fault_counters_count_the_fault_log() -> None:
     log = [{"kind": "corrupt:armed"},
-           {"kind": "corrupt", "direction": "response", "undetected": True, "wrong_data": True},
+           {"kind": "corrupt", "direction": "response", "undetected": True, "wrong_data": True,
+            "host_rejected": False},
+           {"kind": "corrupt", "direction": "response", "undetected": True, "wrong_data": True,
+            "host_rejected": True},
            {"kind": "corrupt", "direction": "request", "undetected": True, "wrong_command": True},
            {"kind": "corrupt", "direction": "response", "undetected": False, "wrong_data": False},
            {"kind": "reset_module"}, {"kind": "nack"}]
     v = fault_values(log)
-    assert v == {"fault_corruptions": 3, "fault_corrupt_requests": 1,
-                 "fault_corrupt_responses": 2, "fault_undetected": 2, "fault_wrong_commands": 1,
-                 "fault_wrong_data": 1, "fault_nacks": 1, "fault_reboots": 1}
+    assert v == {"fault_corruptions": 4, "fault_corrupt_requests": 1,
+                 "fault_corrupt_responses": 3, "fault_undetected": 3, "fault_wrong_commands": 1,
+                 "fault_wrong_data": 2, "fault_wrong_data_used": 1, "fault_nacks": 1,
+                 "fault_reboots": 1}
 
 
 @pytest.mark.timeout(20)
