@@ -11,6 +11,9 @@ Version 2 is not at 0: a request turned into a popcount-valid IDENTIFY passes (t
 rule; harmless, IDENTIFY changes nothing), and an error in LEN makes the receiver check a
 shorter frame, where the CRC has no length guarantee (1/256).
 
+A second table lists, per version 2 response, the 2-bit errors CRC-8 passes on the wire and
+how many of them the host's frame structure and its confirm read catch (none is left).
+
 Usage: python benchmarks/checksum.py
 """
 
@@ -75,6 +78,26 @@ def main() -> None:
         print(f"{f1.label:36} {len(f1.frame):5} {total:12} {p1 / total:13.1%} {p2 / total:13.2%}")
         sys.stdout.flush()
     print(f"{'all frame types':36} {'':5} {sums[2]:12} {sums[0] / sums[2]:13.1%} {sums[1] / sums[2]:13.2%}")
+    print()
+    blind_table()
+
+
+def blind_table() -> None:
+    """The v2 responses' 2-bit errors that pass the CRC on the wire, and what catches them
+    (host/crc_blind.py; docs/protocol.md "Defence in depth")."""
+    from host.crc_blind import CONFIRM, STRUCTURE, blind_pairs, confirm_prefix_len
+
+    print(f"{'v2 response':16} {'CRC-blind pairs':>15} {'structure':>9} {'confirm read':>12} "
+          f"{'prefix bytes':>12} {'left':>4}")
+    for c in protocol.COMMANDS:
+        pairs = blind_pairs(c.name)
+        if not pairs:
+            continue
+        n = confirm_prefix_len(c.name)
+        by_structure = sum(p.caught_by == STRUCTURE for p in pairs)
+        by_confirm = sum(p.caught_by == CONFIRM and p.bits[0] < 8 * n for p in pairs)
+        print(f"{c.name:16} {len(pairs):15} {by_structure:9} {by_confirm:12} {n:12} "
+              f"{len(pairs) - by_structure - by_confirm:4}")
 
 
 if __name__ == "__main__":

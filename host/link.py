@@ -19,7 +19,7 @@ Version (protocol-v2.md section 2): a module speaks version 1 (popcount CHK) or 
 by discovery: the first exchanges with a module whose version is unknown are version
 1 IDENTIFYs (the call itself when it is IDENTIFY, as ``ModuleDriver.start`` makes it),
 until two answers agree (only the popcount guards them), and their ``protocol`` field
-decides how every later frame is built and checked. The
+decides how every later frame is built and checked (``host.link_discovery``). The
 version is remembered across the module's reboots (its build did not change). When
 every try of a request comes back BAD_CHECKSUM, the version may be wrong (a
 corrupted discovery answer, a swapped module): the rules discover again and, if the
@@ -71,6 +71,8 @@ from host.errors import (
     error_label,
 )
 from host.link_confirm import confirmed
+from host.link_discovery import WrongVersion as _WrongVersion
+from host.link_discovery import discover
 
 ERROR_RESPONSE_LEN = 4  # CODE|0x80, LEN=1, error byte, CHK
 
@@ -120,12 +122,6 @@ class LinkStats:
 _RESEND_CODES = {protocol.ErrorCode.BAD_CHECKSUM, protocol.ErrorCode.BAD_LENGTH}
 
 
-class _WrongVersion(RetriesExhausted):
-    """Every try of a request was answered BAD_CHECKSUM, or every answer failed the check:
-    perhaps the frames are in the wrong version (the rules discover again before giving up)."""
-
-
-_IDENTIFY = protocol.command("IDENTIFY")
 
 
 def _foreign_error(raw: bytes, code: int, check: protocol.FrameCheck) -> tuple[int, int] | None:
@@ -265,59 +261,8 @@ class LinkRules:
         return cmd, read_len, protocol.request(cmd, check=check, **fields)
 
     def _discover(self, name: str, why: str) -> Exchange:
-        """A version 1 IDENTIFY (every module answers it in version 1); its ``protocol`` is kept.
-
-        The answer is version 1 framed even from a version 2 module, so only the popcount
-        guards it, and it misses every 0->1 plus 1->0 pair. The rules therefore take an
-        answer only when a second exchange returns the same one (a rare exchange: at start
-        and after every-request-BAD_CHECKSUM), and never one whose ``protocol`` and CRC8
-        capability contradict each other. Ahead of command ``name``: its failure is
-        ``name``'s, ``why`` says what came before."""
-        frame = protocol.request(_IDENTIFY)
-        read_len = _IDENTIFY.response_frame_size
-        answers: list[dict[str, Any]] = []
-        unreadable = 0
-        for _ in range(self.max_rereads + 2):
-            try:
-                ident = yield from self._transact(_IDENTIFY, frame, read_len, protocol.checksum)
-            except _WrongVersion as exc:
-                # every module accepts a v1 IDENTIFY, but a v2 module answers a corrupted one
-                # BAD_CHECKSUM in a CRC frame, which fails the popcount: ask once more
-                # (IDENTIFY changes nothing); twice is a bad line
-                unreadable += 1
-                if unreadable >= 2:
-                    self._unconfirmed(answers)
-                    self.stats.exhausted += 1
-                    raise RetriesExhausted(self.address, name, f"{why}version discovery (v1 "
-                                           f"IDENTIFY): {exc.reason}") from None
-                continue
-            except BaseException:
-                self._unconfirmed(answers)
-                raise
-            version = ident["protocol"]
-            crc8 = bool(ident["capabilities"] & protocol.Capability.CRC8)
-            if version in protocol.PROTOCOL_VERSIONS and crc8 != (version >= 2):
-                # an answer that contradicts itself got past the popcount: ask again
-                self.stats.unconfirmed += 1
-                self.note_rejected(_IDENTIFY.name, ident)
-                continue
-            if ident in answers:
-                for other in answers:
-                    if other != ident:
-                        self.stats.unconfirmed += 1
-                        self.note_rejected(_IDENTIFY.name, other)
-                self._set_version(version)  # an unknown version, stated twice, raises here
-                self.stats.discoveries += 1
-                return ident
-            answers.append(ident)
-        self._unconfirmed(answers)
-        self.stats.exhausted += 1
-        raise RetriesExhausted(self.address, name, f"{why}version discovery (v1 IDENTIFY): "
-                               f"no two of {self.max_rereads + 2} answers agreed")
-
-    def _unconfirmed(self, answers: list[dict[str, Any]]) -> None:
-        for other in answers:  # a discovery that failed uses none of its answers
-            self.note_rejected(_IDENTIFY.name, other, gave_up=True)
+        """Version discovery ahead of command ``name`` (``host.link_discovery``)."""
+        return (yield from discover(self, name, why))
 
     def _transact(
         self, cmd: protocol.Command, frame: bytes, read_len: int, check: protocol.FrameCheck
