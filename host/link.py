@@ -207,12 +207,14 @@ class LinkRules:
             result = yield from self._exchange(name, fields)
 
     def _exchange(self, name: str, fields: dict[str, Any]) -> Exchange:
+        if name == "IDENTIFY" and not fields and (self.framing is None or self.framing.version == 1):
+            # the call is the discovery, or asks the same in version 1: a popcount-guarded
+            # answer, taken when two agree (host.link_discovery)
+            self.stats.calls += 1
+            ident = yield from self._discover(name, "")
+            self.stats.ok += 1
+            return ident
         if self.framing is None:
-            if name == "IDENTIFY" and not fields:  # the call is the discovery
-                self.stats.calls += 1
-                ident = yield from self._discover(name, "")
-                self.stats.ok += 1
-                return ident
             protocol.request(name, **fields)  # a bad field raises here, before any I/O
             yield from self._discover(name, "")
         cmd, read_len, frame = self._frame(name, fields)
