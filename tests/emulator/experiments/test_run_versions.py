@@ -1,5 +1,5 @@
 """The same host runs the same mission on v1, v2 and mixed modules (protocol-v2.md section 2):
-it discovers each module's version, and only the CHK bytes on the bus differ."""
+it discovers each module's version; the CHK bytes differ, and the reads that guard them."""
 
 import json
 
@@ -27,10 +27,18 @@ def test_one_host_runs_the_mission_on_v1_v2_and_mixed_modules(tmp_path):
     runs = {(m, s): run_on(tmp_path, m, s) for m, s in ((1, 1), (2, 2), (1, 2), (2, 1))}
     base = runs[(1, 1)]
     for key, r in runs.items():
-        # same truth and estimate: the frames differ in their CHK only, the timing not at all
-        assert (r["truth"], r["estimate"]) == (base["truth"], base["estimate"]), key
+        # the same mission: the frames differ in their CHK, and in what the host reads to guard
+        # them (docs/protocol.md, "Defence in depth": a v2 GET_ENCODERS answer's confirm read,
+        # a second v1 IDENTIFY answer), which moves the timing by a few ms
+        assert r["outcome"] == "completed", key
+        for pose in ("truth", "estimate"):
+            a, b = r[pose], base[pose]
+            assert abs(a["x_m"] - b["x_m"]) < 0.005 and abs(a["y_m"] - b["y_m"]) < 0.005, (key, pose)
+            assert abs(a["heading_deg"] - b["heading_deg"]) < 0.5, (key, pose)
         for name, version in zip(("motor", "sensor"), key, strict=True):
             link = r["link"][name]
             assert link["version"] == version, (key, name)
-            assert link["discoveries"] == 1 and link["rediscoveries"] == 0, (key, name)
+            # a version 1 module's start IDENTIFY is one more v1 exchange taken like discovery
+            assert link["discoveries"] == 3 - version and link["rediscoveries"] == 0, (key, name)
             assert link["resends"] == 0 and link["rereads"] == 0, (key, name)
+            assert (link["confirm_reads"] > 0) == (name == "motor" and version == 2), (key, name)
