@@ -12,18 +12,23 @@ Exchange (protocol-v1.md section 3), as done here:
    module that reports BAD_CHECKSUM or BAD_LENGTH received a corrupted
    request, which changed no state, so that request is re-sent (bounded). So
    is one answered by an error frame for *another* CODE (the request's CODE
-   byte was hit), once a re-read has shown the module really holds it.
+   byte was hit), once a second read of it has shown the module really holds it.
 
 Version (protocol-v2.md section 2): a module speaks version 1 (popcount CHK) or 2
 (CRC-8 over the address byte and the frame), fixed by its build. The rules find out
-by discovery: the first exchange with a module whose version is unknown is a version
-1 IDENTIFY (the call itself when it is IDENTIFY, as ``ModuleDriver.start`` makes it),
-and its ``protocol`` field decides how every later frame is built and checked. The
+by discovery: the first exchanges with a module whose version is unknown are version
+1 IDENTIFYs (the call itself when it is IDENTIFY, as ``ModuleDriver.start`` makes it),
+until two answers agree (only the popcount guards them), and their ``protocol`` field
+decides how every later frame is built and checked (``host.link_discovery``). The
 version is remembered across the module's reboots (its build did not change). When
 every try of a request comes back BAD_CHECKSUM, the version may be wrong (a
 corrupted discovery answer, a swapped module): the rules discover again and, if the
 version changed, send the request once more in the new framing. So do re-reads used
 up: a module's answers in the other version fail the check every time.
+
+Confirm read (``host.link_confirm``): a version 2 answer with pairs of bits the CRC
+cannot see (``host.crc_blind``: GET_ENCODERS, GET_PROXIMITY, GET_AMBIENT) is taken
+only once a second read of its first bytes agrees.
 
 Write and read are separate ``i2c_rdwr`` calls so the host waits the ready
 time itself; that works at 100 and 400 kHz alike, where a combined write+read
@@ -48,7 +53,7 @@ from __future__ import annotations
 
 import errno
 from collections import Counter
-from collections.abc import Generator
+from collections.abc import Callable, Generator
 from dataclasses import dataclass, field, fields
 from typing import Any, Final, Protocol
 
@@ -56,6 +61,7 @@ from smbus2 import i2c_msg
 
 import protocol
 from host.clock import Clock
+from host.crc_blind import confirm_table
 from host.errors import (
     LinkError,
     ModuleError,
@@ -64,6 +70,9 @@ from host.errors import (
     UnsupportedVersion,
     error_label,
 )
+from host.link_confirm import confirmed
+from host.link_discovery import WrongVersion as _WrongVersion
+from host.link_discovery import discover
 
 ERROR_RESPONSE_LEN: Final = 4  # CODE|0x80, LEN=1, error byte, CHK
 
@@ -99,6 +108,9 @@ class LinkStats:
     version: int = 0  # the protocol version the module speaks, as discovered (0: not yet)
     discoveries: int = 0  # version 1 IDENTIFY exchanges that set the module's version
     rediscoveries: int = 0  # of those, the ones every-request-BAD_CHECKSUM triggered
+    confirm_reads: int = 0  # prefix re-reads of v2 answers the CRC cannot fully guard (link_confirm)
+    unconfirmed: int = 0  # answers that passed the check but a confirm read or a second
+    # discovery answer contradicted: rejected and read again (note_rejected)
     errors_by_code: Counter[str] = field(default_factory=Counter)  # of module_errors
 
     def as_dict(self) -> dict[str, Any]:
@@ -110,12 +122,6 @@ class LinkStats:
 _RESEND_CODES: Final = {protocol.ErrorCode.BAD_CHECKSUM, protocol.ErrorCode.BAD_LENGTH}
 
 
-class _WrongVersion(RetriesExhausted):
-    """Every try of a request was answered BAD_CHECKSUM, or every answer failed the check:
-    perhaps the frames are in the wrong version (the rules discover again before giving up)."""
-
-
-_IDENTIFY: Final = protocol.command("IDENTIFY")
 
 
 def _foreign_error(raw: bytes, code: int, check: protocol.FrameCheck) -> tuple[int, int] | None:
@@ -141,17 +147,26 @@ class LinkRules:
         busy_retry_s: float = 100e-6,
         max_resends: int = 2,
         version: int | None = None,
+        max_read_resends: int = 5,
     ) -> None:
-        """``version`` None: discover it (protocol-v2.md section 2); 1 or 2: the module's, known."""
+        """``version`` None: discover it (protocol-v2.md section 2); 1 or 2: the module's, known.
+        ``max_read_resends``: the resend budget of a command that answers data (IDENTIFY, the
+        GET_ commands): it changes nothing, so sending it again is always safe, and each try
+        costs ~1 ms of a 10 ms tick."""
         self.address = address
         self.max_rereads = max_rereads
         self.max_busy_retries = max_busy_retries
         self.busy_retry_s = busy_retry_s
         self.max_resends = max_resends
+        self.max_read_resends = max_read_resends
         self.stats = LinkStats()
         self._gen: Rules | None = None  # the drivers' running rules generator
         self._commands: dict[str, tuple[protocol.Command, int, bytes | None]] = {}
         self.framing: protocol.Framing | None = None
+        self._confirm_len: dict[int, int] = {}  # CODE -> prefix a confirm read covers (v2 only)
+        self.on_rejected: list[Callable[[str, dict[str, Any], bool], None]] = []
+        """Told of every answer that passed the link's check and was then rejected (by the
+        link's confirm read or discovery, or by a driver's plausibility rule)."""
         if version is not None:
             self._set_version(version)
 
@@ -167,6 +182,13 @@ class LinkRules:
         if self.framing is None or self.framing.version != version:
             self.framing = protocol.framing(version, self.address)
             self._commands.clear()  # their prebuilt frames carry the old check
+            self._confirm_len = confirm_table() if version >= 2 else {}
+
+    def note_rejected(self, command: str, fields: dict[str, Any], gave_up: bool = False) -> None:
+        """An answer of ``command`` that passed the frame check is not used: tell the listeners.
+        ``gave_up``: not found wrong, but the exchange ended before any answer was confirmed."""
+        for hook in self.on_rejected:
+            hook(command, fields, gave_up)
 
     def rules(self) -> Rules:
         """The link's rules as one long-lived generator of I/O actions.
@@ -184,12 +206,14 @@ class LinkRules:
             result = yield from self._exchange(name, fields)
 
     def _exchange(self, name: str, fields: dict[str, Any]) -> Exchange:
+        if name == "IDENTIFY" and not fields and (self.framing is None or self.framing.version == 1):
+            # the call is the discovery, or asks the same in version 1: a popcount-guarded
+            # answer, taken when two agree (host.link_discovery)
+            self.stats.calls += 1
+            ident = yield from self._discover(name, "")
+            self.stats.ok += 1
+            return ident
         if self.framing is None:
-            if name == "IDENTIFY" and not fields:  # the call is the discovery
-                self.stats.calls += 1
-                ident = yield from self._discover(name, "")
-                self.stats.ok += 1
-                return ident
             protocol.request(name, **fields)  # a bad field raises here, before any I/O
             yield from self._discover(name, "")
         cmd, read_len, frame = self._frame(name, fields)
@@ -200,7 +224,9 @@ class LinkRules:
             before = self.version
             self.stats.rediscoveries += 1
             yield from self._discover(name, exc.reason + "; ")
-            if self.version == before:
+            if self.version == before and not cmd.response_size:
+                # the line is bad, not the version; a command that answers data changes
+                # nothing, so only it may be sent once more (the tries may have executed)
                 self.stats.exhausted += 1
                 raise RetriesExhausted(self.address, cmd.name, exc.reason) from None
             cmd, read_len, frame = self._frame(name, fields)
@@ -209,6 +235,9 @@ class LinkRules:
             except _WrongVersion as again:
                 self.stats.exhausted += 1
                 raise RetriesExhausted(self.address, cmd.name, again.reason) from None
+        if cmd.code in self._confirm_len:  # an answer with pairs of bits the CRC cannot see
+            result = yield from confirmed(self, cmd, result, read_len,
+                                          self._confirm_len[cmd.code], self._check())
         self.stats.ok += 1
         return result
 
@@ -233,28 +262,8 @@ class LinkRules:
         return cmd, read_len, protocol.request(cmd, check=check, **fields)
 
     def _discover(self, name: str, why: str) -> Exchange:
-        """A version 1 IDENTIFY (every module answers it in version 1); its ``protocol`` is kept.
-
-        Ahead of command ``name``: its failure is ``name``'s, ``why`` says what came before."""
-        frame = protocol.request(_IDENTIFY)
-        read_len = _IDENTIFY.response_frame_size
-        for _ in range(self.max_rereads + 1):
-            try:
-                ident = yield from self._transact(_IDENTIFY, frame, read_len, protocol.checksum)
-            except _WrongVersion as exc:  # every module accepts a v1 IDENTIFY: a bad line
-                self.stats.exhausted += 1
-                raise RetriesExhausted(self.address, name,
-                                       f"{why}version discovery (v1 IDENTIFY): {exc.reason}") from None
-            version = ident["protocol"]
-            crc8 = bool(ident["capabilities"] & protocol.Capability.CRC8)
-            if version in protocol.PROTOCOL_VERSIONS and crc8 == (version >= 2):
-                self._set_version(version)
-                self.stats.discoveries += 1
-                return ident
-            # an answer that contradicts itself got past the popcount: ask again
-            self.stats.rereads += 1
-        self._set_version(ident["protocol"])  # an unknown version, stated consistently
-        return ident
+        """Version discovery ahead of command ``name`` (``host.link_discovery``)."""
+        return (yield from discover(self, name, why))
 
     def _transact(
         self, cmd: protocol.Command, frame: bytes, read_len: int, check: protocol.FrameCheck
@@ -271,7 +280,7 @@ class LinkRules:
                 raise self._os_error(exc, cmd.name, "request") from None
             yield SLEEP, cmd.ready_time_s
             rereads = busy = 0
-            last_foreign: tuple[int, int] | None = None
+            foreign_seen: list[tuple[int, int]] = []
             rejected = 0  # the error code if the module rejected this request unexecuted
             while True:  # one response read
                 try:
@@ -282,12 +291,13 @@ class LinkRules:
                     result = parse(cmd, raw, check)
                 except protocol.FrameError as exc:
                     foreign = _foreign_error(raw, cmd.code, check)
-                    if foreign is not None and foreign == last_foreign:
+                    if foreign is not None and foreign in foreign_seen:
                         # the same well-formed error for another CODE, twice: the module really
                         # holds it, so our request arrived garbled (and was rejected unexecuted)
                         rejected = foreign[1]
                         break
-                    last_foreign = foreign
+                    if foreign is not None:
+                        foreign_seen.append(foreign)
                     # corrupted on the way back: the module still holds the answer
                     if rereads >= self.max_rereads:
                         # what a module answers in the other version looks corrupted, every time
@@ -314,7 +324,7 @@ class LinkRules:
                 return result
             # the module rejected the request unexecuted: it may be sent again
             all_bad_checksum = all_bad_checksum and rejected == protocol.ErrorCode.BAD_CHECKSUM
-            if resends >= self.max_resends:
+            if resends >= (self.max_read_resends if cmd.response_size else self.max_resends):
                 if all_bad_checksum:
                     raise _WrongVersion(self.address, cmd.name, f"request rejected as corrupted "
                                         f"(BAD_CHECKSUM) {resends + 1} times")
@@ -355,9 +365,11 @@ class ProtocolClient(LinkRules):
         busy_retry_s: float = 100e-6,
         max_resends: int = 2,
         version: int | None = None,
+        max_read_resends: int = 5,
     ) -> None:
         super().__init__(address, max_rereads=max_rereads, max_busy_retries=max_busy_retries,
-                         busy_retry_s=busy_retry_s, max_resends=max_resends, version=version)
+                         busy_retry_s=busy_retry_s, max_resends=max_resends, version=version,
+                         max_read_resends=max_read_resends)
         self.bus = bus
         self.clock = clock
         self._msgs = MessageCache(address)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+from collections.abc import Callable
 from typing import Any
 
 from host.link import DONE, SLEEP, WRITE, Bus, LinkRules, LinkStats, MessageCache, Rules
@@ -37,7 +38,7 @@ class AsyncProtocolClient:
         **limits: Any,
     ) -> None:
         """``limits``: ``max_rereads``, ``max_busy_retries``, ``busy_retry_s``,
-        ``max_resends``, ``version``, as for ``ProtocolClient``."""
+        ``max_resends``, ``version``, ``max_read_resends``, as for ``ProtocolClient``."""
         self.link = LinkRules(address, **limits)
         self.bus = bus
         self.offload = offload
@@ -58,6 +59,15 @@ class AsyncProtocolClient:
     def version(self) -> int | None:
         """The protocol version the module speaks; None until discovery."""
         return self.link.version
+
+    @property
+    def on_rejected(self) -> list[Callable[[str, dict[str, Any], bool], None]]:
+        """The rules' listeners for answers a host check refused (as ``ProtocolClient``)."""
+        return self.link.on_rejected
+
+    def note_rejected(self, command: str, fields: dict[str, Any], gave_up: bool = False) -> None:
+        """Report an answer a host check refused (as ``ProtocolClient.note_rejected``)."""
+        self.link.note_rejected(command, fields, gave_up)
 
     def _restart(self) -> Rules:
         gen = self._gen = self.link.rules()
