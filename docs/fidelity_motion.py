@@ -15,18 +15,21 @@ from emulator.experiments.procedures import one_robot, square_lap
 from emulator.experiments.rotation import rotate, rotate_run
 from emulator.experiments.umbmark import UmbmarkRun, umbmark
 
-# rotation: cycles n and wheel speeds, seeds 0 .. ROTATE_SEEDS - 1 each
+# rotation: cycles n and wheel speeds, seeds 0 .. ROTATE_SEEDS - 1 each (each seed is
+# another robot: the unit's draws vary, so the spread includes production)
 ROTATE_NS = (1, 4, 10)
-ROTATE_SPEEDS = (50.0, 200.0)
-ROTATE_SEEDS = 3
+ROTATE_SPEEDS = (50.0, 100.0, 200.0)
+ROTATE_SEEDS = 6
 ROTATE_ANGLE = 90.0
-# the square: the thesis's repeated runs (5.6.2): SQUARE_N runs per direction with every
-# source on (seeds 0 .. N - 1 CW, N .. 2N - 1 CCW); each source switched off is run on the
-# first seed of each direction only and compared run for run (same seed), a lap costs about
-# a minute of CPU here
+# independent turns (4 x LEFT, seed 0): (correction, speed, stop)
+TURNS = ((1.04, 50.0, "thesis"), (1.04, 100.0, "thesis"), (1.04, 200.0, "thesis"),
+         (1.04, 50.0, "ramped"), (1.04, 200.0, "ramped"), (1.0, 50.0, "thesis"))
+# the square: the thesis's repeated runs (5.6.2): SQUARE_N runs per direction (seeds
+# 0 .. N - 1 CW, N .. 2N - 1 CCW), every source on and each source switched off alone on
+# the same seeds, compared run for run; a lap costs about 10 s of CPU here (pure)
 SQUARE_SIDE = 900.0
 SQUARE_SPEED = 50.0
-SQUARE_N = 3
+SQUARE_N = 10
 UNIT_SEED = 0
 ALL_ON = "all sources on"
 # each error source switched off on its own (scenario keys), against "all on"
@@ -61,8 +64,8 @@ def rotate_job(n: int, speed: float, seed: int) -> dict[str, Any]:
         (_local(r.start_pose, s.true_x_m, s.true_y_m)) for s in r.samples[::5]]}
 
 
-def turns_job(correction: float) -> dict[str, Any]:
-    r = rotate(ROTATE_ANGLE, 4, 50.0, correction, seed=0, mode="turns")
+def turns_job(correction: float, speed: float, stop: str) -> dict[str, Any]:
+    r = rotate(ROTATE_ANGLE, 4, speed, correction, seed=0, mode="turns", stop=stop)
     return {"errors_deg": r.errors_deg}
 
 
@@ -79,15 +82,12 @@ def motion_jobs(only: str | None) -> list[tuple[str, Any, tuple[Any, ...]]]:
             for v in ROTATE_SPEEDS:
                 for s in range(ROTATE_SEEDS):
                     jobs.append(("rotate", (n, v, s), (n, v, s)))
-        for c in (1.04, 1.0):
-            jobs.append(("turns", c, (c,)))
+        for t in TURNS:
+            jobs.append(("turns", t, t))
     if only in (None, "square"):
-        for k, d in enumerate(_square_directions()):
-            jobs.append(("square", (ALL_ON, d, k), (ALL_ON, d, k)))
         for src in SOURCES:
-            if src != ALL_ON:
-                for d, k in _paired():
-                    jobs.append(("square", (src, d, k), (src, d, k)))
+            for k, d in enumerate(_square_directions()):
+                jobs.append(("square", (src, d, k), (src, d, k)))
     return jobs
 
 
@@ -100,17 +100,12 @@ def motion_cost(kind: str, args: tuple[Any, ...]) -> float:
         n, v, _ = args
         return (2 * n - 1) * (7.0 * 50.0 / v + 0.5) + 12.0
     if kind == "turns":
-        return 40.0
+        return 4 * (7.0 * 50.0 / args[1] + 0.5) + 12.0
     return 4 * SQUARE_SIDE / SQUARE_SPEED + 40.0
 
 
 def _square_directions() -> list[str]:
     return ["cw"] * SQUARE_N + ["ccw"] * SQUARE_N
-
-
-def _paired() -> list[tuple[str, int]]:
-    """(direction, seed) of the runs repeated with a source switched off."""
-    return [("cw", 0), ("ccw", SQUARE_N)]
 
 
 def _local(pose: tuple[float, float, float], x: float, y: float) -> tuple[float, float]:

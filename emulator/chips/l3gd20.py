@@ -16,6 +16,7 @@ from emulator.chips.measuring import MeasuringChip
 from emulator.chips.regmap import Reg, RegMap
 from emulator.clock import VirtualClock
 from emulator.interfaces import Truth
+from emulator.sensors.lowpass import RateLowPass
 from emulator.sensors.params import InertialParams
 
 WHO_AM_I_VALUE = 0xD4
@@ -73,11 +74,13 @@ class L3GD20(MeasuringChip):
         super().__init__(clock, truth, params, rng, unit_rng)
         self._unread = 0
         self._overrun = 0
+        self._lowpass = RateLowPass()  # the chip's digital low-pass (BW), docs/sensors.md
 
     def reset(self) -> None:
         super().reset()
         self._unread = 0
         self._overrun = 0
+        self._lowpass.reset()
 
     def decode_pointer(self, byte: int) -> tuple[int, bool]:
         return byte & 0x7F, bool(byte & 0x80)
@@ -91,8 +94,10 @@ class L3GD20(MeasuringChip):
                 dr = value >> 6
                 self.timer.start(ODR_HZ[dr])
                 # white samples over the Nyquist band: the angle random walk then
-                # stays density/sqrt(2) whatever the rate (BW_HZ is documented only)
+                # stays density/sqrt(2) whatever the rate; BW_HZ sets the rate's lag
                 self.model.set_bandwidth(ODR_HZ[dr] / 2.0)
+                self._lowpass.set_cutoff(BW_HZ[dr][(value >> 4) & 3])
+                self._lowpass.reset()
             else:
                 self.timer.stop()
             self._latched = 0
@@ -128,7 +133,7 @@ class L3GD20(MeasuringChip):
 
     def _latch_sample(self) -> None:
         self.samples += 1
-        wx, wy, wz = self.truth.angular_rate_rad_s()
+        wx, wy, wz = self._lowpass.filter(self.truth.angular_rate_rad_s(), self.clock.now_ns())
         temp = self.truth.temperature_c()
         k = RAD_TO_DPS
         m = self.model.measure(wx * k, wy * k, wz * k, temp, self.clock.now_ns())

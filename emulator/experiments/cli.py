@@ -312,9 +312,10 @@ def straight_cmd(v_mm_s: float, s_mm: float, n: int, stop: str, scenario: str | 
               show_default=True)
 @click.option("--runs", type=click.IntRange(min=1, max=50), default=1, show_default=True,
               help="runs, each on a fresh robot (seed, seed + 1, ...)")
-@click.option("--stop", type=click.Choice(["ramped", "thesis"]), default="ramped",
+@click.option("--stop", type=click.Choice(["thesis", "ramped"]), default="thesis",
               show_default=True,
-              help="ramped: this host's motion loop; thesis: full speed, short brake at the target")
+              help="thesis: full speed, short brake at the target, as the thesis's host; "
+                   "ramped: this host's motion loop")
 @click.option("--independent-turns", "independent", is_flag=True,
               help="n turns the same way instead of the thesis's cycles; the error of each turn")
 @_common
@@ -355,9 +356,10 @@ def rotate_cmd(angle_deg: float, n: int, speed_mm_s: float, correction_factor: f
               help="runs per direction")
 @click.option("--speed", "speed_mm_s", type=FiniteFloat(min=1, max=1000), default=50.0,
               show_default=True, help="speed of the legs and turns [mm/s] (thesis 5.6.2: 50)")
-@click.option("--stop", type=click.Choice(["ramped", "thesis"]), default="ramped",
+@click.option("--stop", type=click.Choice(["thesis", "ramped"]), default="thesis",
               show_default=True,
-              help="ramped: this host's motion loop; thesis: full speed, short brake at the target")
+              help="thesis: full speed, short brake at the target, as the thesis's host; "
+                   "ramped: this host's motion loop")
 @click.option("--paths", "paths_plot", type=click.Path(dir_okay=False, path_type=Path),
               default=None, help="write the runs' truth and estimated paths to this PNG")
 @_common

@@ -220,7 +220,7 @@ def stop_options(options: RigOptions | None, stop: str) -> RigOptions:
 
 def square_lap(robot: Any, direction: str, seed: int, side_mm: float = 900.0,
                speed_mm_s: float = 50.0, options: RigOptions | None = None,
-               stop: str = "ramped") -> tuple[UmbmarkRun, list[Sample]]:
+               stop: str = "thesis") -> tuple[UmbmarkRun, list[Sample]]:
     """One lap of the square on a fresh, calibrated robot: its return-position error."""
     rig = HostRig(robot, seed=seed, options=stop_options(options, stop))
     rig.start()
@@ -235,12 +235,12 @@ def square_lap(robot: Any, direction: str, seed: int, side_mm: float = 900.0,
 
 
 def square(side_mm: float = 900.0, n: int = 5, speed_mm_s: float = 50.0, *, seed: int = 0,
-           scenario: Any = None, options: RigOptions | None = None, stop: str = "ramped",
+           scenario: Any = None, options: RigOptions | None = None, stop: str = "thesis",
            progress: Progress = _noop) -> SquareResult:
     """UMBmark (thesis 5.6.2): n runs clockwise and n counter-clockwise, one lap each, on one
     robot (``one_robot``), each from a fresh start with the sensors calibrated; the
     return-position error of each run (start frame, x forward, y left). ``stop`` as in
-    ``straight``; default "ramped", this host's own motion loop."""
+    ``straight``; default "thesis", the thesis's host (it ran the thesis's squares)."""
     if n < 1:
         raise ValueError(f"square needs n >= 1 runs per direction, got {n}")
     stop_options(options, stop)  # a bad stop fails before the first lap

@@ -115,14 +115,15 @@ def _local_mm(x0: float, y0: float, h0: float, x: float, y: float) -> tuple[floa
 
 def rotate_run(angle_deg: float, n: int, speed_mm_s: float, correction_factor: float,
                direction: str, *, seed: int, scenario: Any = None, mode: str = "cycles",
-               options: RigOptions | None = None, stop: str = "ramped") -> RotateRun:
+               options: RigOptions | None = None, stop: str = "thesis") -> RotateRun:
     """One run on a fresh, calibrated robot. The error of a cycle is the true heading at
     the target minus the target (deg, CCW +); dx, dy of the centre in the start frame
     (x forward, y left). Mode "turns": n independent turns the same way, the error of
-    each turn alone. ``stop``: "ramped" (default) uses this host's own loop, which slows
-    into the target; "thesis" turns at speed and brakes at the target, as the thesis's host
-    did (with the default gyro scale error and correction 1.04 the turns then end about
-    1.6 deg short at 50 mm/s: that pair was set for the ramped stop, docs/fidelity.md)."""
+    each turn alone. ``stop``: "thesis" (default) turns at speed and brakes at the target,
+    as the thesis's host did (it had no stopping algorithm, thesis 5.4.3); "ramped" uses
+    this host's own loop, which slows into the target and lets the speed loops stop the
+    wheels (their integrators then carry each turn about 1.3 deg on, at any speed,
+    docs/fidelity.md)."""
     opts = stop_options(options, stop)
     rig = HostRig(scenario, seed=seed,
                   options=dataclasses.replace(opts, correction_factor=correction_factor))
@@ -153,7 +154,7 @@ def rotate_run(angle_deg: float, n: int, speed_mm_s: float, correction_factor: f
 def rotate(angle_deg: float = 90.0, n: int = 4, speed_mm_s: float = 50.0,
            correction_factor: float = 1.04, direction: str = "left", *, seed: int = 0,
            runs: int = 1, scenario: Any = None, mode: str = "cycles",
-           options: RigOptions | None = None, stop: str = "ramped",
+           options: RigOptions | None = None, stop: str = "thesis",
            progress: Progress = _noop) -> RotateResult:
     """``runs`` runs of the thesis's rotation procedure (seeds seed .. seed + runs - 1)."""
     if direction not in DIRECTIONS:

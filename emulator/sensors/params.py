@@ -65,9 +65,9 @@ class L3GD20Params(InertialParams):
     """L3GD20 error model, in dps (docs/sensors.md)."""
 
     bias_sigma: float = param(3.0, unit="dps", min=0.0, doc="(A) zero-rate level, inside the +-10 dps of (T)")
-    scale_error: Vec3 = param((0.0, 0.0, -0.020), unit="",
-                              doc="(A) z -2 %: with the turn's coast after the host stops, the thesis's "
-                                  "correction 1.04 (T) makes 90 deg turns right on average (docs/fidelity.md)")
+    scale_error: Vec3 = param((0.0, 0.0, -0.034), unit="",
+                              doc="(A) z -3.4 %: the thesis's host (full speed, brake at the target) with its "
+                                  "correction 1.04 (T) then turns 90 deg right at 50 mm/s (docs/sensors.md)")
     scale_sigma: float = param(0.01, unit="", min=0.0, doc="(A)")
     cross_axis_sigma: float = param(0.01, unit="", min=0.0, doc="(A)")
     noise_density: float = param(0.03, unit="dps/sqrt(Hz)", min=0.0,
