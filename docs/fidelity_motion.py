@@ -35,6 +35,8 @@ ALL_ON = "all sources on"
 # each error source switched off on its own (scenario keys), against "all on"
 SOURCES: dict[str, dict[str, Any]] = {
     "all sources on": {},
+    "gyro z scale error, the type's mean (-3.4 %)": {
+        "sensor_module": {"l3gd20": {"scale_error": [0.0, 0.0, 0.0]}}},
     "gyro scale factor of the unit (sigma 1 %)": {"sensor_module": {"l3gd20": {"scale_sigma": 0.0}}},
     "gyro white noise and bias wander (incl. the calibration residual)": {
         "sensor_module": {"l3gd20": {"noise_density": 0.0, "bias_instability": 0.0}}},
