@@ -11,8 +11,12 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+from fidelity_prose import MECHANISMS, ROTATION_WHY
+
 from emulator.experiments.procedures import one_robot, square_lap
 from emulator.experiments.rotation import rotate, rotate_run
+from emulator.experiments.stats import mean_abs, mean_sem
 from emulator.experiments.umbmark import UmbmarkRun, umbmark
 
 # rotation: cycles n and wheel speeds, seeds 0 .. ROTATE_SEEDS - 1 each (each seed is
@@ -117,73 +121,95 @@ def _local(pose: tuple[float, float, float], x: float, y: float) -> tuple[float,
 
 
 # -- sections --------------------------------------------------------------------------
+def _rotate_rows(results: dict[tuple[str, Any], Any], n: int, v: float) -> list[Any]:
+    return [results[("rotate", (n, v, s))] for s in range(ROTATE_SEEDS)]
+
+
+def _drift_per_cycle(r: dict[str, Any]) -> float:
+    """Least-squares slope of a run's error at the target over its cycles [deg per cycle]."""
+    cyc = r["cycles"]
+    if len(cyc) < 2:
+        return float("nan")
+    return float(np.polyfit([c["cycle"] for c in cyc], [c["error_deg"] for c in cyc], 1)[0])
+
+
 def rotate_section(results: dict[tuple[str, Any], Any]) -> list[str]:
     out = [
         "## Rotation in place (section 5.5)",
         "",
         f"Procedure `rotate(theta_d, n, v)` (thesis 5.5.2; `robot-emu experiment rotate`): a fresh robot, "
         f"gyro calibration, then n cycles - one LEFT turn of theta_d = {ROTATE_ANGLE:g} deg, then "
-        "(n - 1) times RIGHT theta_d and LEFT theta_d again - each turn followed by a brake and "
-        "0.5 s at rest; correction factor 1.04. e_theta = final true heading - theta_d; (dx, dy) "
-        f"the centre's displacement in the start frame (x forward, y left). Seeds 0-{ROTATE_SEEDS - 1} "
-        "per row. The thesis's results (5.5.3) are withheld from this copy: the emulator predicts "
-        "them.",
+        "(n - 1) times RIGHT theta_d and LEFT theta_d again - each turn driven as the thesis's "
+        "host drove it (at the commanded wheel speed until the filter's angle reaches the target, "
+        "then a short brake; `--stop thesis`, the default) and followed by 0.5 s at rest; "
+        "correction factor 1.04. e_theta = final true heading - theta_d; (dx, dy) the centre's "
+        f"displacement in the start frame (x forward, y left). Seeds 0-{ROTATE_SEEDS - 1} per row, "
+        "each seed another robot (its gyro's scale factor drawn with sigma 1 %, so the spread "
+        "includes production). The thesis's results (5.5.3) are withheld from this copy: the "
+        "emulator predicts them.",
         "",
-        "| n | v [mm/s] | e_theta per seed [deg] | mean abs e_theta [deg] | |(dx, dy)| per seed [mm] | "
-        "mean |(dx, dy)| [mm] |",
-        "|---|---|---|---|---|---|",
+        "| n | v [mm/s] | e_theta per seed [deg] | mean e_theta +- s.e. [deg] | sd [deg] | "
+        "mean abs e_theta [deg] | drift per cycle +- s.e. [deg] | mean |(dx, dy)| +- sd [mm] |",
+        "|---|---|---|---|---|---|---|---|",
     ]
-    table: dict[tuple[int, float], tuple[float, float]] = {}
+    mean: dict[tuple[int, float], tuple[float, float]] = {}
+    spread: dict[tuple[int, float], float] = {}
+    wander: dict[tuple[int, float], float] = {}
+    slope: dict[tuple[int, float], tuple[float, float]] = {}
     for n in ROTATE_NS:
         for v in ROTATE_SPEEDS:
-            rs = [results[("rotate", (n, v, s))] for s in range(ROTATE_SEEDS)]
+            rs = _rotate_rows(results, n, v)
             e = [r["final_error_deg"] for r in rs]
             d = [math.hypot(*r["displacement_mm"]) for r in rs]
-            me = sum(abs(x) for x in e) / len(e)
-            md = sum(d) / len(d)
-            table[(n, v)] = (me, md)
-            out.append(f"| {n} | {v:g} | {', '.join(f'{x:+.2f}' for x in e)} | {me:.2f} | "
-                       f"{', '.join(f'{x:.1f}' for x in d)} | {md:.1f} |")
-    grows_n = all(table[(ROTATE_NS[-1], v)][0] > table[(ROTATE_NS[0], v)][0] for v in ROTATE_SPEEDS)
-    grows_v = all(table[(n, ROTATE_SPEEDS[-1])][0] > table[(n, ROTATE_SPEEDS[0])][0] for n in ROTATE_NS)
-    wander_n = all(table[(ROTATE_NS[-1], v)][1] > table[(ROTATE_NS[0], v)][1] for v in ROTATE_SPEEDS)
-    t104 = results[("turns", 1.04)]["errors_deg"]
-    t100 = results[("turns", 1.0)]["errors_deg"]
+            mean[(n, v)] = mean_sem(e)
+            spread[(n, v)] = float(np.std(e, ddof=1))
+            wander[(n, v)] = float(np.mean(d))
+            ma, _ = mean_abs(e)
+            k = mean_sem([_drift_per_cycle(r) for r in rs]) if n > 1 else (math.nan, math.nan)
+            slope[(n, v)] = k
+            k_txt = "-" if n == 1 else f"{k[0]:+.3f} +- {k[1]:.3f}"
+            out.append(
+                f"| {n} | {v:g} | {', '.join(f'{x:+.2f}' for x in e)} | {mean[(n, v)][0]:+.2f} +- "
+                f"{mean[(n, v)][1]:.2f} | {spread[(n, v)]:.2f} | {ma:.2f} | {k_txt} | "
+                f"{wander[(n, v)]:.1f} +- {float(np.std(d, ddof=1)):.1f} |")
+    v_lo, v_hi = ROTATE_SPEEDS[0], ROTATE_SPEEDS[-1]
+    n_lo, n_hi = ROTATE_NS[0], ROTATE_NS[-1]
+
+    def z(a: tuple[float, float], b: tuple[float, float]) -> float:
+        return (b[0] - a[0]) / math.hypot(a[1], b[1])
+
+    z_v = {n: z(mean[(n, v_lo)], mean[(n, v_hi)]) for n in ROTATE_NS}
+    grows_v = all(
+        mean[(n, a)][0] < mean[(n, b)][0] for n in ROTATE_NS
+        for a, b in zip(ROTATE_SPEEDS, ROTATE_SPEEDS[1:], strict=False)) and min(z_v.values()) > 2.0
+    grows_n = all(spread[(n_hi, v)] > spread[(n_lo, v)] for v in ROTATE_SPEEDS)
+    wander_n = all(wander[(n_hi, v)] > wander[(n_lo, v)] for v in ROTATE_SPEEDS)
+    turns = {t: results[("turns", t)]["errors_deg"] for t in TURNS}
     out += [
         "",
         "Trend checks (the thesis's qualitative findings):",
         "",
-        f"- mean |e_theta| grows with n (n = {ROTATE_NS[0]} -> {ROTATE_NS[-1]}, at each speed): "
-        f"**{'yes' if grows_n else 'no'}**",
-        f"- mean |e_theta| grows with speed ({ROTATE_SPEEDS[0]:g} -> {ROTATE_SPEEDS[-1]:g} mm/s, at each n): "
-        f"**{'yes' if grows_v else 'no'}**",
-        f"- the centre wanders further with n: **{'yes' if wander_n else 'no'}**",
+        f"- e_theta grows with speed ({', '.join(f'{v:g}' for v in ROTATE_SPEEDS)} mm/s, at each n, "
+        f"and {v_lo:g} -> {v_hi:g} mm/s by more than 2 standard errors): **{'yes' if grows_v else 'no'}** "
+        f"({', '.join(f'n = {n}: {z_v[n]:.1f} s.e.' for n in ROTATE_NS)})",
+        f"- the spread of e_theta grows with the number of cycles (sd, n = {n_lo} -> {n_hi}, at each "
+        f"speed): **{'yes' if grows_n else 'no'}** ("
+        + ", ".join(f"{v:g} mm/s: {spread[(n_lo, v)]:.2f} -> {spread[(n_hi, v)]:.2f} deg"
+                    for v in ROTATE_SPEEDS) + ")",
+        f"- the centre wanders further with n: **{'yes' if wander_n else 'no'}** ("
+        + ", ".join(f"{v:g} mm/s: {wander[(n_lo, v)]:.1f} -> {wander[(n_hi, v)]:.1f} mm"
+                    for v in ROTATE_SPEEDS) + ")",
         "",
-        "Why: over a cycle (turn back, turn again) the systematic part of a turn's error "
-        "cancels - the gyro's scale factor and the coast after the stop act alike on the turn "
-        "and on the turn back - so what accumulates with n is random: the gyro's noise, bias "
-        "residual and wander over the run's time (a run of 10 cycles at 50 mm/s lasts about "
-        "2.5 min), and the floor, which varies each turn's coast and moves the centre (a random "
-        "walk, docs/plant.md). Not reproduced: the growth of the error with speed. This host "
-        "slows into each turn's target (`--stop ramped`, the default), so the coast hardly "
-        "depends on the speed. With the thesis's stop (`--stop thesis`: full speed, short brake "
-        "at the target) the coast grows with speed, but the gyro scale error of -2 % was set "
-        "(docs/sensors.md) so that the correction 1.04 makes the *ramped* turns right: a single "
-        "90 deg turn with the thesis's stop ends 1.6 deg short at 50 mm/s and 0.1 deg short at "
-        "200 mm/s (seed 0), an error that shrinks with speed. Matching both would mean fitting "
-        "the scale error to the rotation results, which this section must predict, so it is "
-        "left as it is.",
+        f"Independent turns (`--independent-turns`, 4 x LEFT {ROTATE_ANGLE:g} deg, seed 0), the error "
+        "of each turn alone:",
         "",
-        "Independent turns (`--independent-turns`, 4 x LEFT 90 deg at 50 mm/s, seed 0), error of each "
-        "turn alone, with the thesis's correction factor and without:",
-        "",
-        "| correction | errors per turn [deg] |",
-        "|---|---|",
-        f"| 1.04 (thesis) | {', '.join(f'{v:+.2f}' for v in t104)} |",
-        f"| 1.0 (none) | {', '.join(f'{v:+.2f}' for v in t100)} |",
-        "",
-        "![centre wander](img/rotate.png)",
+        "| correction | v [mm/s] | stop | errors per turn [deg] | mean [deg] |",
+        "|---|---|---|---|---|",
     ]
+    for (c, v, stop), errs in turns.items():
+        out.append(f"| {c:g} | {v:g} | {stop} | {', '.join(f'{x:+.2f}' for x in errs)} | "
+                   f"{sum(errs) / len(errs):+.2f} |")
+    out += ["", *ROTATION_WHY, "", "![centre wander](img/rotate.png)"]
     return out
 
 
@@ -219,136 +245,126 @@ def rotate_plot(results: dict[tuple[str, Any], Any], path: Path) -> None:
     plt.close(fig)
 
 
-def _umbmark_all_on(results: dict[tuple[str, Any], Any]) -> Any:
+def _umbmark_of(results: dict[tuple[str, Any], Any], source: str = ALL_ON) -> Any:
     runs = []
     for k, d in enumerate(_square_directions()):
-        e = results[("square", (ALL_ON, d, k))]
+        e = results[("square", (source, d, k))]
         runs.append(UmbmarkRun(d, e["ex_mm"], e["ey_mm"]))
     return umbmark(runs)
 
 
-def _spread(u: Any, direction: str, centre: tuple[float, float]) -> float:
-    """RMS distance of a direction's end points from their centre of gravity."""
-    pts = [(r.ex_mm, r.ey_mm) for r in u.runs if r.direction == direction]
-    return math.sqrt(sum((x - centre[0]) ** 2 + (y - centre[1]) ** 2 for x, y in pts) / len(pts))
+def _points(results: dict[tuple[str, Any], Any], source: str, direction: str) -> np.ndarray:
+    """End points (ex, ey) of one direction's runs, in seed order [mm]."""
+    return np.array([(results[("square", (source, d, k))]["ex_mm"],
+                      results[("square", (source, d, k))]["ey_mm"])
+                     for k, d in enumerate(_square_directions()) if d == direction])
+
+
+def _rms_spread(p: np.ndarray) -> float:
+    """RMS distance of end points from their centre of gravity."""
+    return float(np.sqrt(((p - p.mean(axis=0)) ** 2).sum(axis=1).mean()))
+
+
+def _spread_change(on: np.ndarray, off: np.ndarray, draws: int = 2000) -> tuple[float, float]:
+    """Spread(on) - spread(off) and its bootstrap standard error (runs resampled in pairs,
+    seeded: the document is reproducible)."""
+    rng = np.random.default_rng(0)
+    idx = rng.integers(0, len(on), (draws, len(on)))
+    boot = [_rms_spread(on[i]) - _rms_spread(off[i]) for i in idx]
+    return _rms_spread(on) - _rms_spread(off), float(np.std(boot, ddof=1))
+
+
+def _centre_txt(p: np.ndarray) -> str:
+    se = p.std(axis=0, ddof=1) / math.sqrt(len(p))
+    c = p.mean(axis=0)
+    return f"({c[0]:+.1f} +- {se[0]:.1f}, {c[1]:+.1f} +- {se[1]:.1f})"
 
 
 def square_section(results: dict[tuple[str, Any], Any]) -> list[str]:
-    base = _umbmark_all_on(results)
+    base = _umbmark_of(results)
+    on = {d: _points(results, ALL_ON, d) for d in ("cw", "ccw")}
     out = [
         "## The square, UMBmark (section 5.6)",
         "",
         f"Procedure `square(side, n, v)` (thesis 5.6.2; `robot-emu experiment square`): side "
-        f"{SQUARE_SIDE:g} mm at {SQUARE_SPEED:g} mm/s, one lap per run, n runs CW then n CCW, "
-        "each on a fresh start of **the same robot** (the scenario's `unit_seed`, here "
-        f"{UNIT_SEED}: the gyro's scale factor and the other manufacturing draws are the same "
-        "every run) with the sensors calibrated before the run; each run's own randomness "
-        f"(turn-on bias, noise, bias wander, floor) from its seed, 0-{2 * SQUARE_N - 1}. "
-        "(ex, ey) = return position - start, in the start frame (x forward, y left). The "
-        "thesis's results (5.6.3) are withheld from this copy.",
+        f"{SQUARE_SIDE:g} mm at {SQUARE_SPEED:g} mm/s, one lap per run, driven as the thesis's host "
+        "drove it (each leg and turn at speed, a short brake at the target; `--stop thesis`, the "
+        f"default), n = {SQUARE_N} runs CW then {SQUARE_N} CCW, each on a fresh start of **the same "
+        f"robot** (the scenario's `unit_seed`, here {UNIT_SEED}: the gyro's scale factor and the "
+        "other manufacturing draws are the same every run) with the sensors calibrated before the "
+        "run; each run's own randomness (turn-on bias, noise, bias wander, floor) from its seed, "
+        f"0-{SQUARE_N - 1} CW and {SQUARE_N}-{2 * SQUARE_N - 1} CCW. (ex, ey) = return position - "
+        "start, in the start frame (x forward, y left). The thesis's results (5.6.3) are withheld "
+        "from this copy.",
         "",
-        "| direction | seed | ex [mm] | ey [mm] |",
-        "|---|---|---|---|",
+        "| CW seed | ex [mm] | ey [mm] | CCW seed | ex [mm] | ey [mm] |",
+        "|---|---|---|---|---|---|",
     ]
-    for k, r in enumerate(base.runs):
-        out.append(f"| {r.direction.upper()} | {k} | {r.ex_mm:.1f} | {r.ey_mm:.1f} |")
+    for k in range(SQUARE_N):
+        (a, b), (c, d) = on["cw"][k], on["ccw"][k]
+        out.append(f"| {k} | {a:.1f} | {b:.1f} | {SQUARE_N + k} | {c:.1f} | {d:.1f} |")
     out += [
         "",
-        f"Centres of gravity: CW ({base.centre_cw_mm[0]:.1f}, {base.centre_cw_mm[1]:.1f}) mm, "
-        f"r_cw = {base.r_cw_mm:.1f} mm; CCW ({base.centre_ccw_mm[0]:.1f}, "
-        f"{base.centre_ccw_mm[1]:.1f}) mm, r_ccw = {base.r_ccw_mm:.1f} mm; "
+        f"Centres of gravity (+- standard error): CW {_centre_txt(on['cw'])} mm, r_cw = "
+        f"{base.r_cw_mm:.1f} mm; CCW {_centre_txt(on['ccw'])} mm, r_ccw = {base.r_ccw_mm:.1f} mm; "
         f"E_max,syst = {base.e_max_syst_mm:.1f} mm. Spread (RMS distance of the end points from "
-        f"their centre of gravity): CW {_spread(base, 'cw', base.centre_cw_mm):.1f} mm, CCW "
-        f"{_spread(base, 'ccw', base.centre_ccw_mm):.1f} mm.",
+        f"their centre of gravity): CW {_rms_spread(on['cw']):.1f} mm, CCW "
+        f"{_rms_spread(on['ccw']):.1f} mm.",
         "",
         "![UMBmark end points](img/square.png)",
         "",
         "### Error budget",
         "",
         "Each source switched off alone (scenario keys: `SOURCES` in `docs/fidelity_motion.py`) "
-        "and the first run of each direction repeated with the same seed, so the difference "
-        "(off - on) is that source's contribution to that run's end point, not the runs' scatter. "
-        "A systematic source moves every run of a direction alike, so its contribution is its "
-        "share of the centre of gravity; a random one differs from run to run (a share of the "
-        "spread).",
+        f"and all {2 * SQUARE_N} runs repeated with the same seeds, so run k with the source off "
+        "differs from run k with everything on only by that source. Its contribution to a "
+        "direction's centre of gravity is the mean of the paired differences (on - off), with "
+        "the standard error of that mean (the sd of the differences / sqrt(n)): a systematic "
+        "source moves every run alike and has a small error; its contribution to the spread is "
+        "spread(on) - spread(off), with a bootstrap standard error (runs resampled in pairs). "
+        "The lap with everything on is the first row.",
         "",
-        "| switched off | CW run (seed 0) [mm] | its change [mm] | CCW run "
-        f"(seed {SQUARE_N}) [mm] | its change [mm] |",
-        "|---|---|---|---|---|",
+        "| switched off | CW centre [mm] | contribution to the CW centre [mm] | CW spread [mm] "
+        "(contribution) | CCW centre [mm] | contribution to the CCW centre [mm] | CCW spread [mm] "
+        "(contribution) |",
+        "|---|---|---|---|---|---|---|",
+        f"| (none: all on) | {_centre_txt(on['cw'])} | - | {_rms_spread(on['cw']):.1f} | "
+        f"{_centre_txt(on['ccw'])} | - | {_rms_spread(on['ccw']):.1f} |",
     ]
-    ref = {d: results[("square", (ALL_ON, d, k))] for d, k in _paired()}
-    out.append(f"| (none: all on) | ({ref['cw']['ex_mm']:.1f}, {ref['cw']['ey_mm']:.1f}) | - | "
-               f"({ref['ccw']['ex_mm']:.1f}, {ref['ccw']['ey_mm']:.1f}) | - |")
+    sizes: dict[str, list[tuple[float, str]]] = {"cw": [], "ccw": []}
     for src in SOURCES:
         if src == ALL_ON:
             continue
         cells = []
-        for d, k in _paired():
-            e = results[("square", (src, d, k))]
-            cx, cy = e["ex_mm"] - ref[d]["ex_mm"], e["ey_mm"] - ref[d]["ey_mm"]
-            cells.append(f"({e['ex_mm']:.1f}, {e['ey_mm']:.1f}) | ({-cx:+.1f}, {-cy:+.1f}), "
-                         f"{math.hypot(cx, cy):.1f}")
+        for d in ("cw", "ccw"):
+            off = _points(results, src, d)
+            diff = on[d] - off
+            m = diff.mean(axis=0)
+            se = diff.std(axis=0, ddof=1) / math.sqrt(len(diff))
+            ds, ds_se = _spread_change(on[d], off)
+            sizes[d].append((float(np.hypot(*m)), src))
+            cells.append(f"{_centre_txt(off)} | ({m[0]:+.1f} +- {se[0]:.1f}, {m[1]:+.1f} +- "
+                         f"{se[1]:.1f}), {float(np.hypot(*m)):.1f} | {_rms_spread(off):.1f} "
+                         f"({ds:+.1f} +- {ds_se:.1f})")
         out.append(f"| {src} | {' | '.join(cells)} |")
-    out += ["", "(\"its change\" is the source's contribution, on - off, and its size.)", ""]
-    ranked = {}
-    for d, k in _paired():
-        sizes = []
-        for src in SOURCES:
-            if src != ALL_ON:
-                e = results[("square", (src, d, k))]
-                sizes.append((math.hypot(e["ex_mm"] - ref[d]["ex_mm"], e["ey_mm"] - ref[d]["ey_mm"]), src))
-        ranked[d] = ", ".join(f"{name} {size:.0f} mm" for size, name in sorted(sizes, reverse=True))
+    ranked = {d: ", ".join(f"{name} {size:.0f} mm" for size, name in sorted(v, reverse=True))
+              for d, v in sizes.items()}
     out += [
-        f"Largest contributions, CW: {ranked['cw']}; CCW: {ranked['ccw']}. The systematic sources "
-        "(the unit's gyro scale factor, the wheel diameters, the motor asymmetry) set the centres "
-        "of gravity; the random ones (gyro noise and wander, the floor) the spread about them, "
-        "now smaller than the centres' distance from the start: the runs cluster, as UMBmark "
-        "expects. The contributions do not add exactly (the sources interact through the "
-        "heading: a turn's error rotates everything driven after it).",
+        "",
+        f"Largest contributions to the centres, CW: {ranked['cw']}; CCW: {ranked['ccw']}. The "
+        "contributions do not add exactly (the sources interact through the heading: a turn's "
+        "error rotates everything driven after it).",
         "",
     ]
     out += MECHANISMS
     return out
 
 
-MECHANISMS = [
-    "Which mechanism is the same every run and which is random, decided from physics "
-    "(what the emulator does):",
-    "",
-    "- **Gyro scale factor: the same every run.** A property of the chip (and of its "
-    "mounting), fixed when the robot is built; only a temperature change moves it (0.02 %/degC, "
-    "negligible at a constant room temperature). The emulator used to draw it per seed, i.e. "
-    "a different robot for every run: a 1 % draw turns each 90 deg turn 0.9 deg wrong and "
-    "moves the end of a 900 mm lap by some 85 mm, which was the +-40 mm scatter. Now one "
-    "unit per experiment (`unit_seed`, docs/sensors.md). Its dependence on rate and direction "
-    "is not modelled: the datasheet's non-linearity (0.2 % of full scale) is below the unit's "
-    "1 % draw and no CW/CCW figure is given; every turn here runs at one rate anyway. In "
-    "UMBmark terms it acts as Borenstein's type-A error (every turn too short or too long in "
-    "both directions, like an error in the wheelbase).",
-    "- **Gyro turn-on bias: random per run, and calibrated out.** The calibration before each "
-    "run (1000 samples, 10 s) leaves a residual of noise_density x sqrt(bandwidth / 1000) = "
-    "0.03 x sqrt(47.5 / 1000), about 0.007 dps, i.e. 0.6 deg over a 90 s lap: a random part. The calibration length sets it "
-    "(sqrt(N)); a longer calibration shrinks only this term.",
-    "- **Gyro white noise and bias wander: random per run** (angle random walk, Gauss-Markov "
-    "wander, table 5.4).",
-    "- **Stop overshoot of a 90 deg turn: systematic at a given speed,** set by the inertia "
-    "and the brake (the host's correction 1.04 absorbs its mean at 50 mm/s); its random part "
-    "comes from the floor under the turn.",
-    "- **Wheel diameters: the same every run** (the measured 113.3 / 114.1 / 114.3 / 114.3 mm): "
-    "the robot drives a slight arc on every side, Borenstein's type-B error (curving one way "
-    "adds to the turns of one direction and takes from the other).",
-    "- **Motor CW/CCW asymmetry: the same every run** (brush position, one motor type): every "
-    "leg from rest to rest turns the robot the same way (docs/plant.md).",
-    "- **Floor friction: random per run** (the robot never lands on the same spots): it moves "
-    "the centre of each turn and varies how far the turn coasts.",
-]
-
-
 def square_plot(results: dict[tuple[str, Any], Any], path: Path) -> None:
     from emulator.experiments.plots import plot_umbmark
 
     path.parent.mkdir(parents=True, exist_ok=True)
-    plot_umbmark(_umbmark_all_on(results), path,
+    plot_umbmark(_umbmark_of(results), path,
                  f"UMBmark {SQUARE_SIDE:g} mm at {SQUARE_SPEED:g} mm/s, {SQUARE_N} runs each way, "
                  f"one robot (unit {UNIT_SEED})")
 

@@ -18,6 +18,15 @@ def mean_abs(values: Sequence[float]) -> tuple[float, float]:
     return m, sem
 
 
+def mean_sem(values: Sequence[float]) -> tuple[float, float]:
+    """Mean and its standard error (NaN for fewer than two values)."""
+    a = np.asarray(values, dtype=float)
+    if a.size == 0:
+        raise ValueError("mean_sem of no values")
+    sem = float(a.std(ddof=1) / math.sqrt(a.size)) if a.size > 1 else float("nan")
+    return float(a.mean()), sem
+
+
 def within_band(ratio: float, band: float) -> bool:
     """``ratio`` within a factor ``band`` of 1 (both ways)."""
     return 1.0 / band <= ratio <= band

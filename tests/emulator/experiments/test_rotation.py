@@ -89,3 +89,29 @@ def test_umbmark_plot_draws_the_runs_centres_and_circles(tmp_path):
                  UmbmarkRun("ccw", -7, -3), UmbmarkRun("ccw", -2, 3)])
     out = plot_umbmark(u, tmp_path / "u.png", "UMBmark")
     assert out.stat().st_size > 10_000
+
+
+EXACT_UNIT = {"sensor_module": {"l3gd20": {"scale_sigma": 0.0}}}  # the type's mean scale factor
+
+
+def _turn_error(speed: float, stop: str) -> float:
+    return rotate(90.0, 1, speed, seed=0, scenario=EXACT_UNIT, mode="turns", stop=stop,
+                  options=QUICK).runs[0].final_error_deg
+
+
+@pytest.mark.timeout(300)
+def test_the_thesis_stop_overshoots_more_at_speed_and_the_ramped_stop_does_not():
+    # full speed, brake at the target: tick, gyro low-pass lag and coast all grow with the
+    # rate at the stop (docs/fidelity.md, rotation); this host creeps into every target
+    slow, fast = _turn_error(50.0, "thesis"), _turn_error(200.0, "thesis")
+    assert abs(slow) < 1.0  # the scale error is taken from 1.04 at 50 mm/s
+    assert fast - slow > 1.0
+    r_slow, r_fast = _turn_error(50.0, "ramped"), _turn_error(200.0, "ramped")
+    assert abs(r_fast - r_slow) < 0.5
+
+
+@pytest.mark.timeout(300)
+def test_rotate_runs_the_thesis_stop_unless_told_otherwise():
+    default = rotate(90.0, 1, 200.0, seed=1, options=QUICK).runs[0]
+    thesis = rotate(90.0, 1, 200.0, seed=1, options=QUICK, stop="thesis").runs[0]
+    assert default.final_error_deg == thesis.final_error_deg
