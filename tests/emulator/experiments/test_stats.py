@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from emulator.experiments.stats import mean_abs, miss_probability, spearman, within_band
+from emulator.experiments.stats import mean_abs, mean_sem, miss_probability, spearman, within_band
 
 
 def test_mean_abs_and_its_standard_error() -> None:
@@ -42,3 +42,11 @@ def test_miss_probability_shrinks_with_runs_and_is_reproducible() -> None:
 ])
 def test_spearman(xs: list[float], ys: list[float], rho: float) -> None:
     assert spearman(xs, ys) == pytest.approx(rho)
+
+
+def test_mean_sem_is_the_signed_mean_and_its_standard_error():
+    m, se = mean_sem([1.0, -1.0, 3.0, 1.0])
+    assert m == 1.0 and se == pytest.approx(math.sqrt(8.0 / 3.0) / 2.0)
+    assert math.isnan(mean_sem([2.0])[1])
+    with pytest.raises(ValueError, match="no values"):
+        mean_sem([])
