@@ -53,6 +53,7 @@ from fidelity_motion import (  # noqa: E402
 from fidelity_straight import EXTRA_STRAIGHT, straight_section  # noqa: E402
 
 from emulator.campaign.engine import ENGINES  # noqa: E402
+from emulator.chips import l3gd20  # noqa: E402
 from emulator.experiments import thesis  # noqa: E402
 from emulator.experiments.procedures import drift, straight  # noqa: E402
 from emulator.experiments.stats import mean_abs, miss_probability, within_band  # noqa: E402
@@ -238,7 +239,8 @@ def _document(drift_rows: list[Any], straight_rows: list[Any], results: dict[tup
         "Gyroscope (L3GD20 unit 0) defaults in effect: "
         f"noise density {g.noise_density} dps/sqrt(Hz), bias instability (Gauss-Markov) "
         f"{g.bias_instability} dps with tau {g.bias_tau_s:g} s, z scale error {g.scale_error[2]:+.3f} "
-        f"(per-chip sigma {g.scale_sigma}); sources in docs/sensors.md.",
+        f"(per-chip sigma {g.scale_sigma}), rate low-pass {l3gd20.BW_HZ[0][0]:g} Hz; sources in "
+        "docs/sensors.md.",
         "",
     ]
     out += _drift_section(drift_rows, results, args)
