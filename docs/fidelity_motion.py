@@ -21,7 +21,7 @@ from emulator.experiments.umbmark import UmbmarkRun, umbmark
 
 # rotation: cycles n and wheel speeds, seeds 0 .. ROTATE_SEEDS - 1 each (each seed is
 # another robot: the unit's draws vary, so the spread includes production)
-ROTATE_NS = (1, 4, 10)
+ROTATE_NS = (1, 10)
 ROTATE_SPEEDS = (50.0, 100.0, 200.0)
 ROTATE_SEEDS = 6
 ROTATE_ANGLE = 90.0
@@ -253,11 +253,19 @@ def _umbmark_of(results: dict[tuple[str, Any], Any], source: str = ALL_ON) -> An
     return umbmark(runs)
 
 
-def _points(results: dict[tuple[str, Any], Any], source: str, direction: str) -> np.ndarray:
-    """End points (ex, ey) of one direction's runs, in seed order [mm]."""
+def _points(results: dict[tuple[str, Any], Any], source: str, direction: str,
+            seeds: list[int] | None = None) -> np.ndarray:
+    """End points (ex, ey) of one direction's runs, in seed order [mm] (``seeds``: only those)."""
     return np.array([(results[("square", (source, d, k))]["ex_mm"],
                       results[("square", (source, d, k))]["ey_mm"])
-                     for k, d in enumerate(_square_directions()) if d == direction])
+                     for k, d in enumerate(_square_directions())
+                     if d == direction and (seeds is None or k in seeds)])
+
+
+def _measured(results: dict[tuple[str, Any], Any], source: str, direction: str) -> list[int]:
+    """The seeds of one direction measured with ``source`` switched off."""
+    return [k for k, d in enumerate(_square_directions())
+            if d == direction and ("square", (source, d, k)) in results]
 
 
 def _rms_spread(p: np.ndarray) -> float:
@@ -316,7 +324,8 @@ def square_section(results: dict[tuple[str, Any], Any]) -> list[str]:
         "### Error budget",
         "",
         "Each source switched off alone (scenario keys: `SOURCES` in `docs/fidelity_motion.py`) "
-        f"and all {2 * SQUARE_N} runs repeated with the same seeds, so run k with the source off "
+        f"and the runs repeated with the same seeds (all {2 * SQUARE_N}, or as many as the "
+        "brackets say), so run k with the source off "
         "differs from run k with everything on only by that source. Its contribution to a "
         "direction's centre of gravity is the mean of the paired differences (on - off), with "
         "the standard error of that mean (the sd of the differences / sqrt(n)): a systematic "
@@ -332,21 +341,30 @@ def square_section(results: dict[tuple[str, Any], Any]) -> list[str]:
         f"{_centre_txt(on['ccw'])} | - | {_rms_spread(on['ccw']):.1f} |",
     ]
     sizes: dict[str, list[tuple[float, str]]] = {"cw": [], "ccw": []}
+    missing = []
     for src in SOURCES:
         if src == ALL_ON:
             continue
+        seeds = {d: _measured(results, src, d) for d in ("cw", "ccw")}
+        if min(len(v) for v in seeds.values()) < 3:
+            missing.append(src)
+            continue
         cells = []
         for d in ("cw", "ccw"):
-            off = _points(results, src, d)
-            diff = on[d] - off
+            off = _points(results, src, d, seeds[d])
+            ref = _points(results, ALL_ON, d, seeds[d])
+            diff = ref - off
             m = diff.mean(axis=0)
             se = diff.std(axis=0, ddof=1) / math.sqrt(len(diff))
-            ds, ds_se = _spread_change(on[d], off)
+            ds, ds_se = _spread_change(ref, off)
             sizes[d].append((float(np.hypot(*m)), src))
-            cells.append(f"{_centre_txt(off)} | ({m[0]:+.1f} +- {se[0]:.1f}, {m[1]:+.1f} +- "
+            part = "" if len(seeds[d]) == SQUARE_N else f" [{len(seeds[d])} runs]"
+            cells.append(f"{_centre_txt(off)}{part} | ({m[0]:+.1f} +- {se[0]:.1f}, {m[1]:+.1f} +- "
                          f"{se[1]:.1f}), {float(np.hypot(*m)):.1f} | {_rms_spread(off):.1f} "
                          f"({ds:+.1f} +- {ds_se:.1f})")
         out.append(f"| {src} | {' | '.join(cells)} |")
+    if missing:
+        out += ["", "Not measured in this run (out of time): " + "; ".join(missing) + "."]
     ranked = {d: ", ".join(f"{name} {size:.0f} mm" for size, name in sorted(v, reverse=True))
               for d, v in sizes.items()}
     out += [
