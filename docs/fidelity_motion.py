@@ -156,6 +156,7 @@ def rotate_section(results: dict[tuple[str, Any], Any]) -> list[str]:
     spread: dict[tuple[int, float], float] = {}
     wander: dict[tuple[int, float], float] = {}
     slope: dict[tuple[int, float], tuple[float, float]] = {}
+    absmean: dict[tuple[int, float], float] = {}
     for n in ROTATE_NS:
         for v in ROTATE_SPEEDS:
             rs = _rotate_rows(results, n, v)
@@ -165,6 +166,7 @@ def rotate_section(results: dict[tuple[str, Any], Any]) -> list[str]:
             spread[(n, v)] = float(np.std(e, ddof=1))
             wander[(n, v)] = float(np.mean(d))
             ma, _ = mean_abs(e)
+            absmean[(n, v)] = ma
             k = mean_sem([_drift_per_cycle(r) for r in rs]) if n > 1 else (math.nan, math.nan)
             slope[(n, v)] = k
             k_txt = "-" if n == 1 else f"{k[0]:+.3f} +- {k[1]:.3f}"
@@ -192,6 +194,10 @@ def rotate_section(results: dict[tuple[str, Any], Any]) -> list[str]:
         f"- e_theta grows with speed ({', '.join(f'{v:g}' for v in ROTATE_SPEEDS)} mm/s, at each n, "
         f"and {v_lo:g} -> {v_hi:g} mm/s by more than 2 standard errors): **{'yes' if grows_v else 'no'}** "
         f"({', '.join(f'n = {n}: {z_v[n]:.1f} s.e.' for n in ROTATE_NS)})",
+        "- mean |e_theta| by speed (" + ", ".join(
+            f"n = {n}: " + " / ".join(f"{absmean[(n, v)]:.2f}" for v in ROTATE_SPEEDS)
+            for n in ROTATE_NS) + " deg): grows at every n: "
+        f"**{'yes' if all(absmean[(n, a)] < absmean[(n, b)] for n in ROTATE_NS for a, b in zip(ROTATE_SPEEDS, ROTATE_SPEEDS[1:], strict=False)) else 'no'}**",
         f"- the spread of e_theta grows with the number of cycles (sd, n = {n_lo} -> {n_hi}, at each "
         f"speed): **{'yes' if grows_n else 'no'}** ("
         + ", ".join(f"{v:g} mm/s: {spread[(n_lo, v)]:.2f} -> {spread[(n_hi, v)]:.2f} deg"

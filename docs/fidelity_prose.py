@@ -43,21 +43,26 @@ ROTATION_WHY = [
     "thesis's stop then ended 1.6 deg short at 50 mm/s: the shortfall was the missing "
     "unwinding (the short brake discards the integrators), not an unexplained loss. With "
     "the scale error now taken from the thesis's host, this project's host overturns by "
-    "about 1 deg per 90 deg turn (table above, `ramped`); the default `robot-emu run` stays "
-    "within the thesis's goal (docs/fidelity.md is not the place for its figures: see the "
-    "report of issue 19).",
+    "0.7-0.9 deg per 90 deg turn with the thesis's 1.04 (table above, `ramped`); the default "
+    "`robot-emu run` (this host, 100 mm/s) stays within the thesis's goal.",
     "",
     "Why it grows with the cycles: each turn is measured from a restarted filter, and the "
     "turns alternate, so a turn's systematic overshoot is not summed - the robot ends one "
     "overshoot past the target after any number of cycles. What adds up is what differs "
-    "from turn to turn and between the two directions: the floor under each brake and each "
-    "turn's gyro noise and bias residual (a random walk: the sd grows about as sqrt(2n - 1)), "
-    "and the motors' CW/CCW asymmetry. The motors are mounted mirrored, so turning LEFT "
-    "drives all four shafts CW and turning RIGHT all four CCW; with K_CW > K_CCW (docs/plant.md) "
-    "the short brake stops a LEFT turn harder than a RIGHT one, so every cycle leaves the "
-    "robot a little further clockwise, by a share of the coast: the drift per cycle grows with "
-    "speed (column above). The centre wanders as a random walk over the turns (the floor, "
-    "docs/plant.md), by the sliding distance, alike at every speed.",
+    "between the two directions. (1) The gyro's bias left after the calibration (its "
+    "residual and its wander since, a few 0.01 dps, random per run): a LEFT turn of duration "
+    "T stops b T early and a RIGHT turn b T late, so every cycle moves the robot by -2 b T, "
+    "the same way all run long: the error grows in proportion to n (the per-seed slopes, "
+    "e.g. -0.65 deg per cycle for seed 5 at 50 mm/s, b = 0.04 dps), by an amount that "
+    "shrinks with speed (T = 7.6 s at 50 mm/s, 1.8 s at 200 mm/s). That is why at n = 10 the "
+    "spread is largest at 50 mm/s and the mean |e_theta| does not grow from 50 to 100 mm/s "
+    "while the signed mean - the systematic overshoot - still does. (2) The floor under each "
+    "brake (a random walk). (3) The motors' CW/CCW asymmetry: they are mounted mirrored, so "
+    "turning LEFT drives all four shafts CW and turning RIGHT all four CCW, and the short "
+    "brake stops the two directions a little differently; measured small (drift per cycle "
+    "at 200 mm/s -0.01 +- 0.03 deg): most of the coast is the body sliding on wheels that "
+    "have already stopped, which the motors do not see. The centre wanders as a random walk "
+    "over the turns (the floor, docs/plant.md), by the sliding distance, alike at every speed.",
     "",
     "Considered and not modelled, with numbers: the gyro's non-linearity (0.2 % of full scale "
     "typical, L3GD20 datasheet: 0.5 dps at 250 dps). For a smooth bow that vanishes at zero "
