@@ -352,7 +352,7 @@ def square_section(results: dict[tuple[str, Any], Any]) -> list[str]:
         if src == ALL_ON:
             continue
         seeds = {d: _measured(results, src, d) for d in ("cw", "ccw")}
-        if min(len(v) for v in seeds.values()) < 3:
+        if min(len(v) for v in seeds.values()) < 2:
             missing.append(src)
             continue
         cells = []
