@@ -352,7 +352,7 @@ def square_section(results: dict[tuple[str, Any], Any]) -> list[str]:
         if src == ALL_ON:
             continue
         seeds = {d: _measured(results, src, d) for d in ("cw", "ccw")}
-        if min(len(v) for v in seeds.values()) < 2:
+        if min(len(v) for v in seeds.values()) < 1:
             missing.append(src)
             continue
         cells = []
@@ -361,16 +361,28 @@ def square_section(results: dict[tuple[str, Any], Any]) -> list[str]:
             ref = _points(results, ALL_ON, d, seeds[d])
             diff = ref - off
             m = diff.mean(axis=0)
-            se = diff.std(axis=0, ddof=1) / math.sqrt(len(diff))
-            ds, ds_se = _spread_change(ref, off)
             sizes[d].append((float(np.hypot(*m)), src))
-            part = "" if len(seeds[d]) == SQUARE_N else f" [{len(seeds[d])} runs]"
-            cells.append(f"{_centre_txt(off)}{part} | ({m[0]:+.1f} +- {se[0]:.1f}, {m[1]:+.1f} +- "
-                         f"{se[1]:.1f}), {float(np.hypot(*m)):.1f} | {_rms_spread(off):.1f} "
-                         f"({ds:+.1f} +- {ds_se:.1f})")
+            part = "" if len(seeds[d]) == SQUARE_N else f" [{len(seeds[d])} of {SQUARE_N} runs]"
+            if len(diff) >= 3:
+                se = diff.std(axis=0, ddof=1) / math.sqrt(len(diff))
+                ds, ds_se = _spread_change(ref, off)
+                contrib = f"({m[0]:+.1f} +- {se[0]:.1f}, {m[1]:+.1f} +- {se[1]:.1f})"
+                spread = f"{_rms_spread(off):.1f} ({ds:+.1f} +- {ds_se:.1f})"
+                centre = _centre_txt(off)
+            else:  # too few pairs for an error estimate or a spread
+                contrib = f"({m[0]:+.1f}, {m[1]:+.1f})"
+                spread = "-"
+                c = off.mean(axis=0)
+                centre = f"({c[0]:+.1f}, {c[1]:+.1f})"
+            cells.append(f"{centre}{part} | {contrib}, {float(np.hypot(*m)):.1f} | {spread}")
         out.append(f"| {src} | {' | '.join(cells)} |")
     if missing:
         out += ["", "Not measured in this run (out of time): " + "; ".join(missing) + "."]
+    if any(len(_measured(results, src, d)) < SQUARE_N for src in SOURCES for d in ("cw", "ccw")):
+        out += ["", "Sources in brackets were measured on fewer paired runs than the "
+                f"{SQUARE_N} per direction (the generator ran out of time on a shared machine); "
+                "with fewer than 3 pairs a contribution has no error estimate and the spread none. "
+                "`python docs/gen_fidelity.py --only square` measures them all."]
     ranked = {d: ", ".join(f"{name} {size:.0f} mm" for size, name in sorted(v, reverse=True))
               for d, v in sizes.items()}
     out += [
