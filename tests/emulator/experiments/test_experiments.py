@@ -56,6 +56,13 @@ def test_square_defaults_to_the_thesis_procedure():
 
     defaults = {p.name: p.default for p in square_cmd.params}
     assert defaults["speed_mm_s"] == 50.0 and defaults["side_mm"] == 900.0
+    assert defaults["stop"] == "thesis"  # the thesis's host ran its squares and turns
+
+
+def test_rotate_defaults_to_the_thesis_stop():
+    from emulator.experiments.cli import rotate_cmd
+
+    assert {p.name: p.default for p in rotate_cmd.params}["stop"] == "thesis"
 
 
 def test_square_umbmark_keys(tmp_path):
