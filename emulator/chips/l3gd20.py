@@ -16,6 +16,7 @@ from emulator.chips.measuring import MeasuringChip
 from emulator.chips.regmap import Reg, RegMap
 from emulator.clock import VirtualClock
 from emulator.interfaces import Truth
+from emulator.sensors.lowpass import RateLowPass
 from emulator.sensors.params import InertialParams
 
 WHO_AM_I_VALUE = 0xD4
@@ -74,11 +75,13 @@ class L3GD20(MeasuringChip):
         super().__init__(clock, truth, params, rng, unit_rng)
         self._unread = 0
         self._overrun = 0
+        self._lowpass = RateLowPass()  # the chip's digital low-pass (BW), docs/sensors.md
 
     def reset(self) -> None:
         super().reset()
         self._unread = 0
         self._overrun = 0
+        self._lowpass.reset()
 
     def decode_pointer(self, byte: int) -> tuple[int, bool]:
         return byte & 0x7F, bool(byte & 0x80)
@@ -92,8 +95,10 @@ class L3GD20(MeasuringChip):
                 dr = value >> 6
                 self.timer.start(ODR_HZ[dr])
                 # white samples over the Nyquist band: the angle random walk then
-                # stays density/sqrt(2) whatever the rate (BW_HZ is documented only)
+                # stays density/sqrt(2) whatever the rate; BW_HZ sets the rate's lag
                 self.model.set_bandwidth(ODR_HZ[dr] / 2.0)
+                self._lowpass.set_cutoff(BW_HZ[dr][(value >> 4) & 3])
+                self._lowpass.reset()
             else:
                 self.timer.stop()
             self._latched = 0
@@ -128,7 +133,8 @@ class L3GD20(MeasuringChip):
         return (1 if c & 0x02 else 0) | (2 if c & 0x01 else 0) | (4 if c & 0x04 else 0)
 
     def truth_sample(self) -> tuple[float, float, float, float]:
-        wx, wy, wz = self.truth.angular_rate_rad_s()
+        # the chip's low-pass runs at every latched sample, deferred or not, so both modes agree
+        wx, wy, wz = self._lowpass.filter(self.truth.angular_rate_rad_s(), self.clock.now_ns())
         k = RAD_TO_DPS
         return wx * k, wy * k, wz * k, self.truth.temperature_c()
 
