@@ -177,8 +177,10 @@ def test_interrupted_and_killed_campaign_resumes_losing_nothing(
 def test_timeout_error_and_aborted_runs_are_rows(tmp_path: Path, leg: Path,
                                                  monkeypatch: pytest.MonkeyPatch) -> None:
     out = tmp_path / "r.parquet"
+    # ten minutes of robot time: no build finishes it in the 0.3 s the run is given
+    (tmp_path / "long.txt").write_text("FORWARD(500, 50)\nBACKWARD(500, 50)\n" * 30 + "STOP()\n")
     spec = spec_from_dict({
-        "seeds": [0], "script": "leg.txt", "run_timeout_s": 0.3,
+        "seeds": [0], "script": "long.txt", "run_timeout_s": 0.3,
         "variant": [{"name": "slow"}],
     }, base_dir=tmp_path)
     with ThreadPoolExecutor(2) as ex:
