@@ -12,6 +12,17 @@ class HostError(Exception):
     """Base of the host's own errors."""
 
 
+class WrongModule(HostError):
+    """The device at a module's address identified itself as another module."""
+
+    def __init__(self, address: int, found: str, expected_id: int) -> None:
+        super().__init__(f"device at 0x{address:02X} is a {found}, "
+                         f"expected module id 0x{expected_id:02X}")
+        self.address = address
+        self.found = found
+        self.expected_id = expected_id
+
+
 class LinkError(HostError):
     """A bus transaction with a module failed (see host.link for the kinds)."""
 

@@ -25,7 +25,7 @@ from host.drivers.base import Identity, ModuleStatus, uptime_floor_ms, uptime_we
 from host.drivers.battery import BatteryMonitor, BatteryReading
 from host.drivers.motor import DEFAULT_WATCHDOG_MS, DriveState, MotorController
 from host.drivers.sensors import ImuConfig, RawImu, SensorModule
-from host.errors import RetriesExhausted
+from host.errors import RetriesExhausted, WrongModule
 from host.link import Bus, NoAcknowledge
 from host.motion.interfaces import EncoderReading
 from host.plausibility import IMPLAUSIBLE_RETRIES, PLAUSIBLE, WENT_BACK, EncoderCheck, EncoderSample
@@ -99,10 +99,7 @@ class AsyncModuleDriver:
     async def start(self) -> Identity:
         ident = await self.identify()
         if self.EXPECTED_MODULE_ID and ident.module != self.EXPECTED_MODULE_ID:
-            raise ValueError(
-                f"device at 0x{self.client.address:02X} is a {ident.module_name}, "
-                f"expected module id 0x{self.EXPECTED_MODULE_ID:02X}"
-            )
+            raise WrongModule(self.client.address, ident.module_name, self.EXPECTED_MODULE_ID)
         await self.status()
         await self.initialise()
         return ident

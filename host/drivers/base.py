@@ -20,6 +20,7 @@ from enum import IntFlag
 from typing import Any, ClassVar
 
 from host.clock import Clock
+from host.errors import WrongModule
 from host.link import NoAcknowledge, ProtocolClient
 from protocol import ModuleId, ResetCause, flag_names
 
@@ -170,10 +171,7 @@ class ModuleDriver:
         """Identify, take the status baseline and configure the module."""
         ident = self.identify()
         if self.EXPECTED_MODULE_ID and ident.module != self.EXPECTED_MODULE_ID:
-            raise ValueError(
-                f"device at 0x{self.client.address:02X} is a {ident.module_name}, "
-                f"expected module id 0x{self.EXPECTED_MODULE_ID:02X}"
-            )
+            raise WrongModule(self.client.address, ident.module_name, self.EXPECTED_MODULE_ID)
         self.status()
         self.initialise()
         return ident
