@@ -122,8 +122,6 @@ class LinkStats:
 _RESEND_CODES: Final = {protocol.ErrorCode.BAD_CHECKSUM, protocol.ErrorCode.BAD_LENGTH}
 
 
-
-
 def _foreign_error(raw: bytes, code: int, check: protocol.FrameCheck) -> tuple[int, int] | None:
     """(CODE, error) if ``raw`` is a valid error frame for some other CODE, else None."""
     try:
