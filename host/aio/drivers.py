@@ -8,7 +8,8 @@ the battery monitor runs the sync ``BatteryMonitor`` itself (one combined
 
 Reboot detection follows host.drivers.base: a GET_STATUS whose uptime went back
 (the u32 wrap excepted) or whose reset cause changed is a reboot; it is checked
-after a NACK and when GET_ENCODERS' timestamp goes back, and answered with
+after a NACK, when GET_ENCODERS' timestamp goes back and when GET_IMU's sample counter
+restarts (``host.drivers.imu_seq``), and answered with
 ``epoch += 1`` and ``initialise()`` again. GET_ENCODERS readings pass the sync driver's
 plausibility rules (``host.plausibility.EncoderCheck``, one implementation).
 """
@@ -23,6 +24,7 @@ from typing import Any
 from host.aio.link import AsyncProtocolClient
 from host.drivers.base import Identity, ModuleStatus, uptime_floor_ms, uptime_went_back
 from host.drivers.battery import BatteryMonitor, BatteryReading
+from host.drivers.imu_seq import SeqWatch
 from host.drivers.motor import DEFAULT_WATCHDOG_MS, DriveState, MotorController
 from host.drivers.sensors import ImuConfig, RawImu, SensorModule
 from host.errors import RetriesExhausted, WrongModule
@@ -162,15 +164,20 @@ class AsyncSensorModule(AsyncModuleDriver):
     def __init__(self, client: AsyncProtocolClient, imu_config: Mapping[str, int] | None = None) -> None:
         super().__init__(client)
         self.imu_config = ImuConfig(**(imu_config or DEFAULT_IMU_CONFIG))
+        self.seq_watch = SeqWatch()
 
     async def initialise(self) -> None:
         cfg = self.imu_config
         await self.call("SET_IMU_CONFIG", accel_fs_g=cfg.accel_fs_g, gyro_fs_dps=cfg.gyro_fs_dps,
                         odr_hz=cfg.odr_hz)
+        self.seq_watch.clear()
 
     async def imu_raw(self, unit: int = 0) -> RawImu:
         r = await self.call("GET_IMU", unit=unit)
         a, g = r["accel"], r["gyro"]
+        now_s = asyncio.get_running_loop().time()
+        if self.seq_watch.restarted(unit, r["seq"], now_s, self.imu_config.odr_hz):
+            await self.check_reboot()
         return RawImu(r["seq"], (a[0], a[1], a[2]), (g[0], g[1], g[2]))
 
     async def proximity(self) -> tuple[int, list[int]]:

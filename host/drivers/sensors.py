@@ -8,6 +8,7 @@ from enum import IntFlag
 from typing import ClassVar
 
 from host.drivers.base import ModuleDriver
+from host.drivers.imu_seq import SeqWatch
 from host.link import LinkError, ProtocolClient
 from host.localization.calibration import GyroCalibration, calibrate_gyro, gyro_dps_per_digit
 from host.motion.interfaces import ImuReading
@@ -49,11 +50,11 @@ class SensorModule(ModuleDriver):
     def __init__(self, client: ProtocolClient, imu_config: Mapping[str, int] | None = None) -> None:
         super().__init__(client)
         self.imu_config = ImuConfig(**(imu_config or DEFAULT_IMU_CONFIG))
-        self._last_seq: dict[int, tuple[int, float]] = {}
+        self.seq_watch = SeqWatch()
 
     def initialise(self) -> None:
         self.set_imu_config(self.imu_config)
-        self._last_seq.clear()
+        self.seq_watch.clear()
 
     def set_imu_config(self, cfg: ImuConfig) -> None:
         self.call("SET_IMU_CONFIG", accel_fs_g=cfg.accel_fs_g, gyro_fs_dps=cfg.gyro_fs_dps,
@@ -66,21 +67,9 @@ class SensorModule(ModuleDriver):
     def imu_raw(self, unit: int = 0) -> RawImu:
         r = self.call("GET_IMU", unit=unit)
         a, g = r["accel"], r["gyro"]
-        self._observe_seq(unit, r["seq"])
-        return RawImu(r["seq"], (a[0], a[1], a[2]), (g[0], g[1], g[2]))
-
-    def _observe_seq(self, unit: int, seq: int) -> None:
-        # seq counts samples since boot (u16): an advance far beyond what the ODR allows
-        # since the last read means it restarted, i.e. the module rebooted
-        now = self.clock.now()
-        last = self._last_seq.get(unit)
-        self._last_seq[unit] = (seq, now)
-        if last is None:
-            return
-        advance = (seq - last[0]) % 65536
-        allowed = (now - last[1]) * self.imu_config.odr_hz * 1.5 + 5
-        if advance > allowed:
+        if self.seq_watch.restarted(unit, r["seq"], self.clock.now(), self.imu_config.odr_hz):
             self.check_reboot()
+        return RawImu(r["seq"], (a[0], a[1], a[2]), (g[0], g[1], g[2]))
 
     def gyro_aux_raw(self, unit: int = 0) -> tuple[int, tuple[int, int, int]]:
         r = self.call("GET_GYRO_AUX", unit=unit)
