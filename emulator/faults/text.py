@@ -29,7 +29,7 @@ def parse_fault_flag(spec: str) -> tuple[str, dict[str, Any]]:
     """``corrupt:address=0x10,direction=response,rate=0.01`` -> ("corrupt", {...}).
 
     A list value uses ``;`` between items and ``/`` inside a pair:
-    ``battery_profile:points=0/11.1;10/9.2``.
+    ``battery_profile:points=0/11.1;10/9.2``, ``sensor_bias:chip=l3gd20_0,bias=0;0;0.5``.
     """
     kind, _, rest = spec.partition(":")
     kind = kind.strip()
@@ -46,7 +46,8 @@ def parse_fault_flag(spec: str) -> tuple[str, dict[str, Any]]:
 
 def parse_list_or_value(value: str) -> Any:
     if ";" in value or "/" in value:
-        return [[parse_value(x) for x in pair.split("/")] for pair in value.split(";") if pair]
+        return [[parse_value(x) for x in item.split("/")] if "/" in item else parse_value(item)
+                for item in value.split(";") if item]
     return parse_value(value)
 
 

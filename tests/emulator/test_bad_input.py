@@ -21,6 +21,8 @@ FAULT_FLAGS = [
     ("corrupt:address=abc", "--fault corrupt: address='abc' is not a whole number"),
     ("encoder_glitch:wheel=0,counts=1.5", "--fault encoder_glitch: counts=1.5 is not a whole number"),
     ("battery_profile:points=0/11.1;5/low", "--fault battery_profile: points="),
+    ("sensor_bias:chip=l3gd20_0,bias=0;0.5", "--fault sensor_bias: bias=[0, 0.5] must be three numbers"),
+    ("sensor_bias:chip=l3gd20_0,bias=0;x;0.5", "--fault sensor_bias: bias='x' is not a number"),
     # NaN and inf in times, factors and profile points
     ("nack:address=0x10,start_s=nan", "--fault nack: start_s=nan is not a finite number"),
     ("reset_module:module=sensor,at_s=inf", "--fault reset_module: at_s=inf is not a finite number"),

@@ -135,6 +135,9 @@ def test_bad_faults_are_named(rig, kind, params, message):
         ("battery_profile:points=0/11.1;10/9.2", "battery_profile",
          {"points": [[0, 11.1], [10, 9.2]]}),
         ("reset_module:module=motor,at_s=5", "reset_module", {"module": "motor", "at_s": 5}),
+        # a vector: items without a pair are plain values
+        ("sensor_bias:chip=l3gd20_0,bias=0;0;0.5,at_s=5", "sensor_bias",
+         {"chip": "l3gd20_0", "bias": [0, 0, 0.5], "at_s": 5}),
     ],
 )
 def test_parse_fault_flag(flag, kind, params):
