@@ -147,6 +147,17 @@ class VirtualClock:
         self._push(ev)
         return ev
 
+    def requeue_at_ns(self, ev: Event, t_ns: int) -> None:
+        """Queue the one-shot event ``ev`` again, at ``t_ns``, after it has run: the same instant
+        and order as a new ``schedule_at_ns`` of its callback, without a new Event (a task that
+        steps itself, like the proximity sweep, keeps one). ``ev`` must not be in the queue."""
+        if t_ns < self._now_ns:
+            raise ValueError(f"cannot schedule in the past ({t_ns} < {self._now_ns} ns)")
+        if ev.period_ns:
+            raise ValueError("requeue_at_ns: a periodic event requeues itself")
+        ev.time_ns = t_ns
+        self._push(ev)
+
     def schedule_at(
         self, t_s: float, callback: Callable[[], None], *, priority: int = PRIORITY_DEFAULT
     ) -> Event:

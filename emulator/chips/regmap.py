@@ -15,12 +15,13 @@ from __future__ import annotations
 import zlib
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import numpy as np
 from mypy_extensions import mypyc_attr
 
 from emulator.bus import I2CDevice
+from emulator.clock import VirtualClock
 
 # access kinds: "rw" read/write, "ro" read-only (writes ignored),
 # "wo" write-only (reads return 0), "rc" read-only and cleared by the chip when read
@@ -229,7 +230,8 @@ class OdrTimer:
 
     __slots__ = ("clock", "t0_ns", "period_ns")
 
-    def __init__(self, clock: Any) -> None:
+    def __init__(self, clock: VirtualClock) -> None:
+        # typed: every chip read asks the time (an ``Any`` clock is a Python method call)
         self.clock = clock
         self.t0_ns = 0
         self.period_ns = 0

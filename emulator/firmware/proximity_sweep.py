@@ -14,7 +14,7 @@ sweep rate is the one the internal bus clock allows.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import Any, Final
 
 from emulator.bus import I2CMessage
 from emulator.chips import max4562 as mux
@@ -22,17 +22,18 @@ from emulator.chips import vcnl4020 as vcnl
 from emulator.chips.branch_bus import BranchBus
 from emulator.chips.max4562 import MAX4562
 from emulator.chips.vcnl4020 import VCNL4020, DeferredProx
-from emulator.clock import VirtualClock
+from emulator.clock import Event, VirtualClock, seconds_to_ns
 from emulator.firmware.sensor_bus import BusMaster
 from emulator.sensors.params import SensorModuleParams
 from protocol import N_PROXIMITY, Presence
 
-N_SWITCHES = N_PROXIMITY // mux.BRANCHES
-MIN_STEP_NS = 100_000  # a sweep step never re-runs at the same instant
-VCNL_COMMAND = 0x07    # self-timed, proximity and ALS periodic
-_VCNL_READ_LEN = 11     # COMMAND 0x80 .. LOW_THRESHOLD_H 0x8A
-_SWITCH_PRESENT = tuple(Presence.of("MAX4562", k) for k in range(N_SWITCHES))
-_SENSOR_PRESENT = tuple(Presence.of("VCNL4020", i) for i in range(N_PROXIMITY))
+N_SWITCHES: Final = N_PROXIMITY // mux.BRANCHES
+MIN_STEP_NS: Final = 100_000  # a sweep step never re-runs at the same instant
+VCNL_COMMAND: Final = 0x07    # self-timed, proximity and ALS periodic
+_VCNL_READ_LEN: Final = 11     # COMMAND 0x80 .. LOW_THRESHOLD_H 0x8A
+# plain ints: ``int & IntFlag`` runs enum's Python ``__and__`` (every step tests one)
+_SWITCH_PRESENT: Final = tuple(int(Presence.of("MAX4562", k)) for k in range(N_SWITCHES))
+_SENSOR_PRESENT: Final = tuple(int(Presence.of("VCNL4020", i)) for i in range(N_PROXIMITY))
 # The sweep's messages never change: built once (the bus does not modify messages),
 # not three or four dataclass constructions per sweep step
 _OPEN_SWITCH = tuple(I2CMessage(mux.BASE_ADDRESS + k, False, bytes((mux.SWITCHSET,)), 1)
@@ -139,14 +140,35 @@ class ProximitySweep:
         self._pub_def: list[DeferredProx | None] = [None] * N_PROXIMITY
         self._corrupt = False
         self._started_ns = 0
+        # the step event, queued again for each step (one Event per sweep, not per step);
+        # None until the first step is scheduled through the firmware's ``after``
+        self._event: Event | None = None
+        self._stopped = False
+        # the switches as the bus has them, resolved again after an attach/detach
+        self._switch_devs: list[MAX4562 | None] = []
+        self._switch_gen = -1
+
+    def stop(self) -> None:
+        """No more steps (the firmware halted: its tasks are cancelled, this one too)."""
+        self._stopped = True
+        if self._event is not None:
+            self._event.cancel()
 
     def rate_hz(self) -> float:
         return 1.0 / self.last_sweep_s if self.last_sweep_s > 0 else 0.0
 
     def schedule(self, pause_s: float = 0.0) -> None:
-        now = self.clock.now_ns()
+        if self._stopped:
+            return
+        clock = self.clock
+        now = clock.now_ns()
         delay = max(self.master.free_ns - now, MIN_STEP_NS) + round(pause_s * 1e9)
-        self._after(delay / 1e9, self._step)
+        ev = self._event
+        if ev is None:
+            self._event = self._after(delay / 1e9, self._step)
+        else:
+            # the instant and queue order ``after`` gives (schedule_in of delay / 1e9 s)
+            clock.requeue_at_ns(ev, now + seconds_to_ns(delay / 1e9))
 
     def _step(self) -> None:
         present = self.switches.present()
@@ -212,16 +234,25 @@ class ProximitySweep:
         switches = self.switches
         if branches is None or bus.taps or switches.unknown:
             return False
+        devs = self._switch_devs
+        if self._switch_gen != bus.generation:
+            devs = []
+            for k in range(N_SWITCHES):
+                sw = branches.switches.get(k)
+                devs.append(sw if sw is not None and bus.device(mux.BASE_ADDRESS + k) is sw else None)
+            self._switch_devs = devs
+            self._switch_gen = bus.generation
         closed = switches.closed
+        closed_j = -1 if closed is None else closed[0]
         for k in range(N_SWITCHES):
-            sw = branches.switches.get(k)
-            if (sw is None or bus.device(mux.BASE_ADDRESS + k) is not sw or not sw.powered
-                    or sw.stuck_closed):
+            sw = devs[k]
+            if sw is None or not sw.powered or sw.stuck_closed:
                 return False
-            expect = mux.branch_bits(closed[1]) if closed is not None and closed[0] == k else 0
+            expect = mux.branch_bits(closed[1]) if closed is not None and closed_j == k else 0
             if sw.switches != expect:
                 return False
-        j, b = divmod(i, mux.BRANCHES)
+        j = i // mux.BRANCHES
+        b = i % mux.BRANCHES
         chip = branches.sole_device(j, b, vcnl.ADDRESS)
         if not isinstance(chip, VCNL4020) or not chip.powered or not chip.can_defer:
             return False

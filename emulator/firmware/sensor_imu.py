@@ -14,6 +14,7 @@ registers are decoded when a command answers with them (``settle``).
 from __future__ import annotations
 
 import struct
+from typing import Final
 
 from emulator.bus import I2CMessage
 from emulator.chips import l3gd20 as l3g
@@ -23,15 +24,19 @@ from emulator.chips.measuring import MeasuringChip
 from emulator.firmware.sensor_bus import BusMaster, InternalBus
 from protocol import IMU_UNITS, Presence
 
-_LIS3DH = tuple(Presence.of("LIS3DH", k) for k in range(IMU_UNITS))
-_L3GD20 = tuple(Presence.of("L3GD20", k) for k in range(IMU_UNITS))
-_MAX21000 = tuple(Presence.of("MAX21000", k) for k in range(IMU_UNITS))
+# plain ints: ``int & IntFlag`` goes through enum's Python ``__and__`` (thousands of
+# instructions per test in the compiled build, several tests per tick)
+_LIS3DH: Final = tuple(int(Presence.of("LIS3DH", k)) for k in range(IMU_UNITS))
+_L3GD20: Final = tuple(int(Presence.of("L3GD20", k)) for k in range(IMU_UNITS))
+_MAX21000: Final = tuple(int(Presence.of("MAX21000", k)) for k in range(IMU_UNITS))
 # three axes of a burst read in one call (the IMU task decodes six chips every 10 ms)
 _XYZ_S16LE = struct.Struct("<3h")
 _XYZ_S16BE = struct.Struct(">3h")
-_READ_LEN = 7
-ACCEL, GYRO, AUX = 0, 1, 2  # the kinds of sample: LIS3DH, L3GD20, MAX21000
-_NEW_DATA = (0x08, 0x08, 0x01)  # per kind: the status bit of a new sample (ZYXDA, new data)
+_READ_LEN: Final = 7
+ACCEL: Final = 0  # the kinds of sample: LIS3DH, L3GD20, MAX21000
+GYRO: Final = 1
+AUX: Final = 2
+_NEW_DATA: Final = (0x08, 0x08, 0x01)  # per kind: the status bit of a new sample (ZYXDA, new data)
 _FORMAT = (_XYZ_S16LE, _XYZ_S16LE, _XYZ_S16BE)
 _DATA_ADDR = (0x28, 0x28, 0x23)  # the output registers after the status byte
 
@@ -53,6 +58,11 @@ class ImuReads:
             if present & _MAX21000[k]:
                 plan.append((AUX, k, mx.ADDRESSES[k], 0x22))   # SYSTEM_STATUS + GYRO, burst
         self.plan = plan  # fixed at boot: one message pair per fitted inertial chip
+        # the plan's columns, for the per-tick loops (no tuple unpacking there)
+        self._kinds = [e[0] for e in plan]
+        self._units = [e[1] for e in plan]
+        self._regs = [e[3] for e in plan]
+        self._new_bits = [_NEW_DATA[e[0]] for e in plan]
         msgs: list[I2CMessage] = []
         for _kind, _k, addr, reg in plan:
             msgs.append(I2CMessage(addr, False, bytes((reg,)), 1))
@@ -68,10 +78,15 @@ class ImuReads:
         self._chips_gen = -1
         self._wire_ns = 0  # the merged transaction's wire time, at the bit time:
         self._wire_bit_ns = 0
+        self._got = [[False] * IMU_UNITS for _kind in range(3)]
 
     def read(self, eager: bool) -> list[list[bool]]:
-        """One tick's reads: per kind (ACCEL, GYRO, AUX), which units got a new sample."""
-        got = [[False] * IMU_UNITS for _kind in range(3)]
+        """One tick's reads: per kind (ACCEL, GYRO, AUX), which units got a new sample
+        (the lists are reused by the next tick)."""
+        got = self._got
+        for flags in got:
+            for k in range(IMU_UNITS):
+                flags[k] = False
         if eager or not self.merged or not self._read_deferred(got):
             self._read(got)
         return got
@@ -79,10 +94,16 @@ class ImuReads:
     def settle(self, unit: int) -> None:
         """Decode unit ``unit``'s deferred samples (the bytes the eager read would have)."""
         for kind in (ACCEL, GYRO, AUX):
-            c = self._src[kind][unit]
-            if c is not None:
-                self._src[kind][unit] = None
-                self.samples[kind][unit] = list(_FORMAT[kind].unpack(c.data_bytes(_DATA_ADDR[kind], 6)))
+            self.settle_kind(kind, unit)
+
+    def settle_kind(self, kind: int, unit: int) -> None:
+        """``settle`` for one kind of sample (a command answers with some kinds only; the
+        others stay deferred and give the same bytes whenever they are asked for)."""
+        src = self._src[kind]
+        c = src[unit]
+        if c is not None:
+            src[unit] = None
+            self.samples[kind][unit] = list(_FORMAT[kind].unpack(c.data_bytes(_DATA_ADDR[kind], 6)))
 
     def _read(self, got: list[list[bool]]) -> None:
         """The reads over the internal bus, every byte decoded."""
@@ -131,9 +152,17 @@ class ImuReads:
             if not chip.powered:
                 return False
         now = self.master.clock.now_ns()
-        for (kind, k, _addr, reg), chip in zip(self.plan, chips, strict=True):
-            if chip.read_status_deferred(reg, _READ_LEN) & _NEW_DATA[kind]:
-                self._src[kind][k] = chip
+        kinds = self._kinds
+        units = self._units
+        regs = self._regs
+        new_bits = self._new_bits
+        src = self._src
+        for n in range(len(chips)):
+            chip = chips[n]
+            if chip.read_status_deferred(regs[n], _READ_LEN) & new_bits[n]:
+                kind = kinds[n]
+                k = units[n]
+                src[kind][k] = chip
                 got[kind][k] = True
         if self._wire_bit_ns != bus.bit_time_ns:
             self._wire_ns = bus.wire_time_of(self.msgs)

@@ -23,7 +23,7 @@ each task's transfers start when the bus is free. See docs/sensors.md.
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Final
 
 import numpy as np
 from mypy_extensions import mypyc_attr
@@ -63,12 +63,18 @@ from protocol import (
     SensorState,
 )
 
-STALE_PERIODS = 5  # IMU_STALE after this many sample periods without a new sample
-_LIS3DH = tuple(Presence.of("LIS3DH", k) for k in range(IMU_UNITS))
-_L3GD20 = tuple(Presence.of("L3GD20", k) for k in range(IMU_UNITS))
-_MAX21000 = tuple(Presence.of("MAX21000", k) for k in range(IMU_UNITS))
-_MAX4562 = tuple(Presence.of("MAX4562", k) for k in range(N_SWITCHES))
-_VCNL4020 = tuple(Presence.of("VCNL4020", i) for i in range(N_PROXIMITY))
+STALE_PERIODS: Final = 5  # IMU_STALE after this many sample periods without a new sample
+# plain ints, not IntFlag members: ``int & IntFlag`` runs enum's Python ``__and__``
+_LIS3DH: Final = tuple(int(Presence.of("LIS3DH", k)) for k in range(IMU_UNITS))
+_L3GD20: Final = tuple(int(Presence.of("L3GD20", k)) for k in range(IMU_UNITS))
+_MAX21000: Final = tuple(int(Presence.of("MAX21000", k)) for k in range(IMU_UNITS))
+_MAX4562: Final = tuple(int(Presence.of("MAX4562", k)) for k in range(N_SWITCHES))
+_VCNL4020: Final = tuple(int(Presence.of("VCNL4020", i)) for i in range(N_PROXIMITY))
+_HMC5883L: Final = int(Presence.HMC5883L)
+_TEMPERATURE: Final = int(Presence.TEMPERATURE)
+_SENSOR_MISSING: Final = int(SensorFault.SENSOR_MISSING)
+_INTERNAL_BUS_ERROR: Final = int(SensorFault.INTERNAL_BUS_ERROR)
+_IMU_STALE: Final = int(SensorFault.IMU_STALE)
 
 
 def _s16be(hi: int, lo: int) -> int:
@@ -128,6 +134,9 @@ class SensorModuleFirmware(FirmwareModel):
         if was_powered:
             self.board.power_lost()
 
+    def on_power_off(self) -> None:
+        self.sweep.stop()  # its step event is its own (not one of the cancelled tasks)
+
     # -- firmware state ------------------------------------------------------------
     def _reset_firmware_state(self) -> None:
         p = self.params
@@ -185,10 +194,10 @@ class SensorModuleFirmware(FirmwareModel):
         self._configure_imu()
         self._configure_others()
         self._start_imu_task()
-        if self.present & Presence.HMC5883L:
+        if self.present & _HMC5883L:
             period = 1.0 / self.params.mag_odr_hz
             self.every(period, self._mag_task, start_s=self.clock.now() + 1.5 * period)
-        if self.present & Presence.TEMPERATURE:
+        if self.present & _TEMPERATURE:
             self.every(self.params.temp_period_s, self._temp_task, start_s=self.clock.now() + 0.130)
         self._state = SensorState.RUNNING
         # the probe and configuration traffic belongs to the 200 ms boot window
@@ -198,14 +207,14 @@ class SensorModuleFirmware(FirmwareModel):
         self.sweep.schedule()
 
     def faults(self) -> int:
-        f = SensorFault(0)
+        f = 0
         if self.present != ALL_PRESENT:
-            f |= SensorFault.SENSOR_MISSING
+            f |= _SENSOR_MISSING
         if self.bus.errors:
-            f |= SensorFault.INTERNAL_BUS_ERROR
+            f |= _INTERNAL_BUS_ERROR
         if self.clock.now_ns() - self._last_imu_ns > STALE_PERIODS * self._imu_period_ns():
-            f |= SensorFault.IMU_STALE
-        return int(f)
+            f |= _IMU_STALE
+        return f
 
     def state(self) -> int:
         return int(self._state)
@@ -226,10 +235,10 @@ class SensorModuleFirmware(FirmwareModel):
             if ident(mx.ADDRESSES[k], 0x20, bytes((mx.WHO_AM_I_VALUE,))):
                 present |= _MAX21000[k]
         if ident(hmc.ADDRESS, 0x0A, hmc.IDENTITY):
-            present |= Presence.HMC5883L
+            present |= _HMC5883L
         if (ident(tmp.ADDRESS, 0xFE, bytes((tmp.MANUFACTURER_ID,)))
                 and ident(tmp.ADDRESS, 0xFF, bytes((tmp.DEVICE_ID,)))):
-            present |= Presence.TEMPERATURE
+            present |= _TEMPERATURE
         for j in range(N_SWITCHES):
             # write-only: present when it acknowledges "all switches open"
             if bus.write(mux.BASE_ADDRESS + j, bytes((mux.SWITCHSET,)), count_error=False):
@@ -268,11 +277,11 @@ class SensorModuleFirmware(FirmwareModel):
     def _configure_others(self) -> None:
         p = self.params
         write = self.bus.write
-        if self.present & Presence.HMC5883L:
+        if self.present & _HMC5883L:
             # CRA, CRB, MODE from register 0: rate, default gain, continuous
             rate = hmc.RATE_CODE.get(p.mag_odr_hz, 4)
             write(hmc.ADDRESS, bytes((0x00, rate << 2, 0x20, 0x00)))
-        if self.present & Presence.TEMPERATURE:
+        if self.present & _TEMPERATURE:
             write(tmp.ADDRESS, bytes((0x09, 0x00)))  # running, standard range
         led = led_code(p)
         for i in range(N_PROXIMITY):
@@ -302,14 +311,18 @@ class SensorModuleFirmware(FirmwareModel):
             # with this rate (e.g. 400 Hz at 100 kHz); this tick's reads are dropped
             self.imu_ticks_dropped += 1
             return
-        got_accel, got_gyro, got_aux = self.imu.read(self._eager)
+        got = self.imu.read(self._eager)
+        got_accel = got[ACCEL]
+        got_gyro = got[GYRO]
+        got_aux = got[AUX]
+        present = self.present
         new = False
         for k in range(IMU_UNITS):
             if got_aux[k]:
                 self.aux_seq[k] = (self.aux_seq[k] + 1) & 0xFFFF
             # a unit's sample is paced by its accelerometer (100 Hz), the gyro's 95 Hz
             # data rides along; without an accelerometer the gyro paces it
-            has_accel = self.present & _LIS3DH[k]
+            has_accel = present & _LIS3DH[k]
             if got_accel[k] or (got_gyro[k] and not has_accel):
                 self.imu_seq[k] = (self.imu_seq[k] + 1) & 0xFFFF
                 new = True
@@ -344,12 +357,13 @@ class SensorModuleFirmware(FirmwareModel):
     # -- commands (section 6) -------------------------------------------------------------------
     def cmd_get_imu(self, unit: int) -> dict[str, Any]:
         imu = self.imu
-        imu.settle(unit)
+        imu.settle_kind(ACCEL, unit)
+        imu.settle_kind(GYRO, unit)
         return {"seq": self.imu_seq[unit], "accel": list(imu.accel[unit]), "gyro": list(imu.gyro[unit])}
 
     def cmd_get_gyro_aux(self, unit: int) -> dict[str, Any]:
         imu = self.imu
-        imu.settle(unit)
+        imu.settle_kind(AUX, unit)
         return {"seq": self.aux_seq[unit], "gyro": list(imu.aux[unit])}
 
     def cmd_get_mag(self) -> dict[str, Any]:

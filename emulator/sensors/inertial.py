@@ -121,7 +121,8 @@ class InertialModel:
         inputs = self._pending_in
         if inputs is not None:
             self._pending_in = None
-            self._latest = self._measure(*inputs)
+            x, y, z, temp_c, t_ns = inputs  # not ``*inputs``: a generic call when compiled
+            self._latest = self._measure(x, y, z, temp_c, t_ns)
         return self._latest
 
     def _catch_up(self) -> None:

@@ -22,6 +22,9 @@ class RateLowPass:
 
     def __init__(self, cutoff_hz: float = 0.0) -> None:
         self.tau_s = 0.0
+        self._e = 1.0  # exp(-dt / tau) of the last (dt, tau)
+        self._e_dt = 0.0
+        self._e_tau = 0.0
         self.set_cutoff(cutoff_hz)
         self.reset()
 
@@ -45,11 +48,19 @@ class RateLowPass:
         if dt <= 0.0:
             return self._y
         tau = self.tau_s
-        e = math.exp(-dt / tau)
-        x0, y0 = self._x, self._y
-        # x(t) = x0 + s t  ->  y(dt) = x(dt) - s tau + (y0 - x0 + s tau) e^(-dt / tau)
-        y = tuple(x1 - (x1 - a) / dt * tau + (b - a + (x1 - a) / dt * tau) * e
-                  for a, b, x1 in zip(x0, y0, x, strict=True))
+        if dt != self._e_dt or tau != self._e_tau:  # the samples come at a fixed rate
+            self._e = math.exp(-dt / tau)
+            self._e_dt = dt
+            self._e_tau = tau
+        e = self._e
+        a0, a1, a2 = self._x
+        b0, b1, b2 = self._y
+        x0, x1, x2 = x
+        # x(t) = a + s t  ->  y(dt) = x(dt) - s tau + (b - a + s tau) e^(-dt / tau), per axis
+        # (written out: a generator over zip() is a Python iterator in the compiled build)
+        y = (x0 - (x0 - a0) / dt * tau + (b0 - a0 + (x0 - a0) / dt * tau) * e,
+             x1 - (x1 - a1) / dt * tau + (b1 - a1 + (x1 - a1) / dt * tau) * e,
+             x2 - (x2 - a2) / dt * tau + (b2 - a2 + (x2 - a2) / dt * tau) * e)
         self._x = x
-        self._y = (y[0], y[1], y[2])
-        return self._y
+        self._y = y
+        return y
