@@ -12,6 +12,7 @@ same instant as a physics step always sees the integrated state.
 from __future__ import annotations
 
 import heapq
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Final
@@ -26,8 +27,24 @@ PRIORITY_FIRMWARE: Final = 10
 PRIORITY_DEFAULT: Final = 50
 
 
+_EXACT_FRACTION_BELOW: Final = 4503599627370496.0  # 2**52: x - floor(x) is exact below it
+
+
+def round_half_even(x: float) -> int:
+    """``round(x)`` of a float, the same int (ties to even): the builtin is a generic call
+    in the compiled build, this is a few machine instructions."""
+    a = -x if x < 0.0 else x
+    if not a < _EXACT_FRACTION_BELOW:  # huge, inf, NaN: the builtin (and its errors)
+        return round(x)
+    f = math.floor(a)
+    d = a - f
+    if d > 0.5 or (d == 0.5 and f & 1):
+        f += 1
+    return -f if x < 0.0 else f
+
+
 def seconds_to_ns(t_s: float) -> int:
-    return round(t_s * NS_PER_S)
+    return round_half_even(t_s * NS_PER_S)
 
 
 @dataclass(eq=False, slots=True)  # slots: created per one-shot task, read per event run

@@ -14,7 +14,7 @@ import numpy as np
 
 from emulator.chips.measuring import MeasuringChip
 from emulator.chips.regmap import Reg, RegMap
-from emulator.clock import VirtualClock
+from emulator.clock import VirtualClock, round_half_even
 from emulator.interfaces import Truth
 from emulator.sensors.lowpass import RateLowPass
 from emulator.sensors.params import InertialParams
@@ -155,7 +155,7 @@ class L3GD20(MeasuringChip):
                 regs[a], regs[a + 1] = raw >> 8, raw & 0xFF
             else:
                 regs[a], regs[a + 1] = raw & 0xFF, raw >> 8
-        regs[0x26] = round(self.model.params.t_ref_c - temp_c) & 0xFF
+        regs[0x26] = round_half_even(self.model.params.t_ref_c - temp_c) & 0xFF
 
     def status_burst(self) -> int:
         # STATUS_REG .. OUT_Z_H: reading every high byte consumes every new-data and overrun flag

@@ -21,7 +21,7 @@ import numpy as np
 
 from emulator.chips.measuring import MeasuringChip
 from emulator.chips.regmap import Reg, RegMap
-from emulator.clock import VirtualClock
+from emulator.clock import VirtualClock, round_half_even
 from emulator.interfaces import Truth
 from emulator.sensors.params import InertialParams
 
@@ -148,7 +148,7 @@ class MAX21000(MeasuringChip):
             raw = (-32768 if n < -32768 else 32767 if n > 32767 else n) & 0xFFFF
             regs[0x23 + 2 * i] = raw >> 8
             regs[0x24 + 2 * i] = raw & 0xFF
-        t = round(temp_c * 256) & 0xFFFF
+        t = round_half_even(temp_c * 256) & 0xFFFF
         regs[0x29], regs[0x2A] = t >> 8, t & 0xFF
 
     def status_burst(self) -> int:

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from emulator.chips.regmap import OdrTimer, Reg, RegisterChip, RegMap
-from emulator.clock import VirtualClock
+from emulator.clock import VirtualClock, round_half_even
 from emulator.interfaces import Truth
 from emulator.sensors.noise import NormalPool
 from emulator.sensors.params import ProximityParams
@@ -211,7 +211,7 @@ class VCNL4020(RegisterChip):
             return
         d, theta = self.truth.proximity_target(self.index)
         c = self.proximity_counts(d, theta) + self._noise_sigma * self._pool.take()
-        n = max(0, min(65535, round(c)))
+        n = max(0, min(65535, round_half_even(c)))
         self.regs[0x87], self.regs[0x88] = n >> 8, n & 0xFF
         self._ready |= 0x20
 
@@ -222,7 +222,7 @@ class VCNL4020(RegisterChip):
             raise TypeError("this chip's Truth cannot compute deferred measurements")
         d, theta = target_from(self.index, m.snapshot)
         c = self._counts_at(d, theta, m.led_ma) + self._noise_sigma * m.noise
-        return max(0, min(65535, round(c)))
+        return max(0, min(65535, round_half_even(c)))
 
     def materialize(self) -> None:
         """Write PROX_RESULT of a deferred measurement (no-op when it is current)."""
@@ -260,7 +260,7 @@ class VCNL4020(RegisterChip):
     def _measure_als(self) -> None:
         p = self.params
         c = p.ambient_lux / LUX_PER_COUNT * (1.0 + p.als_noise_frac * self._pool.take())
-        n = max(0, min(65535, round(c)))
+        n = max(0, min(65535, round_half_even(c)))
         self.regs[0x85], self.regs[0x86] = n >> 8, n & 0xFF
         self._ready |= 0x40
 

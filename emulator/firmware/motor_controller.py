@@ -36,7 +36,7 @@ from typing import Any, ClassVar, Final
 import numpy as np
 from mypy_extensions import mypyc_attr
 
-from emulator.clock import PRIORITY_FIRMWARE, Event, VirtualClock
+from emulator.clock import PRIORITY_FIRMWARE, Event, VirtualClock, round_half_even
 from emulator.firmware.base import FirmwareModel
 from emulator.firmware.motor_params import MotorControllerParams
 from emulator.firmware.pid import Pid
@@ -195,7 +195,7 @@ class MotorControllerFirmware(FirmwareModel):
 
     # -- measurement ----------------------------------------------------------------------
     def _read_supply_mv(self) -> int:
-        mv = round(self.supply.motor_supply_v() * 1000)
+        mv = round_half_even(self.supply.motor_supply_v() * 1000)
         return 0 if mv < 0 else (0xFFFF if mv > 0xFFFF else mv)
 
     def _alert_bits(self) -> int:

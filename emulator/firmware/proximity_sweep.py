@@ -22,7 +22,7 @@ from emulator.chips import vcnl4020 as vcnl
 from emulator.chips.branch_bus import BranchBus
 from emulator.chips.max4562 import MAX4562
 from emulator.chips.vcnl4020 import VCNL4020, DeferredProx
-from emulator.clock import Event, VirtualClock, seconds_to_ns
+from emulator.clock import Event, VirtualClock, round_half_even, seconds_to_ns
 from emulator.firmware.sensor_bus import BusMaster
 from emulator.sensors.params import SensorModuleParams
 from protocol import N_PROXIMITY, Presence
@@ -162,7 +162,7 @@ class ProximitySweep:
             return
         clock = self.clock
         now = clock.now_ns()
-        delay = max(self.master.free_ns - now, MIN_STEP_NS) + round(pause_s * 1e9)
+        delay = max(self.master.free_ns - now, MIN_STEP_NS) + round_half_even(pause_s * 1e9)
         ev = self._event
         if ev is None:
             self._event = self._after(delay / 1e9, self._step)
@@ -201,7 +201,7 @@ class ProximitySweep:
         self.sweeps += 1
         self.last_sweep_s = (master.free_ns - self._started_ns) / 1e9
         # paced sweeps: the next one starts a period after this one started (at once if late)
-        next_ns = self._started_ns + round(self.params.sweep_period_s * 1e9)
+        next_ns = self._started_ns + round_half_even(self.params.sweep_period_s * 1e9)
         wait_s = max(0, next_ns - master.free_ns) / 1e9
         self.schedule(self.params.sweep_pause_s + wait_s)
 

@@ -36,7 +36,7 @@ from emulator.chips import max21000 as mx
 from emulator.chips import tmp421 as tmp
 from emulator.chips import vcnl4020 as vcnl
 from emulator.chips.tmp421 import decode_temperature
-from emulator.clock import VirtualClock
+from emulator.clock import VirtualClock, round_half_even
 from emulator.firmware.base import FirmwareModel
 from emulator.firmware.proximity_sweep import (
     N_SWITCHES,
@@ -295,7 +295,7 @@ class SensorModuleFirmware(FirmwareModel):
 
     # -- IMU ---------------------------------------------------------------------------
     def _imu_period_ns(self) -> int:
-        return round(1e9 / self.odr_hz)
+        return round_half_even(1e9 / self.odr_hz)
 
     def _start_imu_task(self) -> None:
         period = 1.0 / self.odr_hz

@@ -39,23 +39,26 @@ class InertialModel:
         p = params
         self._pool = NormalPool(rng)
         # draws in a fixed order so the same seed gives the same chip
-        g = rng.standard_normal(3 + 3 + 6 + 3 + 3).tolist()
+        # typed: ``tolist()`` is Any, and lists built from it would be lists of objects to
+        # mypyc (generic arithmetic in every sample); the values are the same Python floats
+        g: list[float] = rng.standard_normal(3 + 3 + 6 + 3 + 3).tolist()
         if unit_rng is not None:
             # the properties fixed when the chip was made (scale, cross-axis, bias tempco)
             # come from the unit's stream: the same physical robot on every run; the
             # turn-on bias and the bias wander stay per power-up (docs/sensors.md)
             g[3:15] = unit_rng.standard_normal(12).tolist()
-        self.bias = [p.bias[i] + p.bias_sigma * g[i] for i in range(3)]
-        scale = [p.scale_error[i] + p.scale_sigma * g[3 + i] for i in range(3)]
-        c = [p.cross_axis_sigma * v for v in g[6:12]]
-        self.matrix = [
+        self.bias: list[float] = [p.bias[i] + p.bias_sigma * g[i] for i in range(3)]
+        scale: list[float] = [p.scale_error[i] + p.scale_sigma * g[3 + i] for i in range(3)]
+        c: list[float] = [p.cross_axis_sigma * v for v in g[6:12]]
+        self.matrix: list[list[float]] = [
             [1.0 + scale[0], c[0], c[1]],
             [c[2], 1.0 + scale[1], c[3]],
             [c[4], c[5], 1.0 + scale[2]],
         ]
-        self.bias_tempco = [p.bias_tempco[i] + p.bias_tempco_sigma * g[12 + i] for i in range(3)]
+        self.bias_tempco: list[float] = [p.bias_tempco[i] + p.bias_tempco_sigma * g[12 + i]
+                                         for i in range(3)]
         # Gauss-Markov state starts in its stationary distribution
-        self.gm = [p.bias_instability * v for v in g[15:18]]
+        self.gm: list[float] = [p.bias_instability * v for v in g[15:18]]
         self._t_last_ns: int | None = None
         # demand-driven sampling: deferred samples not yet computed (``defer``)
         self._pending_t: list[int] = []

@@ -1,3 +1,5 @@
+import math
+
 import pytest
 
 from emulator.clock import (
@@ -80,3 +82,36 @@ def test_scheduling_in_the_past_is_rejected():
     clock.sleep(1.0)
     with pytest.raises(ValueError):
         clock.schedule_at(0.5, lambda: None)
+
+
+_TIES = [0.5, 1.5, 2.5, -0.5, -1.5, -2.5, 0.49999999999999994, -0.49999999999999994,
+         4503599627370495.5, -4503599627370495.5, 4503599627370496.0, 9007199254740993.0,
+         1e300, -1e300, 0.0, -0.0, 1e-320, 2.5e-9 * 1e9, 0.1 * 1_000_000_000, 1e9 / 95.0]
+
+
+@pytest.mark.parametrize("x", _TIES)
+def test_round_half_even_is_the_builtin_round(x: float) -> None:
+    from emulator.clock import round_half_even
+    assert round_half_even(x) == round(x)
+    assert type(round_half_even(x)) is int
+
+
+def test_round_half_even_on_many_values() -> None:
+    import random
+
+    from emulator.clock import round_half_even
+    rnd = random.Random(4)
+    for _ in range(20_000):
+        x = rnd.uniform(-1, 1) * 10.0 ** rnd.randint(-12, 18)
+        assert round_half_even(x) == round(x), x
+        h = math.floor(x) + 0.5  # exact ties
+        assert round_half_even(h) == round(h), h
+
+
+@pytest.mark.parametrize("x", [math.inf, -math.inf, math.nan])
+def test_round_half_even_errors_as_the_builtin(x: float) -> None:
+    from emulator.clock import round_half_even
+    with pytest.raises((OverflowError, ValueError)) as got:
+        round_half_even(x)
+    with pytest.raises(type(got.value)):
+        round(x)

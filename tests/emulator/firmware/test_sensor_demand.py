@@ -150,3 +150,49 @@ def test_switching_modes_mid_run_changes_no_byte() -> None:
             out += [_ask(emu, SENSOR, name, 1e-4, **fields) for name, fields in _READS[:8]]
         runs.append(out)
     assert runs[0] == runs[1]
+
+
+@pytest.mark.parametrize("how", ["command", "power"])
+def test_a_reset_mid_sweep_leaves_one_sweep_running(how: str) -> None:
+    """The sweep queues its one step event again and again: a module reset or a power cycle
+    in the middle of a sweep stops it, and the sweep of the new boot runs alone, as in eager."""
+    out = []
+    for scenario in (EAGER, LAZY):
+        emu = Emulator(scenario, seed=5)
+        fw = emu.modules["sensor_module"]
+        emu.run_for(0.5)
+        while fw.sweep._pos in (0, 11):  # stop between two steps of one sweep
+            emu.run_for(0.0007)
+        old = fw.sweep
+        if how == "command":
+            out.append(_ask(emu, SENSOR, "RESET", 1e-4))
+        else:
+            fw.power_off()
+            emu.run_for(0.05)
+            fw.power_on()
+        sweeps_at_reset = old.sweeps
+        emu.run_for(1.0)
+        assert fw.sweep is not old and old.sweeps == sweeps_at_reset
+        assert 7 <= fw.sweep.sweeps <= 10  # 10 Hz from the boot 200 ms after the reset
+        out += [_ask(emu, SENSOR, name, 1e-4, **fields) for name, fields in _READS]
+        out.append(repr((fw.sweep.sweeps, fw.sweep.valid, fw.sweep.corrupt_reads, fw.bus_errors)).encode())
+    half = len(out) // 2
+    assert out[:half] == out[half:]
+
+
+def test_get_imu_leaves_the_aux_gyro_deferred_and_exact() -> None:
+    """GET_IMU decodes the unit's accelerometer and gyro only; the MAX21000's sample, asked for
+    later by GET_GYRO_AUX, still has the bytes the eager model gives."""
+    runs = []
+    for scenario in (EAGER, LAZY):
+        emu = Emulator(scenario, seed=9)
+        emu.run_for(0.4)
+        _ask(emu, MOTOR, "SET_SPEED", 1e-4, speeds_mm_s=[60, 60, 120, 120])
+        out = []
+        for step in range(40):
+            emu.run_for(0.004 + 0.003 * (step % 5))
+            out.append(_ask(emu, SENSOR, "GET_IMU", 1e-4, unit=step % 2))
+            if step % 7 == 3:
+                out.append(_ask(emu, SENSOR, "GET_GYRO_AUX", 1e-4, unit=(step // 7) % 2))
+        runs.append(out)
+    assert runs[0] == runs[1]
