@@ -33,7 +33,11 @@ def cell_ocv_v(soc: float) -> float:
         return _OCV[0]
     if soc >= 1.0:
         return _OCV[-1]
-    i = bisect.bisect_right(_SOC, soc)
+    # bisect.bisect_right(_SOC, soc), as a loop: the bisect call is generic (boxed floats) in
+    # the compiled build and runs every physics step; 0 < soc < 1 = _SOC[-1] ends it
+    i = 1
+    while _SOC[i] <= soc:
+        i += 1
     s0, s1 = _SOC[i - 1], _SOC[i]
     v0, v1 = _OCV[i - 1], _OCV[i]
     return v0 + (v1 - v0) * (soc - s0) / (s1 - s0)

@@ -6,8 +6,9 @@ Same interface as host.gpio.PowerSwitches: ``set(name, on)`` / ``get(name)``.
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Final
 
-SWITCH_NAMES = ("sensor_power", "motor_logic_power", "motor_power")
+SWITCH_NAMES: Final = ("sensor_power", "motor_logic_power", "motor_power")
 
 
 class EmulatedGPIO:
