@@ -72,6 +72,7 @@ class BusMaster:
         self.clock = clock
         self.errors = 0  # INTERNAL_BUS_ERROR since boot: NACKs and corrupt reads
         self.free_ns = 0  # when the last transaction's wire time is over
+        self._read_msgs: dict[tuple[int, int, int], list[I2CMessage]] = {}
 
     def transfer(self, msgs: list[I2CMessage], count_error: bool = True) -> list[bytes] | None:
         """One transaction on the internal bus, its wire time accounted; None on NACK."""
@@ -87,8 +88,14 @@ class BusMaster:
             self.free_ns = max(self.free_ns, self.clock.now_ns()) + bus.wire_time_ns - w0
 
     def read(self, addr: int, reg: int, n: int, count_error: bool = True) -> bytes | None:
-        res = self.transfer([I2CMessage(addr, False, bytes((reg,)), 1), I2CMessage(addr, True, b"", n)],
-                            count_error)
+        # the messages of a register read, built once per (address, register, length): the
+        # tasks repeat the same few reads (the bus does not modify messages)
+        key = (addr, reg, n)
+        msgs = self._read_msgs.get(key)
+        if msgs is None:
+            msgs = [I2CMessage(addr, False, bytes((reg,)), 1), I2CMessage(addr, True, b"", n)]
+            self._read_msgs[key] = msgs
+        res = self.transfer(msgs, count_error)
         return None if res is None else res[0]
 
     def write(self, addr: int, data: bytes, count_error: bool = True) -> bool:

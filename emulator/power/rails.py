@@ -108,13 +108,9 @@ class Power:
         i = self.aux_current_a
         if self.cutoff.on:
             i += self.logic_base_current_a
-            rail_on = self.rail_on
-            module_a = self.module_current_a
-            # the rails in rail_on's order (its keys are SWITCH_NAMES): the same sum, without
-            # the dict iterator (every physics step)
-            for rail in SWITCH_NAMES:
-                if rail_on[rail]:
-                    i += module_a.get(rail, 0.0)
+            for rail, on in self.rail_on.items():
+                if on:
+                    i += self.module_current_a.get(rail, 0.0)
         return i + self.motor_current_a
 
     def step(self, motor_current_a: float, dt_s: float) -> None:

@@ -65,8 +65,12 @@ class InertialModel:
         self._pending_in: tuple[float, float, float, float, int] | None = None
         self._latest: tuple[float, float, float] = (0.0, 0.0, 0.0)
         self.max_pending = _MAX_PENDING
-        self._gm_key: tuple[int, float, float] | None = None
-        self._gm_step = (0.0, 0.0)
+        # the Gauss-Markov step's decay and drive for the last (interval, tau, sigma)
+        self._gm_dt_ns = -1  # no interval yet
+        self._gm_tau_s = 0.0
+        self._gm_sigma = 0.0
+        self._gm_a = 0.0
+        self._gm_s = 0.0
         self.noise_sigma = self.params.noise_density
         self._frozen = False
         self._frozen_value: tuple[float, float, float] | None = None
@@ -142,14 +146,19 @@ class InertialModel:
             if self._t_last_ns is not None and t_ns > self._t_last_ns:
                 # samples come at the output rate: the step's decay and drive repeat, so
                 # they are kept for the last (interval, tau, sigma) instead of exp + sqrt
-                key = (t_ns - self._t_last_ns, p.bias_tau_s, p.bias_instability)
-                if key == self._gm_key:
-                    a, s = self._gm_step
+                # (the key as three typed fields: a tuple compare is generic when compiled)
+                dt_ns = t_ns - self._t_last_ns
+                tau_s = p.bias_tau_s
+                sigma = p.bias_instability
+                if dt_ns == self._gm_dt_ns and tau_s == self._gm_tau_s and sigma == self._gm_sigma:
+                    a = self._gm_a
+                    s = self._gm_s
                 else:
-                    dt = key[0] * 1e-9
-                    a = math.exp(-dt / p.bias_tau_s)
-                    s = p.bias_instability * math.sqrt(1.0 - a * a)
-                    self._gm_key, self._gm_step = key, (a, s)
+                    dt = dt_ns * 1e-9
+                    a = math.exp(-dt / tau_s)
+                    s = sigma * math.sqrt(1.0 - a * a)
+                    self._gm_dt_ns, self._gm_tau_s, self._gm_sigma = dt_ns, tau_s, sigma
+                    self._gm_a, self._gm_s = a, s
                 n0, n1, n2 = self._pool.take3()
                 gm = self.gm
                 gm[0] = a * gm[0] + s * n0
