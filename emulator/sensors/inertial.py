@@ -39,31 +39,38 @@ class InertialModel:
         p = params
         self._pool = NormalPool(rng)
         # draws in a fixed order so the same seed gives the same chip
-        g = rng.standard_normal(3 + 3 + 6 + 3 + 3).tolist()
+        # typed: ``tolist()`` is Any, and lists built from it would be lists of objects to
+        # mypyc (generic arithmetic in every sample); the values are the same Python floats
+        g: list[float] = rng.standard_normal(3 + 3 + 6 + 3 + 3).tolist()
         if unit_rng is not None:
             # the properties fixed when the chip was made (scale, cross-axis, bias tempco)
             # come from the unit's stream: the same physical robot on every run; the
             # turn-on bias and the bias wander stay per power-up (docs/sensors.md)
             g[3:15] = unit_rng.standard_normal(12).tolist()
-        self.bias = [p.bias[i] + p.bias_sigma * g[i] for i in range(3)]
-        scale = [p.scale_error[i] + p.scale_sigma * g[3 + i] for i in range(3)]
-        c = [p.cross_axis_sigma * v for v in g[6:12]]
-        self.matrix = [
+        self.bias: list[float] = [p.bias[i] + p.bias_sigma * g[i] for i in range(3)]
+        scale: list[float] = [p.scale_error[i] + p.scale_sigma * g[3 + i] for i in range(3)]
+        c: list[float] = [p.cross_axis_sigma * v for v in g[6:12]]
+        self.matrix: list[list[float]] = [
             [1.0 + scale[0], c[0], c[1]],
             [c[2], 1.0 + scale[1], c[3]],
             [c[4], c[5], 1.0 + scale[2]],
         ]
-        self.bias_tempco = [p.bias_tempco[i] + p.bias_tempco_sigma * g[12 + i] for i in range(3)]
+        self.bias_tempco: list[float] = [p.bias_tempco[i] + p.bias_tempco_sigma * g[12 + i]
+                                         for i in range(3)]
         # Gauss-Markov state starts in its stationary distribution
-        self.gm = [p.bias_instability * v for v in g[15:18]]
+        self.gm: list[float] = [p.bias_instability * v for v in g[15:18]]
         self._t_last_ns: int | None = None
         # demand-driven sampling: deferred samples not yet computed (``defer``)
         self._pending_t: list[int] = []
         self._pending_in: tuple[float, float, float, float, int] | None = None
         self._latest: tuple[float, float, float] = (0.0, 0.0, 0.0)
         self.max_pending = _MAX_PENDING
-        self._gm_key: tuple[int, float, float] | None = None
-        self._gm_step = (0.0, 0.0)
+        # the Gauss-Markov step's decay and drive for the last (interval, tau, sigma)
+        self._gm_dt_ns = -1  # no interval yet
+        self._gm_tau_s = 0.0
+        self._gm_sigma = 0.0
+        self._gm_a = 0.0
+        self._gm_s = 0.0
         self.noise_sigma = self.params.noise_density
         self._frozen = False
         self._frozen_value: tuple[float, float, float] | None = None
@@ -121,7 +128,8 @@ class InertialModel:
         inputs = self._pending_in
         if inputs is not None:
             self._pending_in = None
-            self._latest = self._measure(*inputs)
+            x, y, z, temp_c, t_ns = inputs  # not ``*inputs``: a generic call when compiled
+            self._latest = self._measure(x, y, z, temp_c, t_ns)
         return self._latest
 
     def _catch_up(self) -> None:
@@ -138,14 +146,19 @@ class InertialModel:
             if self._t_last_ns is not None and t_ns > self._t_last_ns:
                 # samples come at the output rate: the step's decay and drive repeat, so
                 # they are kept for the last (interval, tau, sigma) instead of exp + sqrt
-                key = (t_ns - self._t_last_ns, p.bias_tau_s, p.bias_instability)
-                if key == self._gm_key:
-                    a, s = self._gm_step
+                # (the key as three typed fields: a tuple compare is generic when compiled)
+                dt_ns = t_ns - self._t_last_ns
+                tau_s = p.bias_tau_s
+                sigma = p.bias_instability
+                if dt_ns == self._gm_dt_ns and tau_s == self._gm_tau_s and sigma == self._gm_sigma:
+                    a = self._gm_a
+                    s = self._gm_s
                 else:
-                    dt = key[0] * 1e-9
-                    a = math.exp(-dt / p.bias_tau_s)
-                    s = p.bias_instability * math.sqrt(1.0 - a * a)
-                    self._gm_key, self._gm_step = key, (a, s)
+                    dt = dt_ns * 1e-9
+                    a = math.exp(-dt / tau_s)
+                    s = sigma * math.sqrt(1.0 - a * a)
+                    self._gm_dt_ns, self._gm_tau_s, self._gm_sigma = dt_ns, tau_s, sigma
+                    self._gm_a, self._gm_s = a, s
                 n0, n1, n2 = self._pool.take3()
                 gm = self.gm
                 gm[0] = a * gm[0] + s * n0
