@@ -11,8 +11,10 @@ With a clock attached the bus advances it phase by phase, so a module that
 decides BUSY "when the read's address byte is acknowledged" sees the right
 instant and firmware events run in between.
 
-Taps see and may alter every message in one place: recording (pcap) and
-fault injection (corrupt, NACK) hook in here.
+Taps see and may alter every message in one place: the pcap capture and
+fault injection (corrupt, NACK) hook in here. Observers (the MCAP recording)
+only watch: each gets every transaction once, after it ended, and cannot alter
+it, so the bus keeps its fast path for them.
 """
 
 from __future__ import annotations
@@ -114,6 +116,19 @@ class BusTap:
         pass
 
 
+@mypyc_attr(allow_interpreted_subclasses=True)  # the recording and users observe the bus
+class BusObserver:
+    """Watcher of bus traffic that cannot alter it, so an observed bus keeps its fast path.
+
+    ``on_transaction`` runs once per transaction, after it ended: ``records`` are its
+    messages as they were on the wire (after every tap), up to and including a NACKed
+    one. A transaction a device aborts with an exception (not a NACK) is not observed.
+    """
+
+    def on_transaction(self, bus: I2CBus, records: list[MessageRecord]) -> None:
+        pass
+
+
 class I2CBus:
     """One I2C bus segment: devices by 7-bit address, master transactions, taps."""
 
@@ -133,6 +148,7 @@ class I2CBus:
         self.bitrate_hz = bitrate_hz
         self._devices: dict[int, I2CDevice] = {}
         self.taps: list[BusTap] = []
+        self.observers: list[BusObserver] = []
         # Wire time spent on this bus; for a bus without its own clock advance
         # (the sensor module's internal bus) the firmware reads it to pace itself.
         self.wire_time_ns = 0
@@ -174,6 +190,13 @@ class I2CBus:
 
     def remove_tap(self, tap: BusTap) -> None:
         self.taps.remove(tap)
+
+    def add_observer(self, observer: BusObserver) -> BusObserver:
+        self.observers.append(observer)
+        return observer
+
+    def remove_observer(self, observer: BusObserver) -> None:
+        self.observers.remove(observer)
 
     # -- timing ----------------------------------------------------------------
     def message_time_ns(self, nbytes: int) -> int:
@@ -240,6 +263,8 @@ class I2CBus:
         active: I2CDevice | None = None
         repeated = False
         last = n - 1
+        observed = bool(self.observers)
+        t0_ns = self._now_ns() if observed else 0
         try:
             for i in range(n):
                 m = msgs[i]
@@ -257,6 +282,8 @@ class I2CBus:
                     wire += stop_ns
                     if advance is not None:
                         advance(stop_ns)
+                    if observed:
+                        self._observe(msgs, results, t0_ns, i)
                     raise nack_error()
                 active = dev
                 if read:
@@ -284,12 +311,16 @@ class I2CBus:
                     active = None
         finally:
             self.wire_time_ns += wire
+        if observed:
+            self._observe(msgs, results, t0_ns, n)
         return results
 
     def _transfer_general(self, msgs: Sequence[I2CMessage]) -> list[bytes]:
         """The transaction with taps (records, alterations) and SMBus block reads."""
         n = len(msgs)
         taps = self.taps
+        # what the observers get at the end: the records the taps saw, as the taps left them
+        observed: list[MessageRecord] | None = [] if self.observers else None
         results: list[bytes] = []
         active: I2CDevice | None = None
         repeated = False
@@ -309,10 +340,13 @@ class I2CBus:
                 if active is not None:
                     active.i2c_stop()
                 self._spend(BITS_STOP)
-                if taps:
+                if taps or observed is not None:
                     rec = MessageRecord(start_ns, self._now_ns(), m.addr, m.read, b"", False, rep_start)
                     for tap in taps:
                         tap.on_message(self, rec)
+                    if observed is not None:
+                        observed.append(rec)
+                        self._notify(observed)
                 raise nack_error()
             assert dev is not None
             active = dev
@@ -341,11 +375,49 @@ class I2CBus:
                 self._spend(BITS_STOP)
                 dev.i2c_stop()
                 active = None
-            if taps:
+            if taps or observed is not None:
                 rec = MessageRecord(start_ns, self._now_ns(), m.addr, m.read, data, True, rep_start)
                 for tap in taps:
                     tap.on_message(self, rec)
+                if observed is not None:
+                    observed.append(rec)
+        if observed is not None:
+            self._notify(observed)
         return results
+
+    def _observe(self, msgs: Sequence[I2CMessage], results: list[bytes], t0_ns: int,
+                 nacked: int) -> None:
+        """The fast path's transaction for the observers: the records ``_transfer_general``
+        builds, from the same wire timing (message ``nacked``, if < len(msgs), got a NACK)."""
+        bit_ns = self._bit_ns
+        # the times _now_ns() gives: the clock this bus moves, or its own wire time
+        moves = self.advance_clock or self.clock is None
+        n = len(msgs)
+        records: list[MessageRecord] = []
+        t = t0_ns
+        k = 0
+        repeated = False
+        for i in range(min(nacked + 1, n)):
+            m = msgs[i]
+            if i == nacked:
+                end = t + (BITS_START + BITS_BYTE + BITS_STOP) * bit_ns if moves else t
+                records.append(MessageRecord(t, end, m.addr, m.read, b"", False, repeated))
+                break
+            if m.read:
+                data = results[k]
+                k += 1
+            else:
+                data = m.data
+            rep_next = i != n - 1 and not m.read and m.length == 1 and msgs[i + 1].read
+            bits = BITS_START + BITS_BYTE * (1 + len(data)) + (0 if rep_next else BITS_STOP)
+            end = t + bits * bit_ns if moves else t
+            records.append(MessageRecord(t, end, m.addr, m.read, data, True, repeated))
+            t, repeated = end, rep_next
+        self._notify(records)
+
+    def _notify(self, records: list[MessageRecord]) -> None:
+        for observer in self.observers:
+            observer.on_transaction(self, records)
 
     def _read_counted(self, dev: I2CDevice, addr: int) -> bytes:
         first = dev.i2c_read(1)

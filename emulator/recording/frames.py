@@ -1,18 +1,22 @@
 """The host bus as decoded frames, and the readings the host got out of them.
 
-A bus tap that sees every message after every other tap (faults included), so
-what it decodes is what the host received. Each message becomes one
-``/bus/frames`` record (command, fields, check ok); every successful exchange
-also goes to the topic of its command, ``/host/<module>/<command>``, with the
-fields the host decoded (the same ``protocol.parse_response``), and every
-four-channel sweep of the AS1540 to ``/host/battery``. Being a tap it costs the
-host nothing and needs no hook in host code: it works the same for an
-in-process host (``run``) and for a program on ``/dev/i2c-1`` (``serve``).
+A bus observer: it gets each transaction once, after it ended and after every
+tap (faults included), so what it decodes is what the host received, and it
+leaves the bus its fast path. Each message becomes one ``/bus/frames`` record
+(command, fields, check ok); every successful exchange also goes to the topic
+of its command, ``/host/<module>/<command>``, with the fields the host decoded
+(the same ``protocol.parse_response``), and every four-channel sweep of the
+AS1540 to ``/host/battery``. It costs the host nothing and needs no hook in
+host code: it works the same for an in-process host (``run``) and for a program
+on ``/dev/i2c-1`` (``serve``).
 
-The tap runs for every transfer, so it only keeps the message's record (and
-runs ``before_log``); ``flush()`` decodes the records held, each once for both
-of its topics, and logs them in bus order at their own times. It runs every
-``FLUSH_EVERY`` messages, before each truth sample and at ``close()``.
+The observer only keeps the transaction's records (and runs ``before_log``);
+``flush()`` decodes the records held and logs them in bus order at their own
+times. It runs every ``FLUSH_EVERY`` messages, before each truth sample and at
+``close()``. A request's frame is a function of its bytes and timing, and the
+host sends the same few requests over and over, so each distinct one is
+decoded and encoded once; a response's fields are encoded once for both of
+its topics.
 """
 
 from __future__ import annotations
@@ -21,7 +25,7 @@ from collections.abc import Callable, Mapping
 from typing import Any
 
 import protocol
-from emulator.bus import BusTap, I2CBus, MessageRecord
+from emulator.bus import BusObserver, I2CBus, MessageRecord
 from emulator.chips.as1540 import AS1540, CHANNEL_BY_CODE, CMD_CHANNEL_SHIFT, FULL_SCALE
 from emulator.recording import schemas
 from emulator.recording.recorder import Recorder
@@ -30,10 +34,13 @@ FRAMES_TOPIC = "/bus/frames"
 BATTERY_TOPIC = "/host/battery"
 _REQUEST_CACHE_MAX = 256
 _IDENTIFY_CODE = protocol.command("IDENTIFY").code  # the discovery request (protocol v2)
-# messages held by the tap before they are decoded and logged; the truth sampler flushes
+# messages held by the observer before they are decoded and logged; the truth sampler flushes
 # too (25 times a simulated second), so a live viewer sees the frames within 40 ms
 FLUSH_EVERY = 512
 _NO_FIELDS: dict[str, Any] = {}
+# a request decoded: its frame, the pending (command, answer check) or None, and the
+# topic and encoded fields of a setting (None, b"" for the others)
+_Request = tuple[bytes, tuple[protocol.Command, protocol.FrameCheck] | None, str | None, bytes]
 
 
 def command_topic(module: protocol.Module, cmd: protocol.Command) -> str:
@@ -41,8 +48,9 @@ def command_topic(module: protocol.Module, cmd: protocol.Command) -> str:
     return f"/host/{module.value}/{cmd.name.lower()}"
 
 
-class BusFrames(BusTap):
-    """Decodes the host bus into ``rec``; ``before_log(t_ns)`` runs before each message."""
+class BusFrames(BusObserver):
+    """Decodes the host bus into ``rec``; ``before_log(t_ns)`` runs before each transaction
+    is kept (the host's counters change between transactions, never inside one)."""
 
     def __init__(self, rec: Recorder, *, as1540: AS1540 | None = None,
                  before_log: Callable[[int], None] | None = None,
@@ -59,7 +67,8 @@ class BusFrames(BusTap):
                           for addr in self.modules}
         # per address: the command asked and the check its answer is framed with
         self._pending: dict[int, tuple[protocol.Command, protocol.FrameCheck]] = {}
-        self._requests: dict[tuple[int, bytes], dict[str, Any]] = {}  # decoded requests
+        # decoded requests by (address, bytes, repeated START, wire time)
+        self._requests: dict[tuple[int, bytes, bool, int], _Request] = {}
         self.as1540 = as1540
         self._adc_channel = 0
         self._sweep: dict[int, int] = {}
@@ -78,25 +87,26 @@ class BusFrames(BusTap):
             rec.json_channel(BATTERY_TOPIC, schemas.BATTERY)
         self._log_frame = rec.writer(FRAMES_TOPIC)
         self._dumps = rec.encode
+        self._fragment = rec.fragment
 
     def attach(self, bus: I2CBus) -> BusFrames:
-        bus.add_tap(self)
+        bus.add_observer(self)
         self._bus = bus
         return self
 
     def close(self) -> None:
         self.flush()
         if self._bus is not None:
-            self._bus.remove_tap(self)
+            self._bus.remove_observer(self)
             self._bus = None
 
-    # -- the tap -------------------------------------------------------------------------
-    def on_message(self, bus: I2CBus, record: MessageRecord) -> None:
-        # the hot path (every host transfer): keep the record, decode later in a batch
-        batch = self._batch
-        batch.append(record)
+    # -- the observer --------------------------------------------------------------------
+    def on_transaction(self, bus: I2CBus, records: list[MessageRecord]) -> None:
+        # the hot path (every host transfer): keep the records, decode later in a batch
         if self.before_log is not None:
-            self.before_log(record.end_ns)
+            self.before_log(records[0].end_ns)
+        batch = self._batch
+        batch.extend(records)
         if len(batch) >= FLUSH_EVERY:
             self.flush()
 
@@ -110,20 +120,19 @@ class BusFrames(BusTap):
         adc_addr = self.as1540.address if self.as1540 is not None else None
         for record in batch:
             t = record.end_ns
-            addr, data = record.addr, record.data
-            frame: dict[str, Any] = {
-                "address": addr, "direction": "read" if record.read else "write",
-                "acked": record.acked, "repeated_start": record.repeated_start,
-                "raw": data.hex(), "command": None, "kind": "unknown", "check_ok": None,
-                "error": None, "fields": _NO_FIELDS, "wire_time_us": (t - record.start_ns) / 1000.0,
-            }
+            addr = record.addr
+            if addr in tables and record.acked and record.data:
+                if record.read:
+                    log_frame(self._response(record, t), t)
+                else:
+                    log_frame(self._request(record, t), t)
+                continue
+            frame = _frame(record, t)
             if not record.acked:
-                frame["kind"] = "probe" if not data else "unknown"
+                frame["kind"] = "probe" if not record.data else "unknown"
                 frame["error"] = "NACK"
-            elif not data:
+            elif not record.data:
                 frame["kind"] = "probe"
-            elif addr in tables:
-                self._protocol(record, frame, t)
             elif addr == adc_addr:
                 self._adc(record, frame, t)
             log_frame(dumps(frame), t)
@@ -131,50 +140,68 @@ class BusFrames(BusTap):
         rec.counts[FRAMES_TOPIC] += len(batch)
         rec.last_ns = max(rec.last_ns, batch[-1].end_ns)
 
-    def _protocol(self, record: MessageRecord, frame: dict[str, Any], t: int) -> None:
+    def _request(self, record: MessageRecord, t: int) -> bytes:
+        """A request's frame, encoded; the command it asks is now pending at its address."""
         addr, data = record.addr, record.data
-        if not record.read:
-            cmd = self._tables[addr].get(data[0])
-            frame["kind"] = "request"
-            if cmd is None:
-                frame["check_ok"], frame["error"] = False, f"unknown CODE 0x{data[0]:02X}"
-                self._pending.pop(addr, None)
-                return
-            frame["command"] = cmd.name
-            check, answer = _checks(self._framings[addr], data)
-            self._pending[addr] = (cmd, answer)
-            fields = self._requests.get((addr, data))
-            if fields is None:
-                try:
-                    fields = protocol.decode_request(cmd, data, check)
-                except protocol.FrameError as e:
-                    frame["check_ok"], frame["error"] = False, str(e)
-                    return
-                if len(self._requests) >= _REQUEST_CACHE_MAX:
-                    self._requests.clear()
-                self._requests[addr, data] = fields
-            frame["check_ok"], frame["fields"] = True, fields
-            if cmd.request and not cmd.response:
-                self.rec.log(self._topics[addr][cmd.code], fields, t)
-            return
-        pending = self._pending.get(addr)
-        frame["kind"] = "response"
+        key = (addr, data, record.repeated_start, t - record.start_ns)
+        req = self._requests.get(key)
+        if req is None:
+            req = self._decode_request(record, t)
+            if len(self._requests) >= _REQUEST_CACHE_MAX:
+                self._requests.clear()
+            self._requests[key] = req
+        frame, pending, topic, fields = req
         if pending is None:
-            return
+            self._pending.pop(addr, None)
+        else:
+            self._pending[addr] = pending
+        if topic is not None:
+            self.rec.log_bytes(topic, fields, t)
+        return frame
+
+    def _decode_request(self, record: MessageRecord, t: int) -> _Request:
+        addr, data = record.addr, record.data
+        frame = _frame(record, t)
+        frame["kind"] = "request"
+        cmd = self._tables[addr].get(data[0])
+        if cmd is None:
+            frame["check_ok"], frame["error"] = False, f"unknown CODE 0x{data[0]:02X}"
+            return self._dumps(frame), None, None, b""
+        frame["command"] = cmd.name
+        check, answer = _checks(self._framings[addr], data)
+        try:
+            fields = protocol.decode_request(cmd, data, check)
+        except protocol.FrameError as e:
+            frame["check_ok"], frame["error"] = False, str(e)
+            return self._dumps(frame), (cmd, answer), None, b""
+        encoded = self._dumps(fields)
+        frame["check_ok"], frame["fields"] = True, self._fragment(encoded)
+        topic = self._topics[addr][cmd.code] if cmd.request and not cmd.response else None
+        return self._dumps(frame), (cmd, answer), topic, encoded
+
+    def _response(self, record: MessageRecord, t: int) -> bytes:
+        addr = record.addr
+        frame = _frame(record, t)
+        frame["kind"] = "response"
+        pending = self._pending.get(addr)
+        if pending is None:
+            return self._dumps(frame)
         cmd, answer = pending
         frame["command"] = cmd.name
         try:
-            fields = protocol.parse_response(cmd, data, answer)
+            fields = protocol.parse_response(cmd, record.data, answer)
         except protocol.FrameError as e:
             frame["check_ok"], frame["error"] = False, str(e)
-            return
+            return self._dumps(frame)
         except protocol.ProtocolError as e:
             frame["kind"], frame["check_ok"] = "error", True
             frame["error"] = _error_name(int(e.code))
-            return
-        frame["check_ok"], frame["fields"] = True, fields
+            return self._dumps(frame)
+        encoded = self._dumps(fields)
+        frame["check_ok"], frame["fields"] = True, self._fragment(encoded)
         if cmd.response:
-            self.rec.log(self._topics[addr][cmd.code], fields, t)
+            self.rec.log_bytes(self._topics[addr][cmd.code], encoded, t)
+        return self._dumps(frame)
 
     def _adc(self, record: MessageRecord, frame: dict[str, Any], t: int) -> None:
         data = record.data
@@ -205,6 +232,15 @@ class BusFrames(BusTap):
             "cells_v": [tap1, tap2 - tap1, pack - tap2], "pack_v": pack, "logic_v": logic,
         }, t)
         self._sweep = {}
+
+
+def _frame(record: MessageRecord, t: int) -> dict[str, Any]:
+    """A message's frame before decoding (the topic's keys in the schema's order)."""
+    data = record.data
+    return {"address": record.addr, "direction": "read" if record.read else "write",
+            "acked": record.acked, "repeated_start": record.repeated_start,
+            "raw": data.hex(), "command": None, "kind": "unknown", "check_ok": None,
+            "error": None, "fields": _NO_FIELDS, "wire_time_us": (t - record.start_ns) / 1000.0}
 
 
 def _checks(fr: protocol.Framing, data: bytes) -> tuple[protocol.FrameCheck, protocol.FrameCheck]:

@@ -74,6 +74,8 @@ class Recorder:
         self._fg = fg
         self._dumps = orjson.dumps
         self._numpy = orjson.OPT_SERIALIZE_NUMPY
+        # JSON encoded already, to put inside another message as it is (the bus frames)
+        self.fragment: Callable[[bytes], Any] = orjson.Fragment
         self.context = fg.Context()
         self.channels: dict[str, Any] = {}
         self.counts: dict[str, int] = {}
@@ -141,6 +143,13 @@ class Recorder:
     def log(self, topic: str, msg: Any, t_ns: int) -> None:
         """``msg``: a foxglove message for a Foxglove channel, a dict for a JSON one."""
         self._writers[topic](self.encode(msg), t_ns)
+        self.counts[topic] += 1
+        if t_ns > self.last_ns:
+            self.last_ns = t_ns
+
+    def log_bytes(self, topic: str, data: bytes, t_ns: int) -> None:
+        """``log`` of a message encoded already."""
+        self._writers[topic](data, t_ns)
         self.counts[topic] += 1
         if t_ns > self.last_ns:
             self.last_ns = t_ns
