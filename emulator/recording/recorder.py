@@ -85,10 +85,14 @@ class Recorder:
         self._writer = None
         self.server = None
         if self.mcap_path is not None:
+            # zstd in the logging thread: the SDK's default hands each chunk to a pool of
+            # compression threads, which costs more CPU and wall time than it saves (the same
+            # file; docs/recordings.md)
             try:
                 self._writer = fg.open_mcap(self.mcap_path, allow_overwrite=True,
                                             context=self.context,
-                                            writer_options=MCAPWriteOptions(profile="robot-fil"))
+                                            writer_options=MCAPWriteOptions(
+                                                profile="robot-fil", compression_threads=0))
             except OSError as e:
                 raise OSError(f"cannot write the recording {self.mcap_path}: {e}") from None
         if foxglove_port is not None:
