@@ -23,13 +23,13 @@ PACKAGES = ("protocol", "emulator", "host")
 # Interpreted on purpose, because they are not on the hot path of a run (compiling them
 # would only lengthen the build): package __init__ files (they choose the build before
 # anything is imported), command lines and their option tables, the devnode (GObject
-# callbacks), experiments and plots, campaigns, recordings, the conformance suite, the async
+# callbacks), experiments and plots, campaigns, the conformance suite, the async
 # drivers, the pytest plugin, the backends registry, the GPIO and control servers, the
 # scenario (read once, before a run: its dataclasses answer unknown sections through
 # __getattr__ and __dict__) and the fault registry (it builds one method per fault kind
 # onto its class), and the build chooser itself.
 SKIP_DIRS = {"devnode", "experiments", "campaign", "scenarios", "scripts", "conformance",
-             "recording", "aio", "scenario"}
+             "aio", "scenario"}
 SKIP_FILES = {"__init__.py", "cli.py", "pytest_plugin.py", "_native.py", "backends.py", "gpio.py",
               "control.py", "aio.py", "capture.py", "cli_params.py", "injector.py"}
 MANIFEST = ROOT / "protocol" / "_native_manifest.json"

@@ -23,7 +23,7 @@ import errno
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Final
+from typing import Final, NamedTuple
 
 from mypy_extensions import mypyc_attr
 
@@ -86,9 +86,12 @@ class I2CMessage:
         return cls(addr, True, b"", length)
 
 
-@dataclass(slots=True, frozen=True)
-class MessageRecord:
-    """What happened on the wire for one message, as a tap or a capture sees it."""
+class MessageRecord(NamedTuple):
+    """What happened on the wire for one message, as a tap, an observer or a capture sees it.
+
+    A named tuple: immutable like the frozen dataclass it was, and built ten times cheaper
+    in the compiled build (mypyc runs a dataclass's generated ``__init__`` interpreted),
+    which matters on a recorded bus (one per message)."""
 
     start_ns: int
     end_ns: int

@@ -12,7 +12,7 @@ on ``/dev/i2c-1`` (``serve``).
 
 The observer only keeps the transaction's records (and runs ``before_log``);
 ``flush()`` decodes the records held and logs them in bus order at their own
-times. It runs every ``FLUSH_EVERY`` messages, before each truth sample and at
+times. It runs every ``flush_every`` messages, before each truth sample and at
 ``close()``. A request's frame is a function of its bytes and timing, and the
 host sends the same few requests over and over, so each distinct one is
 decoded and encoded once; a response's fields are encoded once for both of
@@ -22,7 +22,7 @@ its topics.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from typing import Any
+from typing import Any, Final
 
 import protocol
 from emulator.bus import BusObserver, I2CBus, MessageRecord
@@ -30,14 +30,14 @@ from emulator.chips.as1540 import AS1540, CHANNEL_BY_CODE, CMD_CHANNEL_SHIFT, FU
 from emulator.recording import schemas
 from emulator.recording.recorder import Recorder
 
-FRAMES_TOPIC = "/bus/frames"
-BATTERY_TOPIC = "/host/battery"
-_REQUEST_CACHE_MAX = 256
-_IDENTIFY_CODE = protocol.command("IDENTIFY").code  # the discovery request (protocol v2)
+FRAMES_TOPIC: Final = "/bus/frames"
+BATTERY_TOPIC: Final = "/host/battery"
+_REQUEST_CACHE_MAX: Final = 256
+_IDENTIFY_CODE: Final = protocol.command("IDENTIFY").code  # the discovery request (protocol v2)
 # messages held by the observer before they are decoded and logged; the truth sampler flushes
 # too (25 times a simulated second), so a live viewer sees the frames within 40 ms
-FLUSH_EVERY = 512
-_NO_FIELDS: dict[str, Any] = {}
+FLUSH_EVERY: Final = 512
+_NO_FIELDS: Final[dict[str, Any]] = {}
 # a request decoded: its frame, the pending (command, answer check) or None, and the
 # topic and encoded fields of a setting (None, b"" for the others)
 _Request = tuple[bytes, tuple[protocol.Command, protocol.FrameCheck] | None, str | None, bytes]
@@ -54,9 +54,12 @@ class BusFrames(BusObserver):
 
     def __init__(self, rec: Recorder, *, as1540: AS1540 | None = None,
                  before_log: Callable[[int], None] | None = None,
-                 framings: Mapping[int, protocol.Framing] | None = None) -> None:
-        """``framings``: each module's framing by address (version 1 where not given)."""
+                 framings: Mapping[int, protocol.Framing] | None = None,
+                 flush_every: int = FLUSH_EVERY) -> None:
+        """``framings``: each module's framing by address (version 1 where not given);
+        ``flush_every``: messages held before they are decoded and logged."""
         self.rec = rec
+        self.flush_every = flush_every
         self.before_log = before_log
         self.modules = {addr: m for m, addr in protocol.MODULE_ADDRESS.items()}
         self._tables = {addr: protocol.commands_of(m) for addr, m in self.modules.items()}
@@ -107,7 +110,7 @@ class BusFrames(BusObserver):
             self.before_log(records[0].end_ns)
         batch = self._batch
         batch.extend(records)
-        if len(batch) >= FLUSH_EVERY:
+        if len(batch) >= self.flush_every:
             self.flush()
 
     def flush(self) -> None:

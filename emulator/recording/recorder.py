@@ -12,11 +12,14 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, Final
 
-NS_PER_S = 1_000_000_000
+from mypy_extensions import mypyc_attr
+
+NS_PER_S: Final = 1_000_000_000
 
 
+@mypyc_attr(native_class=False)  # a RuntimeError subclass (docs/dev/compiled.md)
 class RecordingUnavailable(RuntimeError):
     """foxglove-sdk is not installed (pip install -e '.[record]')."""
 
@@ -81,9 +84,9 @@ class Recorder:
         self.counts: dict[str, int] = {}
         self._writers: dict[str, Callable[[bytes, int], None]] = {}
         self.last_ns = 0
-        self.mcap_path = None if mcap_path is None else Path(mcap_path)
-        self._writer = None
-        self.server = None
+        self.mcap_path: Path | None = None if mcap_path is None else Path(mcap_path)
+        self._writer: Any = None  # the SDK's MCAP writer
+        self.server: Any = None  # the SDK's WebSocket server
         if self.mcap_path is not None:
             # zstd in the logging thread: the SDK's default hands each chunk to a pool of
             # compression threads, which costs more CPU and wall time than it saves (the same

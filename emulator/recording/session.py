@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, Final
 
 from emulator.clock import seconds_to_ns
 from emulator.recording import schemas
@@ -17,8 +17,8 @@ from emulator.recording.frames import BusFrames
 from emulator.recording.recorder import Recorder, messages, timestamp
 from emulator.recording.truth import DEFAULT_RATE_HZ, TruthSampler
 
-LOG_TOPIC = "/log"
-FAULTS_TOPIC = "/faults"
+LOG_TOPIC: Final = "/log"
+FAULTS_TOPIC: Final = "/faults"
 
 
 

@@ -11,23 +11,23 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Any
+from typing import Any, Final
 
 from emulator.plant.drivetrain import WHEEL_NAMES, wheel_positions_m
 from emulator.recording import schemas
 from emulator.recording.recorder import Recorder, messages, timestamp
 
-TRUTH_POSE_TOPIC = "/truth/pose"
-TRUTH_BODY_TOPIC = "/truth/body"
-TF_TOPIC = "/tf"
-TF_STATIC_TOPIC = "/tf_static"
-WHEELS_TOPIC = "/truth/wheels"
-POWER_TOPIC = "/truth/power"
-WORLD_FRAME = "world"
-ROBOT_FRAME = "robot"
-IMU_UNITS = 2  # the sensor module's two IMU units; the model puts both at the body origin
-STATIC_EVERY_S = 1.0
-DEFAULT_RATE_HZ = 25.0  # truth for plots and the 3D view; the host estimate has every tick
+TRUTH_POSE_TOPIC: Final = "/truth/pose"
+TRUTH_BODY_TOPIC: Final = "/truth/body"
+TF_TOPIC: Final = "/tf"
+TF_STATIC_TOPIC: Final = "/tf_static"
+WHEELS_TOPIC: Final = "/truth/wheels"
+POWER_TOPIC: Final = "/truth/power"
+WORLD_FRAME: Final = "world"
+ROBOT_FRAME: Final = "robot"
+IMU_UNITS: Final = 2  # the sensor module's two IMU units; the model puts both at the body origin
+STATIC_EVERY_S: Final = 1.0
+DEFAULT_RATE_HZ: Final = 25.0  # truth for plots and the 3D view; the host estimate has every tick
 
 
 def quaternion_z(yaw_rad: float) -> Any:

@@ -97,15 +97,13 @@ def test_a_taken_port_is_a_clear_error():
             Recorder(foxglove_port=first.port)
 
 
-def test_frames_held_in_batches_keep_bus_order_and_times(tmp_path, monkeypatch):
-    """The tap decodes in batches: batch edges and flushes at truth samples lose nothing."""
-    from emulator.recording import frames
-
-    monkeypatch.setattr(frames, "FLUSH_EVERY", 3)
+def test_frames_held_in_batches_keep_bus_order_and_times(tmp_path):
+    """The observer decodes in batches: batch edges and flushes at truth samples lose nothing."""
     emu = Emulator(seed=2)
     path, pcap = tmp_path / "emu.mcap", tmp_path / "emu.pcap"
     cap = PcapCapture(pcap).attach(emu.i2c)
-    with EmulatorRecording(emu, path, truth_rate_hz=200):
+    with EmulatorRecording(emu, path, truth_rate_hz=200) as session:
+        session.frames.flush_every = 3
         _probe_and_read(emu)
     cap.close()
     r = read_recording(path)
@@ -119,7 +117,7 @@ def test_frames_held_in_batches_keep_bus_order_and_times(tmp_path, monkeypatch):
 
 
 def test_live_server_streams_bus_frames_while_the_robot_runs():
-    """Frames held by the tap reach a live viewer with the next truth sample, not at close."""
+    """Frames held by the observer reach a live viewer with the next truth sample, not at close."""
     import protocol
 
     emu = Emulator(seed=1)
