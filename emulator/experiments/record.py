@@ -47,10 +47,8 @@ _EVENT_KEYS = (*LINK_COUNTERS, "reboots")
 # a driver's LINK_COUNTERS, then its reboot count, as one tuple
 _COUNTER_PATHS = (*(f"client.stats.{k}" for k in LINK_COUNTERS), "reboots")
 _COUNTERS = operator.attrgetter(*_COUNTER_PATHS)
+_STATS = operator.attrgetter(*LINK_COUNTERS)  # of one LinkStats
 _DRIVERS = {"motor": "motor", "sensor": "sensors"}  # module -> the HostRig robot's driver
-# every driver's counters from the rig in one call: read before every bus message
-_ALL_COUNTERS = operator.attrgetter(*(f"robot.{attr}.{path}" for attr in _DRIVERS.values()
-                                      for path in _COUNTER_PATHS))
 
 LINK_EVENT = {"title": "robot_fil.LinkEvent", "type": "object", "properties": {
     "module": {"type": "string"}, "event": {"type": "string", "enum": [*LINK_COUNTERS, "reboots"]},
@@ -75,14 +73,20 @@ class RunRecording:
         rec.json_channel(LINK_EVENTS_TOPIC, LINK_EVENT)
         self.drivers = {name: getattr(rig.robot, attr) for name, attr in _DRIVERS.items()}
         self._seen = {name: _COUNTERS(drv) for name, drv in self.drivers.items()}
-        self._all_seen = _ALL_COUNTERS(rig)
+        # read before every bus transaction, so from the objects the counters live on (the
+        # host sets a driver's client and a client's stats once, in their constructors)
+        self._sources = [(drv.client.stats, drv) for drv in self.drivers.values()]
+        self._all_seen = self._all_counters()
         self.session.syncs.append(self._link)
         rig.tick_observers.append(self.on_tick)
         self.ticks = 0
 
+    def _all_counters(self) -> list[tuple[Any, int]]:
+        return [(_STATS(stats), drv.reboots) for stats, drv in self._sources]
+
     def _link(self, t_ns: int) -> None:
-        now_all = _ALL_COUNTERS(self.rig)
-        if now_all == self._all_seen:  # the hot path: nothing new (one C call, one compare)
+        now_all = self._all_counters()
+        if now_all == self._all_seen:  # the hot path: nothing new
             return
         self._all_seen = now_all
         for name, drv in self.drivers.items():

@@ -88,14 +88,15 @@ class Recorder:
         self._writer: Any = None  # the SDK's MCAP writer
         self.server: Any = None  # the SDK's WebSocket server
         if self.mcap_path is not None:
-            # zstd in the logging thread: the SDK's default hands each chunk to a pool of
-            # compression threads, which costs more CPU and wall time than it saves (the same
-            # file; docs/recordings.md)
+            # zstd level 1 in the logging thread: the SDK's default (level 3, a pool of
+            # compression threads) costs a third more CPU for a file no smaller
+            # (docs/recordings.md)
             try:
                 self._writer = fg.open_mcap(self.mcap_path, allow_overwrite=True,
                                             context=self.context,
                                             writer_options=MCAPWriteOptions(
-                                                profile="robot-fil", compression_threads=0))
+                                                profile="robot-fil", compression_threads=0,
+                                                compression_level=1))
             except OSError as e:
                 raise OSError(f"cannot write the recording {self.mcap_path}: {e}") from None
         if foxglove_port is not None:
