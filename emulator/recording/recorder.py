@@ -12,11 +12,14 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, Final
 
-NS_PER_S = 1_000_000_000
+from mypy_extensions import mypyc_attr
+
+NS_PER_S: Final = 1_000_000_000
 
 
+@mypyc_attr(native_class=False)  # a RuntimeError subclass (docs/dev/compiled.md)
 class RecordingUnavailable(RuntimeError):
     """foxglove-sdk is not installed (pip install -e '.[record]')."""
 
@@ -74,19 +77,26 @@ class Recorder:
         self._fg = fg
         self._dumps = orjson.dumps
         self._numpy = orjson.OPT_SERIALIZE_NUMPY
+        # JSON encoded already, to put inside another message as it is (the bus frames)
+        self.fragment: Callable[[bytes], Any] = orjson.Fragment
         self.context = fg.Context()
         self.channels: dict[str, Any] = {}
         self.counts: dict[str, int] = {}
         self._writers: dict[str, Callable[[bytes, int], None]] = {}
         self.last_ns = 0
-        self.mcap_path = None if mcap_path is None else Path(mcap_path)
-        self._writer = None
-        self.server = None
+        self.mcap_path: Path | None = None if mcap_path is None else Path(mcap_path)
+        self._writer: Any = None  # the SDK's MCAP writer
+        self.server: Any = None  # the SDK's WebSocket server
         if self.mcap_path is not None:
+            # zstd level 1 in the logging thread: the SDK's default (level 3, a pool of
+            # compression threads) costs a third more CPU for a file no smaller
+            # (docs/recordings.md)
             try:
                 self._writer = fg.open_mcap(self.mcap_path, allow_overwrite=True,
                                             context=self.context,
-                                            writer_options=MCAPWriteOptions(profile="robot-fil"))
+                                            writer_options=MCAPWriteOptions(
+                                                profile="robot-fil", compression_threads=0,
+                                                compression_level=1))
             except OSError as e:
                 raise OSError(f"cannot write the recording {self.mcap_path}: {e}") from None
         if foxglove_port is not None:
@@ -141,6 +151,13 @@ class Recorder:
     def log(self, topic: str, msg: Any, t_ns: int) -> None:
         """``msg``: a foxglove message for a Foxglove channel, a dict for a JSON one."""
         self._writers[topic](self.encode(msg), t_ns)
+        self.counts[topic] += 1
+        if t_ns > self.last_ns:
+            self.last_ns = t_ns
+
+    def log_bytes(self, topic: str, data: bytes, t_ns: int) -> None:
+        """``log`` of a message encoded already."""
+        self._writers[topic](data, t_ns)
         self.counts[topic] += 1
         if t_ns > self.last_ns:
             self.last_ns = t_ns
