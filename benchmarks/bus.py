@@ -5,7 +5,10 @@ A test slave built on the real slave engine answers IDENTIFY (3-byte request,
 message, as the host's link layer issues it at 100 kHz, with the link layer's reused
 ``i2c_msg`` objects (``host.link.MessageCache``).
 
-Usage: python benchmarks/bus.py [--seconds S]
+``--count N`` runs exactly N round trips instead (for instruction counts under
+callgrind, which a wall-clock deadline would make depend on the machine's speed).
+
+Usage: python benchmarks/bus.py [--seconds S | --count N]
 """
 
 from __future__ import annotations
@@ -39,6 +42,8 @@ class BenchSlave(FirmwareModel):
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=3.0, help="wall time to measure for")
+    ap.add_argument("--count", type=int, default=0,
+                    help="run exactly this many round trips (rounded up to 1000s), ignore --seconds")
     args = ap.parse_args()
 
     clock = VirtualClock()
@@ -56,7 +61,7 @@ def main() -> None:
         w = msgs.write(req)
         r = msgs.read(size)
         smb.i2c_rdwr(w, r)
-        return bytes(r)
+        return msgs.read_data(size)  # bytes(r), as the link takes them
 
     assert protocol.parse_response("IDENTIFY", round_trip())["module"] == protocol.ModuleId.SENSOR
     n = 0
@@ -66,7 +71,7 @@ def main() -> None:
         for _ in range(1000):
             round_trip()
         n += 1000
-        if time.perf_counter() >= deadline:
+        if (n >= args.count) if args.count else time.perf_counter() >= deadline:
             break
     wall = time.perf_counter() - t0
     sim = clock.now() - 1.0

@@ -65,15 +65,34 @@ class I2CDevice:
         """STOP condition, or the end of this device's part of a transaction."""
 
 
-@dataclass(slots=True)
 class I2CMessage:
-    """One message of a transaction: a write of ``data`` or a read of ``length`` bytes."""
+    """One message of a transaction: a write of ``data`` or a read of ``length`` bytes.
 
-    addr: int
-    read: bool
-    data: bytes = b""
-    length: int = 0
-    recv_len: bool = False  # SMBus block read: the first byte read gives the count
+    A plain class, not a dataclass: a compiled dataclass is built by its generated
+    (interpreted) ``__init__``, and every host request, response and sensor-module chip
+    read makes one or two of these. Compares and prints as the dataclass did."""
+
+    __slots__ = ("addr", "read", "data", "length", "recv_len")
+
+    def __init__(self, addr: int, read: bool, data: bytes = b"", length: int = 0,
+                 recv_len: bool = False) -> None:
+        self.addr = addr
+        self.read = read
+        self.data = data
+        self.length = length
+        self.recv_len = recv_len  # SMBus block read: the first byte read gives the count
+
+    def _fields(self) -> tuple[int, bool, bytes, int, bool]:
+        return self.addr, self.read, self.data, self.length, self.recv_len
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, I2CMessage):
+            return NotImplemented
+        return self._fields() == other._fields()
+
+    def __repr__(self) -> str:
+        return (f"I2CMessage(addr={self.addr!r}, read={self.read!r}, data={self.data!r}, "
+                f"length={self.length!r}, recv_len={self.recv_len!r})")
 
     @classmethod
     def write_msg(cls, addr: int, data: bytes) -> I2CMessage:

@@ -16,6 +16,7 @@ import ctypes
 import errno
 import sys
 from collections.abc import Sequence
+from typing import Any
 
 from smbus2 import i2c_msg
 from smbus2.smbus2 import I2C_M_RD
@@ -72,10 +73,11 @@ class _MsgView:
     more than the emulated transfer itself; views over the struct's and the buffer's
     memory do the same for a fraction. The header and the buffer address are read
     again on every use, so a message whose fields or buffer were changed is seen
-    as it is now; the buffer view touches exactly the bytes ``memmove`` would.
+    as it is now; the buffer view (a ``c_char`` array: ``.raw`` reads and writes it
+    in one step) covers exactly the bytes ``string_at`` and ``memmove`` would.
     """
 
-    __slots__ = ("msg", "_head", "_ptr", "_buf_addr", "_buf")
+    __slots__ = ("msg", "_head", "_ptr", "_buf_addr", "_buf_len", "_buf")
 
     def __init__(self, msg: i2c_msg) -> None:
         base = ctypes.addressof(msg)
@@ -83,22 +85,25 @@ class _MsgView:
         self._head = ctypes.c_uint64.from_address(base)
         self._ptr = ctypes.c_void_p.from_address(base + 8)
         self._buf_addr = 0
-        self._buf: memoryview | None = None
+        self._buf_len = 0
+        self._buf: Any = None
 
     def head(self) -> int:
         """addr | flags << 16 | len << 32."""
         return self._head.value
 
-    def buffer(self, length: int) -> memoryview:
-        """The first ``length`` bytes the message's buffer pointer points at."""
+    def buffer(self, length: int) -> Any:
+        """The first ``length`` bytes the message's buffer pointer points at, as a ``c_char``
+        array (``.raw``: those bytes; assigning ``length`` bytes to it fills them)."""
         addr = self._ptr.value or 0
         buf = self._buf
-        if buf is None or addr != self._buf_addr or len(buf) < length:
+        if buf is None or addr != self._buf_addr or length != self._buf_len:
             if not addr:
                 raise OSError(errno.EFAULT, "i2c_msg buffer is NULL")
-            buf = self._buf = memoryview((ctypes.c_char * length).from_address(addr)).cast("B")
+            buf = self._buf = (ctypes.c_char * length).from_address(addr)
             self._buf_addr = addr
-        return buf[:length]
+            self._buf_len = length
+        return buf
 
 
 class SMBus:
@@ -233,7 +238,8 @@ class SMBus:
             return
         # every host request and response passes here: through views, not ctypes fields
         msgs: list[I2CMessage] = []
-        reads: list[tuple[_MsgView, int]] = []
+        reads: list[_MsgView] = []
+        read_lens: list[int] = []
         views = self._views
         for m in i2c_msgs:
             view = views.get(id(m))
@@ -252,17 +258,22 @@ class SMBus:
                 raise OSError(errno.EINVAL, "10-bit addresses are not supported")
             if flags & I2C_M_RD:
                 msgs.append(I2CMessage(addr, True, b"", length))
-                reads.append((view, length))
+                reads.append(view)
+                read_lens.append(length)
             else:
-                data = view.buffer(length).tobytes() if length else b""
+                data: bytes = view.buffer(length).raw if length else b""
                 msgs.append(I2CMessage(addr, False, data, length))
         results = self.i2c_bus.transfer(msgs)
-        for (view, length), data in zip(reads, results, strict=True):
+        if len(results) != len(reads):
+            raise ValueError(f"{len(results)} results for {len(reads)} read messages")
+        for k in range(len(reads)):
+            length = read_lens[k]
             if length:
+                data = results[k]
                 if len(data) == length:
-                    view.buffer(length)[:] = data
+                    reads[k].buffer(length).raw = data
                 else:  # a device that answered short: what memmove copies, as smbus2 would
-                    ctypes.memmove(view.msg.buf, data, length)
+                    ctypes.memmove(reads[k].msg.buf, data, length)
 
     def _i2c_rdwr_ctypes(self, i2c_msgs: Sequence[i2c_msg]) -> None:
         """``i2c_rdwr`` through the ctypes fields (a host whose struct layout is not known)."""

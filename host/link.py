@@ -51,6 +51,7 @@ used up). All are ``LinkError``. ``LinkStats`` counts every retry and error.
 
 from __future__ import annotations
 
+import ctypes
 import errno
 from collections import Counter
 from collections.abc import Callable, Generator
@@ -160,6 +161,7 @@ class LinkRules:
         self.stats = LinkStats()
         self._gen: Rules | None = None  # the drivers' running rules generator
         self._commands: dict[str, tuple[protocol.Command, int, bytes | None]] = {}
+        self._frames: dict[tuple[str, tuple[tuple[str, Any], ...]], bytes] = {}  # see _frame
         self.framing: protocol.Framing | None = None
         self._confirm_len: dict[int, int] = {}  # CODE -> prefix a confirm read covers (v2 only)
         self.on_rejected: list[Callable[[str, dict[str, Any], bool], None]] = []
@@ -180,6 +182,7 @@ class LinkRules:
         if self.framing is None or self.framing.version != version:
             self.framing = protocol.framing(version, self.address)
             self._commands.clear()  # their prebuilt frames carry the old check
+            self._frames.clear()
             self._confirm_len = confirm_table() if version >= 2 else {}
 
     def note_rejected(self, command: str, fields: dict[str, Any], gave_up: bool = False) -> None:
@@ -256,8 +259,21 @@ class LinkRules:
         cmd, read_len, plain = entry
         if plain is not None and not fields:
             return cmd, read_len, plain
+        # the same few integer fields again and again (GET_IMU unit 0, ~100 a second): the
+        # frame they gave before; lists (speeds) are built each time
+        key: tuple[str, tuple[tuple[str, Any], ...]] | None = None
+        if all(type(v) is int for v in fields.values()):
+            key = (name, tuple(fields.items()))
+            frame = self._frames.get(key)
+            if frame is not None:
+                return cmd, read_len, frame
         # a bad field raises here, before any I/O
-        return cmd, read_len, protocol.request(cmd, check=check, **fields)
+        frame = protocol.request(cmd, check=check, **fields)
+        if key is not None:
+            if len(self._frames) >= 64:
+                self._frames.clear()
+            self._frames[key] = frame
+        return cmd, read_len, frame
 
     def _discover(self, name: str, why: str) -> Exchange:
         """Version discovery ahead of command ``name`` (``host.link_discovery``)."""
@@ -391,7 +407,7 @@ class ProtocolClient(LinkRules):
                 except OSError as exc:
                     action, arg = gen.throw(exc)
                     continue
-                action, arg = send(None if action == WRITE else bytes(msg))
+                action, arg = send(None if action == WRITE else msgs.read_data(arg))
         except BaseException:
             self._gen = None  # the rules ended, or this exchange was abandoned half-way
             raise
@@ -404,11 +420,14 @@ class MessageCache:
 
     The kernel (or the emulator's facade) only reads a write message's buffer and
     overwrites a read message's, and every ctypes buffer made per call costs time on
-    the robot's CPU too (two per command, ~300 commands a second)."""
+    the robot's CPU too (two per command, ~300 commands a second). What a read brought
+    is taken through a ``c_char`` array over the read message's own buffer (``read_data``):
+    the bytes ``bytes(msg)`` gives, without its foreign call (``ctypes.string_at``)."""
 
     def __init__(self, address: int) -> None:
         self.address = address
         self._reads: dict[int, i2c_msg] = {}
+        self._read_views: dict[int, Any] = {}
         self._writes: dict[bytes, i2c_msg] = {}
 
     def write(self, frame: bytes) -> i2c_msg:
@@ -423,4 +442,12 @@ class MessageCache:
         msg = self._reads.get(length)
         if msg is None:
             msg = self._reads[length] = i2c_msg.read(self.address, length)
+            # the message's buffer seen as an array of its length (the message keeps it alive)
+            self._read_views[length] = ctypes.cast(
+                msg.buf, ctypes.POINTER(ctypes.c_char * length)).contents
         return msg
+
+    def read_data(self, length: int) -> bytes:
+        """The bytes in the read message of ``length`` (``read(length)``), as ``bytes(msg)``."""
+        data: bytes = self._read_views[length].raw
+        return data

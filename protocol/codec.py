@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any, NamedTuple
+from typing import Any, Final, NamedTuple
 
 from protocol.commands import Command, command
 from protocol.errors import (
@@ -113,24 +113,38 @@ def validate_request(
     1-5; rule 6, NOT_ALLOWED, is the module's state and the handler's to decide).
     Pure: nothing is counted or changed here.
     """
+    code, cmd, fields = check_request(raw, commands, check)
+    return code, cmd if isinstance(cmd, ErrorCode) else Request(cmd, fields)
+
+
+_NO_FIELDS: Final[dict[str, Any]] = {}  # beside an error: never handed to a handler
+
+
+def check_request(
+    raw: bytes, commands: Mapping[int, Command], check: FrameCheck = checksum
+) -> tuple[int, Command | ErrorCode, dict[str, Any]]:
+    """``validate_request`` as (CODE, the command or the error, the fields): the slave
+    engine's form, which builds no ``Request`` (a NamedTuple is made in interpreted code)."""
     n = len(raw)
     if n < OVERHEAD:
-        return NO_CODE, ErrorCode.BAD_LENGTH
+        return NO_CODE, ErrorCode.BAD_LENGTH, _NO_FIELDS
     code = raw[0]
     if n != raw[1] + OVERHEAD:
-        return code, ErrorCode.BAD_LENGTH
+        return code, ErrorCode.BAD_LENGTH, _NO_FIELDS
     if check(raw[:-1]) != raw[-1]:
-        return code, ErrorCode.BAD_CHECKSUM
+        return code, ErrorCode.BAD_CHECKSUM, _NO_FIELDS
     cmd = commands.get(code)
     if cmd is None:
-        return code, ErrorCode.UNKNOWN_COMMAND
+        return code, ErrorCode.UNKNOWN_COMMAND, _NO_FIELDS
     if raw[1] != cmd.request_size:
-        return code, ErrorCode.BAD_LENGTH
+        return code, ErrorCode.BAD_LENGTH, _NO_FIELDS
+    if not cmd.request_size:
+        return code, cmd, {}
     layout = cmd.request_layout
-    fields = layout.unpack(raw[2:-1]) if cmd.request_size else {}
-    if fields and layout.first_out_of_range(fields) is not None:
-        return code, ErrorCode.BAD_VALUE
-    return code, Request(cmd, fields)
+    fields = layout.unpack(raw[2:-1])
+    if layout.first_out_of_range(fields) is not None:
+        return code, ErrorCode.BAD_VALUE, _NO_FIELDS
+    return code, cmd, fields
 
 
 def encode_response(

@@ -117,6 +117,7 @@ class Layout:
         # (name, count, is array) per field, and the fields with bounds: every request
         # and response of the link is packed and unpacked here, ~500 a simulated second
         self._plan = tuple((f.name, f.count, f.is_array) for f in self.fields)
+        self._names = tuple(f.name for f in self.fields)
         self._bounded = tuple(f for f in self.fields
                               if not (f.lo is None and f.hi is None and f.choices is None))
 
@@ -138,9 +139,12 @@ class Layout:
 
     def unpack(self, data: bytes) -> dict[str, object]:
         flat = self._struct.unpack(data)
-        if not self._arrays:
-            return {f.name: v for f, v in zip(self.fields, flat, strict=True)}
         out: dict[str, object] = {}
+        if not self._arrays:
+            names = self._names
+            for k in range(len(names)):
+                out[names[k]] = flat[k]
+            return out
         i = 0
         for name, count, is_array in self._plan:
             if is_array:

@@ -14,6 +14,7 @@ version 2 module (CRC-8 over the address byte and the frame) is a different
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Final
 
 from construct import Byte, Bytes, Checksum, RawCopy, Rebuild, Struct, len_, this
 
@@ -24,6 +25,7 @@ HEADER = 2
 OVERHEAD = 3
 ERROR_FLAG = 0x80
 NO_CODE = 0x80  # CODE of an error answer to a request too short to carry one
+_BYTE: Final = tuple(bytes((i,)) for i in range(256))  # every one-byte bytes, built once
 
 
 FrameCheck = Callable[[bytes], int]
@@ -63,8 +65,12 @@ def encode_frame(code: int, data: bytes = b"", check: FrameCheck = checksum) -> 
     n = len(data)
     if n > MAX_DATA:
         raise ValueError(f"frame DATA is {n} bytes; at most {MAX_DATA}")
-    head = bytes((code, n)) + bytes(data)
-    return head + bytes((check(head),))
+    if type(data) is not bytes:
+        data = bytes(data)
+    # every frame of the link is built here: one-byte pieces from a table, not bytes((...))
+    head = _BYTE[code] + _BYTE[n] + data
+    chk = check(head)
+    return head + (_BYTE[chk] if 0 <= chk <= 0xFF else bytes((chk,)))
 
 
 def decode_frame(raw: bytes, check: FrameCheck = checksum) -> tuple[int, bytes]:
@@ -82,7 +88,8 @@ def decode_frame(raw: bytes, check: FrameCheck = checksum) -> tuple[int, bytes]:
         raise BadChecksum(
             f"CHK = {raw[-1]} but the check of the frame is {expected}", expected, raw[-1]
         )
-    return raw[0], bytes(raw[2:-1])
+    data = raw[2:-1]
+    return raw[0], data if type(data) is bytes else bytes(data)
 
 
 def split_read(raw: bytes) -> bytes:
@@ -92,4 +99,6 @@ def split_read(raw: bytes) -> bytes:
     end = raw[1] + OVERHEAD
     if raw[1] > MAX_DATA or end > len(raw):
         raise LengthMismatch(f"LEN = {raw[1]} does not fit a read of {len(raw)} bytes")
+    if end == len(raw) and type(raw) is bytes:  # the usual read: exactly the frame
+        return raw
     return bytes(raw[:end])

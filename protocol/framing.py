@@ -17,8 +17,9 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import lru_cache
+from typing import Any
 
-from protocol.codec import Request, error_response, validate_request
+from protocol.codec import Request, check_request, error_response
 from protocol.commands import Command
 from protocol.crc import address_byte, crc8_smbus
 from protocol.errors import ErrorCode, FrameError
@@ -66,6 +67,14 @@ class Framing:
         answer is framed with: the module's own, but version 1's popcount for a
         version 2 module's popcount IDENTIFY (the frame whose CRC also matches is v2).
         """
+        code, cmd, fields, answer_check = self.check_request(raw, commands)
+        return code, cmd if isinstance(cmd, ErrorCode) else Request(cmd, fields), answer_check
+
+    def check_request(
+        self, raw: bytes, commands: Mapping[int, Command]
+    ) -> tuple[int, Command | ErrorCode, dict[str, Any], FrameCheck]:
+        """``validate`` as ``check_request`` gives it: the command or the error, and the
+        fields apart (the slave engine's form: no ``Request`` built per request)."""
         if (
             self.version >= 2
             and len(raw) >= 3
@@ -74,15 +83,14 @@ class Framing:
             and not check_matches(raw, self.request)
             and check_matches(raw, checksum)
         ):
-            code, result = validate_request(raw, commands, checksum)
-            return code, result, checksum
-        code, result = validate_request(raw, commands, self.request)
-        return code, result, self.response
-
+            code, cmd, fields = check_request(raw, commands, checksum)
+            return code, cmd, fields, checksum
+        code, cmd, fields = check_request(raw, commands, self.request)
+        return code, cmd, fields, self.response
 
     def request_check_passes(self, raw: bytes) -> bool:
         """Whether a module of this framing gets past rules 1-2 (length, CHK) with ``raw``."""
-        code, result, _ = self.validate(raw, _NO_COMMANDS)
+        _, result, _, _ = self.check_request(raw, _NO_COMMANDS)
         return result is ErrorCode.UNKNOWN_COMMAND  # every CODE is unknown to no commands
 
     def response_check_passes(self, buf: bytes) -> bool:

@@ -302,17 +302,16 @@ class FirmwareModel:
             self.error_counts[counter] += 1
 
     def _execute(self, raw: bytes) -> tuple[int, bytes | ErrorCode]:
-        code, req, self._answer_check = self.framing.validate(raw, self._commands)
-        if isinstance(req, ErrorCode):
-            return code, req
-        fields = req.fields
+        code, cmd, fields, self._answer_check = self.framing.check_request(raw, self._commands)
+        if isinstance(cmd, ErrorCode):
+            return code, cmd
         handler = self._handlers[code]
         # most requests carry no fields (reads): a plain call, no keyword-dict unpacking
         result = handler(**fields) if fields else handler()
         if isinstance(result, ErrorCode):
             return code, result
-        self.on_request_accepted(req.command.name)
-        return code, protocol.encode_response(req.command, result, self._answer_check)
+        self.on_request_accepted(cmd.name)
+        return code, protocol.encode_response(cmd, result, self._answer_check)
 
     # -- the commands of both modules (section 4) ----------------------------------
     def cmd_identify(self) -> dict[str, Any]:

@@ -104,7 +104,7 @@ class AsyncProtocolClient:
                 except OSError as exc:
                     action, arg = gen.throw(exc)
                     continue
-                action, arg = gen.send(None if action == WRITE else bytes(msg))
+                action, arg = gen.send(None if action == WRITE else msgs.read_data(arg))
         except BaseException:
             self._gen = None  # the rules ended, or the task was cancelled mid-exchange
             raise

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from enum import IntFlag
 from typing import ClassVar
 
@@ -129,7 +129,9 @@ class MotorController(ModuleDriver):
             raise RetriesExhausted(self.client.address, "GET_ENCODERS",
                                    f"{IMPLAUSIBLE_RETRIES + 1} readings no wheel could produce")
         self.observe_uptime(s.timestamp_ms)
-        self.encoder_check.accept(replace(s, epoch=self.epoch))  # the epoch after any reboot
+        # the epoch after any reboot (built directly: dataclasses.replace is interpreted code)
+        self.encoder_check.accept(s if s.epoch == self.epoch else EncoderSample(
+            self.epoch, s.timestamp_ms, s.counts, s.request_s, s.answer_s))
         c = s.counts
         return s.timestamp_ms, (c[0], c[1], c[2], c[3])
 
