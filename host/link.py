@@ -42,6 +42,10 @@ it is sent each action's result (``None``, the bytes read, ``None``); an
 run it: ``ProtocolClient`` here (a blocking bus and a clock, a subclass) and
 ``host.aio.AsyncProtocolClient`` (the ready-time waits are ``await asyncio.sleep``;
 it holds a ``LinkRules``, so the compiled rules need no interpreted subclasses).
+Both make the usual exchange - one write, the ready time, one read whose answer
+passes - without the generator (``LinkRules.first_try`` and ``first_answer``, still
+free of I/O), and hand anything else to it as ``(name, fields, raw)``: the rules go on
+from that first answer exactly as if they had read it themselves.
 
 Errors: ``NoAcknowledge`` (the address was not acknowledged: module absent,
 unpowered or booting), ``ModuleError`` (an error response that reached the
@@ -196,17 +200,62 @@ class LinkRules:
 
         Started with ``next()``, it yields ``(DONE, None)``; send it ``(name, fields)``
         and it yields the command's I/O actions, then ``(DONE, response fields)``, ready
-        for the next command. An error it raises (``LinkError``, a bad field's
+        for the next command. ``(name, fields, raw)`` continues a first try the driver
+        made (``first_try``) from its answer ``raw``. An error it raises (``LinkError``, a bad field's
         ``ValueError``, a bus ``OSError``) ends it: the driver starts a new one, as it
         must when it abandons an exchange half-way (a cancelled task). Long-lived
         because the drivers run it for every command, ~300 a second on the robot: a
         generator per command and its StopIteration cost a fifth of a round trip."""
         result: Any = None
         while True:
-            name, fields = yield DONE, result
-            result = yield from self._exchange(name, fields)
+            request = yield DONE, result
+            first: bytes | None = request[2] if len(request) > 2 else None
+            result = yield from self._exchange(request[0], request[1], first)
 
-    def _exchange(self, name: str, fields: dict[str, Any]) -> Exchange:
+    def first_try(self, name: str, fields: dict[str, Any]) -> tuple[protocol.Command, int, bytes] | None:
+        """The first try of an exchange, for a driver to make without the rules generator.
+
+        Most exchanges are one write, the ready time and one read whose answer passes:
+        a generator for them costs more than the bus. So when the module's version is
+        known and no confirm read applies, this gives (command, read length, request
+        frame), counted as a call: the driver writes the frame, waits the command's
+        ``ready_time_s``, reads, and hands the bytes to ``first_answer``; an ``OSError``
+        of the bus goes through ``bus_error``. None: send ``(name, fields)`` to the
+        rules generator instead. A bad field raises here, before any I/O."""
+        framing = self.framing
+        if framing is None or (name == "IDENTIFY" and not fields and framing.version == 1):
+            return None  # discovery, or an IDENTIFY the discovery rules take (_exchange)
+        cmd, read_len, frame = self._frame(name, fields)
+        if cmd.code in self._confirm_len:
+            return None
+        self.stats.calls += 1
+        return cmd, read_len, frame
+
+    def first_answer(self, cmd: protocol.Command, raw: bytes) -> dict[str, Any] | None:
+        """The decoded answer of a first try (``first_try``) that the rules take as it is;
+        None: the rules go on from there - send ``(name, fields, raw)`` to the rules
+        generator, which re-reads, retries or resends exactly as if it had made the try."""
+        assert self.framing is not None
+        try:
+            result = protocol.parse_response(cmd, raw, self.framing.response)
+        except (protocol.FrameError, protocol.ProtocolError):
+            return None
+        self.stats.ok += 1
+        return result
+
+    def bus_error(self, exc: OSError, cmd: protocol.Command, during: str) -> OSError | LinkError:
+        """What a first try's bus error (``during`` the "request" or the "response") raises,
+        as the rules would: ``NoAcknowledge`` (counted) for a NACK, else the error itself."""
+        return self._os_error(exc, cmd.name, during)
+
+    def _exchange(self, name: str, fields: dict[str, Any], first: bytes | None = None) -> Exchange:
+        """One command; ``first``: the answer of its first try, made by the driver
+        (``first_try``: counted, version known, no confirm read)."""
+        if first is not None:
+            cmd, read_len, frame = self._frame(name, fields)
+            result = yield from self._transacted(cmd, frame, read_len, name, fields, first)
+            self.stats.ok += 1
+            return result
         if name == "IDENTIFY" and not fields and (self.framing is None or self.framing.version == 1):
             # the call is the discovery, or asks the same in version 1: a popcount-guarded
             # answer, taken when two agree (host.link_discovery)
@@ -219,8 +268,16 @@ class LinkRules:
             yield from self._discover(name, "")
         cmd, read_len, frame = self._frame(name, fields)
         self.stats.calls += 1
+        result = yield from self._transacted(cmd, frame, read_len, name, fields, None)
+        self.stats.ok += 1
+        return result
+
+    def _transacted(self, cmd: protocol.Command, frame: bytes, read_len: int, name: str,
+                    fields: dict[str, Any], first: bytes | None) -> Exchange:
+        """The exchange of a counted call after any discovery: transaction, a rediscovery
+        if every try looked like the wrong version, the confirm read."""
         try:
-            result = yield from self._transact(cmd, frame, read_len, self._check())
+            result = yield from self._transact(cmd, frame, read_len, self._check(), first)
         except _WrongVersion as exc:
             before = self.version
             self.stats.rediscoveries += 1
@@ -232,14 +289,13 @@ class LinkRules:
                 raise RetriesExhausted(self.address, cmd.name, exc.reason) from None
             cmd, read_len, frame = self._frame(name, fields)
             try:
-                result = yield from self._transact(cmd, frame, read_len, self._check())
+                result = yield from self._transact(cmd, frame, read_len, self._check(), None)
             except _WrongVersion as again:
                 self.stats.exhausted += 1
                 raise RetriesExhausted(self.address, cmd.name, again.reason) from None
         if cmd.code in self._confirm_len:  # an answer with pairs of bits the CRC cannot see
             result = yield from confirmed(self, cmd, result, read_len,
                                           self._confirm_len[cmd.code], self._check())
-        self.stats.ok += 1
         return result
 
     def _check(self) -> protocol.FrameCheck:
@@ -280,27 +336,33 @@ class LinkRules:
         return (yield from discover(self, name, why))
 
     def _transact(
-        self, cmd: protocol.Command, frame: bytes, read_len: int, check: protocol.FrameCheck
+        self, cmd: protocol.Command, frame: bytes, read_len: int, check: protocol.FrameCheck,
+        first: bytes | None = None,
     ) -> Exchange:
-        """One request, re-read and re-sent as the rules say, answers checked by ``check``."""
+        """One request, re-read and re-sent as the rules say, answers checked by ``check``;
+        ``first``: the request was written and this read already (``first_try``)."""
         stats = self.stats
         parse = protocol.parse_response
         resends = 0
         all_bad_checksum = True
         while True:  # one request sent
-            try:
-                yield WRITE, frame
-            except OSError as exc:
-                raise self._os_error(exc, cmd.name, "request") from None
-            yield SLEEP, cmd.ready_time_s
+            if first is None:
+                try:
+                    yield WRITE, frame
+                except OSError as exc:
+                    raise self._os_error(exc, cmd.name, "request") from None
+                yield SLEEP, cmd.ready_time_s
             rereads = busy = 0
             foreign_seen: list[tuple[int, int]] = []
             rejected = 0  # the error code if the module rejected this request unexecuted
             while True:  # one response read
-                try:
-                    raw = yield READ, read_len
-                except OSError as exc:
-                    raise self._os_error(exc, cmd.name, "response") from None
+                if first is not None:
+                    raw, first = first, None
+                else:
+                    try:
+                        raw = yield READ, read_len
+                    except OSError as exc:
+                        raise self._os_error(exc, cmd.name, "response") from None
                 try:
                     result = parse(cmd, raw, check)
                 except protocol.FrameError as exc:
@@ -390,12 +452,30 @@ class ProtocolClient(LinkRules):
 
     def call(self, name: str, **fields: Any) -> dict[str, Any]:
         """Send one command and return its decoded response fields."""
-        gen = self._gen or self._restart()
-        send = gen.send
         rdwr = self.bus.i2c_rdwr
         msgs = self._msgs
+        request: tuple[Any, ...] = (name, fields)
+        first = self.first_try(name, fields)
+        if first is not None:  # the usual exchange, without the rules generator
+            cmd, read_len, frame = first
+            try:
+                rdwr(msgs.write(frame))
+            except OSError as exc:
+                raise self.bus_error(exc, cmd, "request") from None
+            self.clock.sleep(cmd.ready_time_s)
+            try:
+                rdwr(msgs.read(read_len))
+            except OSError as exc:
+                raise self.bus_error(exc, cmd, "response") from None
+            raw = msgs.read_data(read_len)
+            answer = self.first_answer(cmd, raw)
+            if answer is not None:
+                return answer
+            request = (name, fields, raw)  # the rules take it from here
+        gen = self._gen or self._restart()
+        send = gen.send
         try:
-            action, arg = send((name, fields))
+            action, arg = send(request)
             while action != DONE:
                 if action == SLEEP:
                     self.clock.sleep(arg)

@@ -82,25 +82,37 @@ class AsyncProtocolClient:
             return await self._run(name, fields)
 
     async def _run(self, name: str, fields: dict[str, Any]) -> dict[str, Any]:
-        gen = self._gen or self._restart()
-        rdwr = self.bus.i2c_rdwr
+        link = self.link
         msgs = self._msgs
+        request: tuple[Any, ...] = (name, fields)
+        first = link.first_try(name, fields)
+        if first is not None:  # the usual exchange, without the rules generator
+            cmd, read_len, frame = first
+            try:
+                await self._rdwr(msgs.write(frame))
+            except OSError as exc:
+                raise link.bus_error(exc, cmd, "request") from None
+            await self._sleep(cmd.ready_time_s)
+            try:
+                await self._rdwr(msgs.read(read_len))
+            except OSError as exc:
+                raise link.bus_error(exc, cmd, "response") from None
+            raw = msgs.read_data(read_len)
+            answer = link.first_answer(cmd, raw)
+            if answer is not None:
+                return answer
+            request = (name, fields, raw)  # the rules take it from here
+        gen = self._gen or self._restart()
         try:
-            action, arg = gen.send((name, fields))
+            action, arg = gen.send(request)
             while action != DONE:
                 if action == SLEEP:
-                    if arg < self.spin_below_s:
-                        await _spin(arg)
-                    else:
-                        await asyncio.sleep(arg)
+                    await self._sleep(arg)
                     action, arg = gen.send(None)
                     continue
                 msg = msgs.write(arg) if action == WRITE else msgs.read(arg)
                 try:
-                    if self.offload:
-                        await asyncio.get_running_loop().run_in_executor(None, rdwr, msg)
-                    else:
-                        rdwr(msg)
+                    await self._rdwr(msg)
                 except OSError as exc:
                     action, arg = gen.throw(exc)
                     continue
@@ -110,6 +122,18 @@ class AsyncProtocolClient:
             raise
         result: dict[str, Any] = arg
         return result
+
+    async def _sleep(self, dt_s: float) -> None:
+        if dt_s < self.spin_below_s:
+            await _spin(dt_s)
+        else:
+            await asyncio.sleep(dt_s)
+
+    async def _rdwr(self, msg: Any) -> None:
+        if self.offload:
+            await asyncio.get_running_loop().run_in_executor(None, self.bus.i2c_rdwr, msg)
+        else:
+            self.bus.i2c_rdwr(msg)
 
 
 async def _spin(dt_s: float) -> None:

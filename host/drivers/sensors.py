@@ -64,10 +64,16 @@ class SensorModule(ModuleDriver):
         return ImuConfig(**self.call("GET_IMU_CONFIG"))
 
     def imu_raw(self, unit: int = 0) -> RawImu:
+        seq, accel, gyro = self.imu_sample(unit)
+        return RawImu(seq, accel, gyro)
+
+    def imu_sample(self, unit: int = 0) -> tuple[int, tuple[int, int, int], tuple[int, int, int]]:
+        """``imu_raw`` as a tuple (seq, accel, gyro): the motion loop and the calibration
+        read it ~100 times a second, and a compiled dataclass is built by interpreted code."""
         r = self.call("GET_IMU", unit=unit)
         a, g = r["accel"], r["gyro"]
         self._observe_seq(unit, r["seq"])
-        return RawImu(r["seq"], (a[0], a[1], a[2]), (g[0], g[1], g[2]))
+        return r["seq"], (a[0], a[1], a[2]), (g[0], g[1], g[2])
 
     def _observe_seq(self, unit: int, seq: int) -> None:
         # seq counts samples since boot (u16): an advance far beyond what the ODR allows
@@ -128,7 +134,7 @@ class SensorModule(ModuleDriver):
             failures = 0
             while True:
                 try:
-                    return self.imu_raw(unit).gyro
+                    return self.imu_sample(unit)[2]
                 except LinkError:
                     failures += 1
                     if failures > max_link_failures:
@@ -152,7 +158,6 @@ class CalibratedImu:
         self.unit = unit
 
     def read_imu(self) -> ImuReading:
-        raw = self.sensors.imu_raw(self.unit)
+        seq, a, gyro = self.sensors.imu_sample(self.unit)
         k = self.sensors.imu_config.accel_g_per_digit
-        a = raw.accel
-        return ImuReading(self.calibration.rate_rad_s(raw.gyro), (a[0] * k, a[1] * k, a[2] * k), raw.seq)
+        return ImuReading(self.calibration.rate_rad_s(gyro), (a[0] * k, a[1] * k, a[2] * k), seq)
