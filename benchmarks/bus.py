@@ -33,10 +33,16 @@ class BenchSlave(FirmwareModel):
 
     MODULE = protocol.Module.SENSOR
 
-    def __getattr__(self, name: str):  # every module-specific command answers nothing
-        if name.startswith("cmd_"):
-            return lambda **_: None
-        raise AttributeError(name)
+
+def _answer_nothing(self: BenchSlave, **_fields: object) -> None:
+    return None
+
+
+# every module-specific command answers nothing (class attributes, not a __getattr__: that
+# would slow down every attribute lookup the engine makes on an interpreted module)
+for _cmd in protocol.commands_of(protocol.Module.SENSOR).values():
+    if not hasattr(BenchSlave, "cmd_" + _cmd.name.lower()):
+        setattr(BenchSlave, "cmd_" + _cmd.name.lower(), _answer_nothing)
 
 
 def main() -> None:

@@ -250,7 +250,8 @@ class I2CBus:
         bit_ns = self._bit_ns
         # wire time is added once per transaction (nothing reads it while one runs);
         # the clock, if this bus moves it, still advances phase by phase
-        advance = self.clock.advance_ns if self.advance_clock else None  # type: ignore[union-attr]
+        # (the clock itself, not its bound method: a compiled call, not a Python one)
+        clock = self.clock if self.advance_clock else None
         start_ns = (BITS_START + BITS_BYTE) * bit_ns
         stop_ns = BITS_STOP * bit_ns
         byte_ns = BITS_BYTE * bit_ns
@@ -264,8 +265,8 @@ class I2CBus:
                 m = msgs[i]
                 read = m.read
                 wire += start_ns
-                if advance is not None:
-                    advance(start_ns)
+                if clock is not None:
+                    clock.advance_ns(start_ns)
                 dev = devices.get(m.addr)
                 if repeated and active is not None and active is not dev:
                     active.i2c_stop()  # the old device lost the bus to another address
@@ -274,8 +275,8 @@ class I2CBus:
                     if active is not None:
                         active.i2c_stop()
                     wire += stop_ns
-                    if advance is not None:
-                        advance(stop_ns)
+                    if clock is not None:
+                        clock.advance_ns(stop_ns)
                     raise nack_error()
                 active = dev
                 if read:
@@ -283,22 +284,22 @@ class I2CBus:
                     if data:
                         dt = byte_ns * len(data)
                         wire += dt
-                        if advance is not None:
-                            advance(dt)
+                        if clock is not None:
+                            clock.advance_ns(dt)
                     results.append(data)
                 else:
                     data = m.data
                     if data:  # a quick write (address probe) has no data phase
                         dt = byte_ns * len(data)
                         wire += dt
-                        if advance is not None:
-                            advance(dt)
+                        if clock is not None:
+                            clock.advance_ns(dt)
                         dev.i2c_write(data)
                 repeated = i != last and not read and m.length == 1 and msgs[i + 1].read
                 if not repeated:
                     wire += stop_ns
-                    if advance is not None:
-                        advance(stop_ns)
+                    if clock is not None:
+                        clock.advance_ns(stop_ns)
                     dev.i2c_stop()
                     active = None
         finally:

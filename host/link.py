@@ -452,6 +452,11 @@ class ProtocolClient(LinkRules):
 
     def call(self, name: str, **fields: Any) -> dict[str, Any]:
         """Send one command and return its decoded response fields."""
+        return self.call_fields(name, fields)
+
+    def call_fields(self, name: str, fields: dict[str, Any]) -> dict[str, Any]:
+        """``call`` with the request fields as a dict (the drivers' way: a compiled call
+        with ``**fields`` goes through the generic Python call)."""
         rdwr = self.bus.i2c_rdwr
         msgs = self._msgs
         request: tuple[Any, ...] = (name, fields)

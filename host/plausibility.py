@@ -31,7 +31,7 @@ repeat; a stuck bus line is a single-bit error, which both checks see.)
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import ClassVar, Final
 
 from host.drivers.base import (
     UPTIME_RATE_TOLERANCE,
@@ -39,6 +39,7 @@ from host.drivers.base import (
     UPTIME_WRAP_MS,
     uptime_went_back,
 )
+from host.frozen import FrozenValue
 from host.robot_constants import MM_PER_COUNT
 from protocol import MAX_SPEED_MM_S
 
@@ -52,15 +53,24 @@ IMPLAUSIBLE = 1
 WENT_BACK = 2  # the timestamp went back: a reboot, or a corrupted timestamp
 
 
-@dataclass(frozen=True)
-class EncoderSample:
+class EncoderSample(FrozenValue):
     """One GET_ENCODERS answer, with the host times around its call."""
 
-    epoch: int
-    timestamp_ms: int
-    counts: tuple[int, ...]
-    request_s: float  # host time before the call (the request is written after it)
-    answer_s: float  # host time after the call (the answer was read before it)
+    FIELDS: ClassVar[tuple[str, ...]] = ("epoch", "timestamp_ms", "counts", "request_s", "answer_s")
+
+    def __init__(self, epoch: int, timestamp_ms: int, counts: tuple[int, ...], request_s: float,
+                 answer_s: float) -> None:
+        self.epoch: Final = epoch
+        self.timestamp_ms: Final = timestamp_ms
+        self.counts: Final = counts
+        self.request_s: Final = request_s  # host time before the call (the request is written after it)
+        self.answer_s: Final = answer_s  # host time after the call (the answer was read before it)
+
+    def with_epoch(self, epoch: int) -> EncoderSample:
+        """This reading in module boot ``epoch`` (the driver's after any reboot check)."""
+        if epoch == self.epoch:
+            return self
+        return EncoderSample(epoch, self.timestamp_ms, self.counts, self.request_s, self.answer_s)
 
 
 def _wrap_i32(v: int) -> int:

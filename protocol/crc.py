@@ -6,7 +6,9 @@ XOR: the SMBus PEC. Catalogue check value: CRC of ASCII ``123456789`` is 0xF4.
 
 from __future__ import annotations
 
-POLY = 0x07
+from typing import Final
+
+POLY: Final = 0x07
 
 
 def _table() -> tuple[int, ...]:
@@ -19,7 +21,7 @@ def _table() -> tuple[int, ...]:
     return tuple(out)
 
 
-_TABLE = _table()
+_TABLE: Final = _table()
 
 
 def crc8_smbus(data: bytes, crc: int = 0) -> int:

@@ -18,6 +18,7 @@ from typing import Final
 
 from construct import Byte, Bytes, Checksum, RawCopy, Rebuild, Struct, len_, this
 
+from protocol._native import BUILD
 from protocol.errors import BadChecksum, LengthMismatch, ShortFrame
 
 MAX_DATA = 29  # 32-byte SMBus block minus CODE, LEN, CHK
@@ -26,6 +27,8 @@ OVERHEAD = 3
 ERROR_FLAG = 0x80
 NO_CODE = 0x80  # CODE of an error answer to a request too short to carry one
 _BYTE: Final = tuple(bytes((i,)) for i in range(256))  # every one-byte bytes, built once
+_POPCOUNT: Final = bytes(i.bit_count() for i in range(256))
+_COMPILED: Final = BUILD == "compiled"
 
 
 FrameCheck = Callable[[bytes], int]
@@ -34,6 +37,11 @@ FrameCheck = Callable[[bytes], int]
 
 def checksum(data: bytes) -> int:
     """Version 1's check: the number of 1 bits in ``data`` (at most 31 x 8 = 248, never wraps)."""
+    if _COMPILED:  # in C a loop over a table is 4x faster than a big int; interpreted, 4x slower
+        n = 0
+        for i in range(len(data)):
+            n += _POPCOUNT[data[i]]
+        return n
     return int.from_bytes(data, "big").bit_count()
 
 

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import asyncio
 from collections.abc import Mapping, Sequence
-from dataclasses import replace
 from typing import Any
 
 from host.aio.link import AsyncProtocolClient
@@ -147,7 +146,7 @@ class AsyncMotorController(AsyncModuleDriver):
             raise RetriesExhausted(self.client.address, "GET_ENCODERS",
                                    f"{IMPLAUSIBLE_RETRIES + 1} readings no wheel could produce")
         await self.observe_uptime(s.timestamp_ms)
-        self.encoder_check.accept(replace(s, epoch=self.epoch))
+        self.encoder_check.accept(s.with_epoch(self.epoch))
         c = s.counts
         return EncoderReading((c[0], c[1], c[2], c[3]), s.timestamp_ms, self.epoch)
 

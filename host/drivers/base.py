@@ -101,7 +101,7 @@ class ModuleDriver:
 
     def call(self, name: str, **fields: Any) -> dict[str, Any]:
         try:
-            r = self.client.call(name, **fields)
+            r = self.client.call_fields(name, fields)
         except NoAcknowledge:
             self._suspect = True
             raise

@@ -129,9 +129,7 @@ class MotorController(ModuleDriver):
             raise RetriesExhausted(self.client.address, "GET_ENCODERS",
                                    f"{IMPLAUSIBLE_RETRIES + 1} readings no wheel could produce")
         self.observe_uptime(s.timestamp_ms)
-        # the epoch after any reboot (built directly: dataclasses.replace is interpreted code)
-        self.encoder_check.accept(s if s.epoch == self.epoch else EncoderSample(
-            self.epoch, s.timestamp_ms, s.counts, s.request_s, s.answer_s))
+        self.encoder_check.accept(s.with_epoch(self.epoch))  # the epoch after any reboot
         c = s.counts
         return s.timestamp_ms, (c[0], c[1], c[2], c[3])
 

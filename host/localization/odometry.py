@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from typing import ClassVar, Final
 
+from host.frozen import FrozenValue
 from host.robot_constants import (
     ENCODER_COUNTS_PER_REV,
     LEFT_WHEELS,
@@ -28,10 +29,12 @@ def count_delta(new: int, old: int, bits: int = 32) -> int:
     return ((new - old + half) % m) - half
 
 
-@dataclass(frozen=True)
-class OdometryStep:
-    left_mm: float
-    right_mm: float
+class OdometryStep(FrozenValue):
+    FIELDS: ClassVar[tuple[str, ...]] = ("left_mm", "right_mm")
+
+    def __init__(self, left_mm: float, right_mm: float) -> None:
+        self.left_mm: Final = left_mm
+        self.right_mm: Final = right_mm
 
     @property
     def centre_mm(self) -> float:

@@ -14,9 +14,10 @@ at all times; odometry supplies only the distance travelled along it.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from enum import StrEnum
+from typing import ClassVar, Final
 
+from host.frozen import FrozenValue
 from host.localization.madgwick import Madgwick, Vector3
 from host.localization.odometry import OdometryStep, arc_displacement
 from host.robot_constants import LOOP_RATE_HZ, MADGWICK_BETA, TRACK_MM, TURN_CORRECTION_FACTOR
@@ -34,11 +35,13 @@ class Segment(StrEnum):
     IDLE = "idle"  # delay, stop, brake
 
 
-@dataclass(frozen=True)
-class Pose:
-    x_mm: float
-    y_mm: float
-    heading_rad: float
+class Pose(FrozenValue):
+    FIELDS: ClassVar[tuple[str, ...]] = ("x_mm", "y_mm", "heading_rad")
+
+    def __init__(self, x_mm: float, y_mm: float, heading_rad: float) -> None:
+        self.x_mm: Final = x_mm
+        self.y_mm: Final = y_mm
+        self.heading_rad: Final = heading_rad
 
     @property
     def heading_deg(self) -> float:
@@ -46,6 +49,9 @@ class Pose:
 
     def to_dict(self) -> dict[str, float]:
         return {"x_mm": self.x_mm, "y_mm": self.y_mm, "heading_deg": self.heading_deg}
+
+
+ORIGIN: Final = Pose(0.0, 0.0, 0.0)
 
 
 def wrap_angle(a_rad: float) -> float:
@@ -60,7 +66,7 @@ class PoseEstimator:
         beta: float = MADGWICK_BETA,
         sample_rate_hz: float = LOOP_RATE_HZ,
         track_mm: float = TRACK_MM,
-        initial: Pose = Pose(0.0, 0.0, 0.0),
+        initial: Pose = ORIGIN,
     ) -> None:
         self.method = PoseMethod(method)
         self.correction_factor = correction_factor

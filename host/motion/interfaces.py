@@ -3,23 +3,30 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import Protocol
+from typing import ClassVar, Final, Protocol
+
+from host.frozen import FrozenValue
 
 
-@dataclass(frozen=True)
-class EncoderReading:
-    counts: tuple[int, int, int, int]
-    timestamp_ms: int = 0
-    epoch: int = 0
-    """Changes whenever the controller rebooted, so counts from before are not comparable."""
+class EncoderReading(FrozenValue):
+    FIELDS: ClassVar[tuple[str, ...]] = ("counts", "timestamp_ms", "epoch")
+
+    def __init__(self, counts: tuple[int, int, int, int], timestamp_ms: int = 0,
+                 epoch: int = 0) -> None:
+        self.counts: Final = counts
+        self.timestamp_ms: Final = timestamp_ms
+        self.epoch: Final = epoch
+        """Changes whenever the controller rebooted, so counts from before are not comparable."""
 
 
-@dataclass(frozen=True)
-class ImuReading:
-    gyro_rad_s: tuple[float, float, float]
-    accel_g: tuple[float, float, float]
-    seq: int = 0
+class ImuReading(FrozenValue):
+    FIELDS: ClassVar[tuple[str, ...]] = ("gyro_rad_s", "accel_g", "seq")
+
+    def __init__(self, gyro_rad_s: tuple[float, float, float],
+                 accel_g: tuple[float, float, float], seq: int = 0) -> None:
+        self.gyro_rad_s: Final = gyro_rad_s
+        self.accel_g: Final = accel_g
+        self.seq: Final = seq
 
 
 class Drive(Protocol):
