@@ -16,7 +16,7 @@ import ctypes
 import errno
 import sys
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, Final
 
 from smbus2 import i2c_msg
 from smbus2.smbus2 import I2C_M_RD
@@ -38,13 +38,14 @@ from emulator.smbus_xfer import (
     smbus_xfer_emulated,
 )
 
-I2C_M_TEN = 0x0010
+I2C_M_TEN: Final = 0x0010
+_I2C_M_RD: Final[int] = I2C_M_RD  # read on every message: a C static, not a module lookup
 SMBUS_DATA_SIZE = I2C_SMBUS_BLOCK_MAX + 2  # union i2c_smbus_data: block[34]
 # struct i2c_msg as ctypes lays it out on a 64-bit little-endian host (linux/i2c.h): u16 addr,
 # flags, len, then the buffer pointer at 8; ``_MsgView`` reads it so, anything else the slow way
-_MSG_VIEWS = (sys.byteorder == "little" and ctypes.sizeof(i2c_msg) == 16
+_MSG_VIEWS: Final = (sys.byteorder == "little" and ctypes.sizeof(i2c_msg) == 16
               and i2c_msg.flags.offset == 2 and i2c_msg.len.offset == 4 and i2c_msg.buf.offset == 8)
-_MAX_VIEWS = 64  # messages are reused (host.link.MessageCache): a few dozen at most
+_MAX_VIEWS: Final = 64  # messages are reused (host.link.MessageCache): a few dozen at most
 
 
 def _byte(name: str, value: int) -> int:
@@ -256,7 +257,7 @@ class SMBus:
             length = (head >> 32) & 0xFFFF
             if flags & I2C_M_TEN:
                 raise OSError(errno.EINVAL, "10-bit addresses are not supported")
-            if flags & I2C_M_RD:
+            if flags & _I2C_M_RD:
                 msgs.append(I2CMessage(addr, True, b"", length))
                 reads.append(view)
                 read_lens.append(length)

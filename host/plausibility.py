@@ -86,7 +86,13 @@ def follows(prev: EncoderSample, new: EncoderSample) -> bool:
         return False
     limit = MAX_PLAUSIBLE_WHEEL_SPEED_MM_S * (dts_ms + ENCODER_SLACK_MS) / 1000.0 / MM_PER_COUNT
     limit += COUNT_SLACK
-    return all(abs(_wrap_i32(c - p)) <= limit for c, p in zip(new.counts, prev.counts, strict=True))
+    counts, before = new.counts, prev.counts
+    if len(counts) != len(before):
+        raise ValueError(f"{len(counts)} encoder counts against {len(before)}")
+    for i in range(len(counts)):  # an index loop: zip(strict=True) is a Python call per tick
+        if abs(_wrap_i32(counts[i] - before[i])) > limit:
+            return False
+    return True
 
 
 class EncoderCheck:

@@ -118,10 +118,19 @@ class Layout:
         # and response of the link is packed and unpacked here, ~500 a simulated second
         self._plan = tuple((f.name, f.count, f.is_array) for f in self.fields)
         self._names = tuple(f.name for f in self.fields)
+        # the struct's bound methods, looked up once (a compiled call of a bound method
+        # attribute would look it up on every pack and unpack)
+        self._pack = self._struct.pack
+        self._unpack = self._struct.unpack
         self._bounded = tuple(f for f in self.fields
                               if not (f.lo is None and f.hi is None and f.choices is None))
 
     def pack(self, values: Mapping[str, object]) -> bytes:
+        if not self._arrays:  # scalars only: the values in field order, as they are
+            try:
+                return self._pack(*[values[name] for name in self._names])
+            except struct.error as exc:
+                raise ValueError(f"cannot encode {values!r}: {exc}") from None
         flat: list[int] = []
         for name, count, is_array in self._plan:
             v = values[name]
@@ -133,12 +142,12 @@ class Layout:
             else:
                 flat.append(v)  # type: ignore[arg-type]
         try:
-            return self._struct.pack(*flat)
+            return self._pack(*flat)
         except struct.error as exc:
             raise ValueError(f"cannot encode {values!r}: {exc}") from None
 
     def unpack(self, data: bytes) -> dict[str, object]:
-        flat = self._struct.unpack(data)
+        flat = self._unpack(data)
         out: dict[str, object] = {}
         if not self._arrays:
             names = self._names

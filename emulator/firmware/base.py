@@ -93,6 +93,9 @@ class FirmwareModel:
         self.address = protocol.MODULE_ADDRESS[self.module] if address is None else address
         # the build's version: all its frames, from boot, in this framing (never changes)
         self.framing = protocol.framing(protocol_version, self.address)
+        # IDENTIFY's module id and capabilities, fixed by the build (enum lookups by name
+        # are interpreted code: not once per IDENTIFY)
+        self._identity: tuple[ModuleId, int] = (ModuleId[self.module.name], self.framing.capabilities)
         self.protocol_version = protocol_version
         if boot_time_s is None:
             cls_boot_s: float | None = getattr(cls, "BOOT_TIME_S")  # noqa: B009
@@ -315,12 +318,13 @@ class FirmwareModel:
 
     # -- the commands of both modules (section 4) ----------------------------------
     def cmd_identify(self) -> dict[str, Any]:
+        module_id, capabilities = self._identity
         return {
-            "module": ModuleId[self.module.name],
+            "module": module_id,
             "protocol": self.framing.version,
             "fw_major": self.fw_version[0],
             "fw_minor": self.fw_version[1],
-            "capabilities": self.framing.capabilities,
+            "capabilities": capabilities,
         }
 
     def cmd_get_status(self) -> dict[str, Any]:

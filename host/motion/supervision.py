@@ -115,8 +115,11 @@ def rest_of(cmd: Command, remaining: float) -> Command | None:
 def wheel_travel_mm(prev: tuple[int, ...], counts: tuple[int, ...]) -> tuple[float, ...]:
     """Each wheel's travel between two readings; differences modulo 2^32 as signed, so the
     i32 counters wrap harmlessly."""
-    return tuple((((c - p + (1 << 31)) % (1 << 32)) - (1 << 31)) * MM_PER_COUNT
-                 for c, p in zip(counts, prev, strict=True))
+    if len(counts) != len(prev):
+        raise ValueError(f"{len(counts)} encoder counts against {len(prev)}")
+    # an index loop: zip(strict=True) and a generator are Python calls on every tick
+    return tuple([(((counts[i] - prev[i] + (1 << 31)) % (1 << 32)) - (1 << 31)) * MM_PER_COUNT
+                  for i in range(len(counts))])
 
 
 class StallMonitor:
