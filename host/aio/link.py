@@ -7,6 +7,7 @@ from collections.abc import Callable
 from typing import Any
 
 from host.link import DONE, SLEEP, WRITE, Bus, LinkRules, LinkStats, MessageCache, Rules
+from protocol import Command
 
 
 class AsyncProtocolClient:
@@ -88,20 +89,14 @@ class AsyncProtocolClient:
         first = link.first_try(name, fields)
         if first is not None:  # the usual exchange, without the rules generator
             cmd, read_len, frame = first
-            try:
-                await self._rdwr(msgs.write(frame))
-            except OSError as exc:
-                raise link.bus_error(exc, cmd, "request") from None
+            await self._first_rdwr(msgs.write(frame), cmd, "request")
             await self._sleep(cmd.ready_time_s)
-            try:
-                await self._rdwr(msgs.read(read_len))
-            except OSError as exc:
-                raise link.bus_error(exc, cmd, "response") from None
-            raw = msgs.read_data(read_len)
-            answer = link.first_answer(cmd, raw)
+            await self._first_rdwr(msgs.read(read_len), cmd, "response")
+            answer = link.first_answer(cmd, msgs.read_data(read_len))
             if answer is not None:
                 return answer
-            request = (name, fields, raw)  # the rules take it from here
+            # the rules take it from here (the buffer still holds what was read)
+            request = (name, fields, msgs.read_data(read_len))
         gen = self._gen or self._restart()
         try:
             action, arg = gen.send(request)
@@ -128,6 +123,13 @@ class AsyncProtocolClient:
             await _spin(dt_s)
         else:
             await asyncio.sleep(dt_s)
+
+    async def _first_rdwr(self, msg: Any, cmd: Command, during: str) -> None:
+        """A first try's transfer (``LinkRules.first_try``): a bus error raises as the rules say."""
+        try:
+            await self._rdwr(msg)
+        except OSError as exc:
+            raise self.link.bus_error(exc, cmd, during) from None
 
     async def _rdwr(self, msg: Any) -> None:
         if self.offload:
