@@ -22,7 +22,6 @@ from __future__ import annotations
 import errno
 import os
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Final, NamedTuple
 
 from mypy_extensions import mypyc_attr
@@ -67,15 +66,34 @@ class I2CDevice:
         """STOP condition, or the end of this device's part of a transaction."""
 
 
-@dataclass(slots=True)
 class I2CMessage:
-    """One message of a transaction: a write of ``data`` or a read of ``length`` bytes."""
+    """One message of a transaction: a write of ``data`` or a read of ``length`` bytes.
 
-    addr: int
-    read: bool
-    data: bytes = b""
-    length: int = 0
-    recv_len: bool = False  # SMBus block read: the first byte read gives the count
+    A plain class, not a dataclass: a compiled dataclass is built by its generated
+    (interpreted) ``__init__``, and every host request, response and sensor-module chip
+    read makes one or two of these. Compares and prints as the dataclass did."""
+
+    __slots__ = ("addr", "read", "data", "length", "recv_len")
+
+    def __init__(self, addr: int, read: bool, data: bytes = b"", length: int = 0,
+                 recv_len: bool = False) -> None:
+        self.addr = addr
+        self.read = read
+        self.data = data
+        self.length = length
+        self.recv_len = recv_len  # SMBus block read: the first byte read gives the count
+
+    def _fields(self) -> tuple[int, bool, bytes, int, bool]:
+        return self.addr, self.read, self.data, self.length, self.recv_len
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, I2CMessage):
+            return NotImplemented
+        return self._fields() == other._fields()
+
+    def __repr__(self) -> str:
+        return (f"I2CMessage(addr={self.addr!r}, read={self.read!r}, data={self.data!r}, "
+                f"length={self.length!r}, recv_len={self.recv_len!r})")
 
     @classmethod
     def write_msg(cls, addr: int, data: bytes) -> I2CMessage:
@@ -257,7 +275,8 @@ class I2CBus:
         bit_ns = self._bit_ns
         # wire time is added once per transaction (nothing reads it while one runs);
         # the clock, if this bus moves it, still advances phase by phase
-        advance = self.clock.advance_ns if self.advance_clock else None  # type: ignore[union-attr]
+        # (the clock itself, not its bound method: a compiled call, not a Python one)
+        clock = self.clock if self.advance_clock else None
         start_ns = (BITS_START + BITS_BYTE) * bit_ns
         stop_ns = BITS_STOP * bit_ns
         byte_ns = BITS_BYTE * bit_ns
@@ -273,8 +292,8 @@ class I2CBus:
                 m = msgs[i]
                 read = m.read
                 wire += start_ns
-                if advance is not None:
-                    advance(start_ns)
+                if clock is not None:
+                    clock.advance_ns(start_ns)
                 dev = devices.get(m.addr)
                 if repeated and active is not None and active is not dev:
                     active.i2c_stop()  # the old device lost the bus to another address
@@ -283,8 +302,8 @@ class I2CBus:
                     if active is not None:
                         active.i2c_stop()
                     wire += stop_ns
-                    if advance is not None:
-                        advance(stop_ns)
+                    if clock is not None:
+                        clock.advance_ns(stop_ns)
                     if observed:
                         self._observe(msgs, results, t0_ns, i)
                     raise nack_error()
@@ -294,22 +313,22 @@ class I2CBus:
                     if data:
                         dt = byte_ns * len(data)
                         wire += dt
-                        if advance is not None:
-                            advance(dt)
+                        if clock is not None:
+                            clock.advance_ns(dt)
                     results.append(data)
                 else:
                     data = m.data
                     if data:  # a quick write (address probe) has no data phase
                         dt = byte_ns * len(data)
                         wire += dt
-                        if advance is not None:
-                            advance(dt)
+                        if clock is not None:
+                            clock.advance_ns(dt)
                         dev.i2c_write(data)
                 repeated = i != last and not read and m.length == 1 and msgs[i + 1].read
                 if not repeated:
                     wire += stop_ns
-                    if advance is not None:
-                        advance(stop_ns)
+                    if clock is not None:
+                        clock.advance_ns(stop_ns)
                     dev.i2c_stop()
                     active = None
         finally:

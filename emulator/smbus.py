@@ -16,6 +16,7 @@ import ctypes
 import errno
 import sys
 from collections.abc import Sequence
+from typing import Any, Final
 
 from smbus2 import i2c_msg
 from smbus2.smbus2 import I2C_M_RD
@@ -37,13 +38,14 @@ from emulator.smbus_xfer import (
     smbus_xfer_emulated,
 )
 
-I2C_M_TEN = 0x0010
+I2C_M_TEN: Final = 0x0010
+_I2C_M_RD: Final[int] = I2C_M_RD  # read on every message: a C static, not a module lookup
 SMBUS_DATA_SIZE = I2C_SMBUS_BLOCK_MAX + 2  # union i2c_smbus_data: block[34]
 # struct i2c_msg as ctypes lays it out on a 64-bit little-endian host (linux/i2c.h): u16 addr,
 # flags, len, then the buffer pointer at 8; ``_MsgView`` reads it so, anything else the slow way
-_MSG_VIEWS = (sys.byteorder == "little" and ctypes.sizeof(i2c_msg) == 16
+_MSG_VIEWS: Final = (sys.byteorder == "little" and ctypes.sizeof(i2c_msg) == 16
               and i2c_msg.flags.offset == 2 and i2c_msg.len.offset == 4 and i2c_msg.buf.offset == 8)
-_MAX_VIEWS = 64  # messages are reused (host.link.MessageCache): a few dozen at most
+_MAX_VIEWS: Final = 64  # messages are reused (host.link.MessageCache): a few dozen at most
 
 
 def _byte(name: str, value: int) -> int:
@@ -72,10 +74,11 @@ class _MsgView:
     more than the emulated transfer itself; views over the struct's and the buffer's
     memory do the same for a fraction. The header and the buffer address are read
     again on every use, so a message whose fields or buffer were changed is seen
-    as it is now; the buffer view touches exactly the bytes ``memmove`` would.
+    as it is now; the buffer view (a ``c_char`` array: ``.raw`` reads and writes it
+    in one step) covers exactly the bytes ``string_at`` and ``memmove`` would.
     """
 
-    __slots__ = ("msg", "_head", "_ptr", "_buf_addr", "_buf")
+    __slots__ = ("msg", "_head", "_ptr", "_buf_addr", "_buf_len", "_buf")
 
     def __init__(self, msg: i2c_msg) -> None:
         base = ctypes.addressof(msg)
@@ -83,22 +86,25 @@ class _MsgView:
         self._head = ctypes.c_uint64.from_address(base)
         self._ptr = ctypes.c_void_p.from_address(base + 8)
         self._buf_addr = 0
-        self._buf: memoryview | None = None
+        self._buf_len = 0
+        self._buf: Any = None
 
     def head(self) -> int:
         """addr | flags << 16 | len << 32."""
         return self._head.value
 
-    def buffer(self, length: int) -> memoryview:
-        """The first ``length`` bytes the message's buffer pointer points at."""
+    def buffer(self, length: int) -> Any:
+        """The first ``length`` bytes the message's buffer pointer points at, as a ``c_char``
+        array (``.raw``: those bytes; assigning ``length`` bytes to it fills them)."""
         addr = self._ptr.value or 0
         buf = self._buf
-        if buf is None or addr != self._buf_addr or len(buf) < length:
+        if buf is None or addr != self._buf_addr or length != self._buf_len:
             if not addr:
                 raise OSError(errno.EFAULT, "i2c_msg buffer is NULL")
-            buf = self._buf = memoryview((ctypes.c_char * length).from_address(addr)).cast("B")
+            buf = self._buf = (ctypes.c_char * length).from_address(addr)
             self._buf_addr = addr
-        return buf[:length]
+            self._buf_len = length
+        return buf
 
 
 class SMBus:
@@ -233,7 +239,8 @@ class SMBus:
             return
         # every host request and response passes here: through views, not ctypes fields
         msgs: list[I2CMessage] = []
-        reads: list[tuple[_MsgView, int]] = []
+        reads: list[_MsgView] = []
+        read_lens: list[int] = []
         views = self._views
         for m in i2c_msgs:
             view = views.get(id(m))
@@ -250,19 +257,24 @@ class SMBus:
             length = (head >> 32) & 0xFFFF
             if flags & I2C_M_TEN:
                 raise OSError(errno.EINVAL, "10-bit addresses are not supported")
-            if flags & I2C_M_RD:
+            if flags & _I2C_M_RD:
                 msgs.append(I2CMessage(addr, True, b"", length))
-                reads.append((view, length))
+                reads.append(view)
+                read_lens.append(length)
             else:
-                data = view.buffer(length).tobytes() if length else b""
+                data: bytes = view.buffer(length).raw if length else b""
                 msgs.append(I2CMessage(addr, False, data, length))
         results = self.i2c_bus.transfer(msgs)
-        for (view, length), data in zip(reads, results, strict=True):
+        if len(results) != len(reads):
+            raise ValueError(f"{len(results)} results for {len(reads)} read messages")
+        for k in range(len(reads)):
+            length = read_lens[k]
             if length:
+                data = results[k]
                 if len(data) == length:
-                    view.buffer(length)[:] = data
+                    reads[k].buffer(length).raw = data
                 else:  # a device that answered short: what memmove copies, as smbus2 would
-                    ctypes.memmove(view.msg.buf, data, length)
+                    ctypes.memmove(reads[k].msg.buf, data, length)
 
     def _i2c_rdwr_ctypes(self, i2c_msgs: Sequence[i2c_msg]) -> None:
         """``i2c_rdwr`` through the ctypes fields (a host whose struct layout is not known)."""

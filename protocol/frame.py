@@ -14,9 +14,11 @@ version 2 module (CRC-8 over the address byte and the frame) is a different
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Final
 
 from construct import Byte, Bytes, Checksum, RawCopy, Rebuild, Struct, len_, this
 
+from protocol._native import BUILD
 from protocol.errors import BadChecksum, LengthMismatch, ShortFrame
 
 MAX_DATA = 29  # 32-byte SMBus block minus CODE, LEN, CHK
@@ -24,6 +26,9 @@ HEADER = 2
 OVERHEAD = 3
 ERROR_FLAG = 0x80
 NO_CODE = 0x80  # CODE of an error answer to a request too short to carry one
+_BYTE: Final = tuple(bytes((i,)) for i in range(256))  # every one-byte bytes, built once
+_POPCOUNT: Final = bytes(i.bit_count() for i in range(256))
+_COMPILED: Final = BUILD == "compiled"
 
 
 FrameCheck = Callable[[bytes], int]
@@ -32,6 +37,11 @@ FrameCheck = Callable[[bytes], int]
 
 def checksum(data: bytes) -> int:
     """Version 1's check: the number of 1 bits in ``data`` (at most 31 x 8 = 248, never wraps)."""
+    if _COMPILED:  # in C a loop over a table is 4x faster than a big int; interpreted, 4x slower
+        n = 0
+        for i in range(len(data)):
+            n += _POPCOUNT[data[i]]
+        return n
     return int.from_bytes(data, "big").bit_count()
 
 
@@ -63,8 +73,12 @@ def encode_frame(code: int, data: bytes = b"", check: FrameCheck = checksum) -> 
     n = len(data)
     if n > MAX_DATA:
         raise ValueError(f"frame DATA is {n} bytes; at most {MAX_DATA}")
-    head = bytes((code, n)) + bytes(data)
-    return head + bytes((check(head),))
+    if type(data) is not bytes:
+        data = bytes(data)
+    # every frame of the link is built here: one-byte pieces from a table, not bytes((...))
+    head = _BYTE[code] + _BYTE[n] + data
+    chk = check(head)
+    return head + (_BYTE[chk] if 0 <= chk <= 0xFF else bytes((chk,)))
 
 
 def decode_frame(raw: bytes, check: FrameCheck = checksum) -> tuple[int, bytes]:
@@ -82,7 +96,8 @@ def decode_frame(raw: bytes, check: FrameCheck = checksum) -> tuple[int, bytes]:
         raise BadChecksum(
             f"CHK = {raw[-1]} but the check of the frame is {expected}", expected, raw[-1]
         )
-    return raw[0], bytes(raw[2:-1])
+    data = raw[2:-1]
+    return raw[0], data if type(data) is bytes else bytes(data)
 
 
 def split_read(raw: bytes) -> bytes:
@@ -92,4 +107,6 @@ def split_read(raw: bytes) -> bytes:
     end = raw[1] + OVERHEAD
     if raw[1] > MAX_DATA or end > len(raw):
         raise LengthMismatch(f"LEN = {raw[1]} does not fit a read of {len(raw)} bytes")
+    if end == len(raw) and type(raw) is bytes:  # the usual read: exactly the frame
+        return raw
     return bytes(raw[:end])

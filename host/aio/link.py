@@ -7,6 +7,7 @@ from collections.abc import Callable
 from typing import Any
 
 from host.link import DONE, SLEEP, WRITE, Bus, LinkRules, LinkStats, MessageCache, Rules
+from protocol import Command
 
 
 class AsyncProtocolClient:
@@ -82,34 +83,59 @@ class AsyncProtocolClient:
             return await self._run(name, fields)
 
     async def _run(self, name: str, fields: dict[str, Any]) -> dict[str, Any]:
-        gen = self._gen or self._restart()
-        rdwr = self.bus.i2c_rdwr
+        link = self.link
         msgs = self._msgs
+        request: tuple[Any, ...] = (name, fields)
+        first = link.first_try(name, fields)
+        if first is not None:  # the usual exchange, without the rules generator
+            cmd, read_len, frame = first
+            await self._first_rdwr(msgs.write(frame), cmd, "request")
+            await self._sleep(cmd.ready_time_s)
+            await self._first_rdwr(msgs.read(read_len), cmd, "response")
+            answer = link.first_answer(cmd, msgs.read_data(read_len))
+            if answer is not None:
+                return answer
+            # the rules take it from here (the buffer still holds what was read)
+            request = (name, fields, msgs.read_data(read_len))
+        gen = self._gen or self._restart()
         try:
-            action, arg = gen.send((name, fields))
+            action, arg = gen.send(request)
             while action != DONE:
                 if action == SLEEP:
-                    if arg < self.spin_below_s:
-                        await _spin(arg)
-                    else:
-                        await asyncio.sleep(arg)
+                    await self._sleep(arg)
                     action, arg = gen.send(None)
                     continue
                 msg = msgs.write(arg) if action == WRITE else msgs.read(arg)
                 try:
-                    if self.offload:
-                        await asyncio.get_running_loop().run_in_executor(None, rdwr, msg)
-                    else:
-                        rdwr(msg)
+                    await self._rdwr(msg)
                 except OSError as exc:
                     action, arg = gen.throw(exc)
                     continue
-                action, arg = gen.send(None if action == WRITE else bytes(msg))
+                action, arg = gen.send(None if action == WRITE else msgs.read_data(arg))
         except BaseException:
             self._gen = None  # the rules ended, or the task was cancelled mid-exchange
             raise
         result: dict[str, Any] = arg
         return result
+
+    async def _sleep(self, dt_s: float) -> None:
+        if dt_s < self.spin_below_s:
+            await _spin(dt_s)
+        else:
+            await asyncio.sleep(dt_s)
+
+    async def _first_rdwr(self, msg: Any, cmd: Command, during: str) -> None:
+        """A first try's transfer (``LinkRules.first_try``): a bus error raises as the rules say."""
+        try:
+            await self._rdwr(msg)
+        except OSError as exc:
+            raise self.link.bus_error(exc, cmd, during) from None
+
+    async def _rdwr(self, msg: Any) -> None:
+        if self.offload:
+            await asyncio.get_running_loop().run_in_executor(None, self.bus.i2c_rdwr, msg)
+        else:
+            self.bus.i2c_rdwr(msg)
 
 
 async def _spin(dt_s: float) -> None:
