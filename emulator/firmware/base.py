@@ -148,7 +148,8 @@ class FirmwareModel:
         ev = self.clock.schedule_in(delay_s, fn, priority=PRIORITY_FIRMWARE)
         if len(self._tasks) > 64:  # drop one-shot events that already ran
             now = self.clock.now_ns()
-            self._tasks = [e for e in self._tasks if e.period_ns or e.time_ns > now]
+            # one due now may not have run yet: keep it, so a reset still cancels it
+            self._tasks = [e for e in self._tasks if e.period_ns or e.time_ns >= now]
         self._tasks.append(ev)
         return ev
 

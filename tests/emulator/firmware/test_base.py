@@ -199,3 +199,16 @@ def test_a_module_missing_a_handler_is_refused_at_construction():
 
     with pytest.raises(TypeError, match="cmd_get_imu"):
         Incomplete(VirtualClock())
+
+
+def test_a_reset_cancels_a_one_shot_due_at_this_instant(rig):
+    # the task list is pruned of one-shots that ran; one due now has not run yet
+    clock, _, _, mod = rig
+    fired = []
+    for _ in range(70):
+        mod.after(1.0, lambda: None)  # enough pending tasks that every after() prunes
+    mod.after(0.0, lambda: fired.append("due now"))
+    mod.after(1.0, lambda: None)  # prunes, while "due now" has not run
+    mod.reboot(ResetCause.WATCHDOG)
+    clock.sleep(0.01)
+    assert fired == []
