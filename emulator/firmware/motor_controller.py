@@ -45,6 +45,12 @@ from protocol import ALL_WHEELS, N_WHEELS, DriveMode, ErrorCode, Module, MotorFa
 
 _I32: Final = 1 << 32
 _I32_HALF: Final = 1 << 31
+# the fault bits as plain ints, not IntFlag members: ``int & IntFlag`` runs enum's Python
+# ``__and__`` (SET_SPEED tests and clears them on every host tick)
+_BRIDGE_ALERT: Final = int(MotorFault.BRIDGE_ALERT)
+_OVERCURRENT: Final = int(MotorFault.OVERCURRENT)
+_WATCHDOG: Final = int(MotorFault.WATCHDOG)
+_MOTOR_SUPPLY_LOW: Final = int(MotorFault.MOTOR_SUPPLY_LOW)
 
 
 def _wrap_i32(x: int) -> int:
@@ -155,7 +161,7 @@ class MotorControllerFirmware(FirmwareModel):
     def faults(self) -> int:
         f = self._faults
         if self._supply_mv < self.params.supply_low_mv:
-            f |= MotorFault.MOTOR_SUPPLY_LOW
+            f |= _MOTOR_SUPPLY_LOW
         return f
 
     def state(self) -> int:
@@ -237,13 +243,13 @@ class MotorControllerFirmware(FirmwareModel):
         if alert:
             # A tripped bridge: latch the fault and stop the whole robot (one dead
             # wheel on a skid-steer base would make it veer).
-            self._faults |= MotorFault.BRIDGE_ALERT
+            self._faults |= _BRIDGE_ALERT
             if self.mode is DriveMode.SPEED or self.mode is DriveMode.DUTY:
                 self._coast()
         limit = self.params.overcurrent_ma
         for f in filt:
             if f > limit or -f > limit:
-                self._faults |= MotorFault.OVERCURRENT
+                self._faults |= _OVERCURRENT
                 break
 
         if self.mode is DriveMode.SPEED:
@@ -281,7 +287,7 @@ class MotorControllerFirmware(FirmwareModel):
         due = self._last_rx_ns + self.watchdog_ms * 1_000_000
         if self.clock.now_ns() >= due:
             self._coast()
-            self._faults |= MotorFault.WATCHDOG
+            self._faults |= _WATCHDOG
         else:
             # fed since the timer was armed: wait for the new deadline
             self._wd_event = self.clock.schedule_at_ns(
@@ -290,7 +296,7 @@ class MotorControllerFirmware(FirmwareModel):
 
     # -- commands of section 5 --------------------------------------------------------------------
     def cmd_set_speed(self, speeds_mm_s: list[int]) -> ErrorCode | None:
-        if self._faults & MotorFault.BRIDGE_ALERT:
+        if self._faults & _BRIDGE_ALERT:
             return ErrorCode.NOT_ALLOWED
         if self.mode is not DriveMode.SPEED:
             # entering closed loop: fresh integrators, derivative history primed on
@@ -299,13 +305,13 @@ class MotorControllerFirmware(FirmwareModel):
                 pid.reset()
             self.mode = DriveMode.SPEED
         self._setpoints = list(speeds_mm_s)
-        self._faults &= ~MotorFault.WATCHDOG
+        self._faults &= ~_WATCHDOG
         self._last_rx_ns = self.clock.now_ns()
         self._arm_watchdog()
         return None
 
     def cmd_set_duty(self, duties_permille: list[int]) -> ErrorCode | None:
-        if self._faults & MotorFault.BRIDGE_ALERT:
+        if self._faults & _BRIDGE_ALERT:
             return ErrorCode.NOT_ALLOWED
         self.mode = DriveMode.DUTY
         for pid in self._pids:
@@ -314,7 +320,7 @@ class MotorControllerFirmware(FirmwareModel):
         # open loop: the PWM registers are written right away, not at the next tick
         for i, d in enumerate(duties_permille):
             self._drive(i, d)
-        self._faults &= ~MotorFault.WATCHDOG
+        self._faults &= ~_WATCHDOG
         self._last_rx_ns = self.clock.now_ns()
         self._arm_watchdog()
         return None
@@ -345,7 +351,7 @@ class MotorControllerFirmware(FirmwareModel):
 
     def cmd_clear_faults(self) -> ErrorCode | None:
         # Check every cause before changing anything (a rejected request changes no state).
-        if self._faults & MotorFault.OVERCURRENT:
+        if self._faults & _OVERCURRENT:
             limit = self.params.overcurrent_ma
             if any(f > limit or -f > limit for f in self._current_filt):
                 return ErrorCode.NOT_ALLOWED
