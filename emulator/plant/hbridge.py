@@ -101,7 +101,9 @@ class BridgePair:
     def set_inputs(self, mode: BridgeMode, duty_permille: int) -> None:
         if not 0 <= duty_permille <= 1000:
             raise ValueError(f"duty {duty_permille} outside 0..1000 per mille")
-        self.mode = BridgeMode(mode)
+        # a member as it is (the firmware's every tick); anything else checked by the enum,
+        # whose call runs Python code
+        self.mode = mode if type(mode) is BridgeMode else BridgeMode(mode)
         self.duty = duty_permille / 1000.0
 
     @property
