@@ -44,9 +44,6 @@ LINK_COUNTERS = {
 }
 
 _EVENT_KEYS = (*LINK_COUNTERS, "reboots")
-# a driver's LINK_COUNTERS, then its reboot count, as one tuple
-_COUNTER_PATHS = (*(f"client.stats.{k}" for k in LINK_COUNTERS), "reboots")
-_COUNTERS = operator.attrgetter(*_COUNTER_PATHS)
 _STATS = operator.attrgetter(*LINK_COUNTERS)  # of one LinkStats
 _DRIVERS = {"motor": "motor", "sensor": "sensors"}  # module -> the HostRig robot's driver
 
@@ -72,7 +69,6 @@ class RunRecording:
         rec.json_channel(HOST_TICK_TOPIC, schemas.ESTIMATE)
         rec.json_channel(LINK_EVENTS_TOPIC, LINK_EVENT)
         self.drivers = {name: getattr(rig.robot, attr) for name, attr in _DRIVERS.items()}
-        self._seen = {name: _COUNTERS(drv) for name, drv in self.drivers.items()}
         # read before every bus transaction, so from the objects the counters live on (the
         # host sets a driver's client and a client's stats once, in their constructors)
         self._sources = [(drv.client.stats, drv) for drv in self.drivers.values()]
@@ -81,20 +77,18 @@ class RunRecording:
         rig.tick_observers.append(self.on_tick)
         self.ticks = 0
 
-    def _all_counters(self) -> list[tuple[Any, int]]:
-        return [(_STATS(stats), drv.reboots) for stats, drv in self._sources]
+    def _all_counters(self) -> list[tuple[int, ...]]:
+        """Per driver: its LINK_COUNTERS, then its reboot count (``_EVENT_KEYS``' order)."""
+        return [(*_STATS(stats), drv.reboots) for stats, drv in self._sources]
 
     def _link(self, t_ns: int) -> None:
         now_all = self._all_counters()
         if now_all == self._all_seen:  # the hot path: nothing new
             return
-        self._all_seen = now_all
-        for name, drv in self.drivers.items():
-            now = _COUNTERS(drv)
-            seen = self._seen[name]
+        seen_all, self._all_seen = self._all_seen, now_all
+        for name, now, seen in zip(self.drivers, now_all, seen_all, strict=True):
             if now == seen:
                 continue
-            self._seen[name] = now
             for key, total, before in zip(_EVENT_KEYS, now, seen, strict=True):
                 n = total - before
                 if n <= 0:
