@@ -27,11 +27,12 @@ PACKAGES = ("protocol", "emulator", "host")
 # drivers, the pytest plugin, the backends registry, the GPIO and control servers, the
 # scenario (read once, before a run: its dataclasses answer unknown sections through
 # __getattr__ and __dict__) and the fault registry (it builds one method per fault kind
-# onto its class), and the build chooser itself.
+# onto its class), the recording's worker plumbing (a subprocess and its pipes: nothing
+# per message that is not C already), and the build chooser itself.
 SKIP_DIRS = {"devnode", "experiments", "campaign", "scenarios", "scripts", "conformance",
              "aio", "scenario"}
 SKIP_FILES = {"__init__.py", "cli.py", "pytest_plugin.py", "_native.py", "backends.py", "gpio.py",
-              "control.py", "aio.py", "capture.py", "cli_params.py", "injector.py"}
+              "control.py", "aio.py", "capture.py", "cli_params.py", "injector.py", "worker.py"}
 MANIFEST = ROOT / "protocol" / "_native_manifest.json"
 # pyproject's [tool.mypy] lists whole packages, which mypyc would compile too: the
 # compiled set is exactly compiled_sources(), checked with the same options

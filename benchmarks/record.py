@@ -2,14 +2,18 @@
 
 Runs alternate (plain, recorded, plain, recorded...) in this process, after one
 warm-up run of each, so a busy machine slows both alike. A recorded run is
-timed to the end of the recording (the file closed), not to the end of the
-host's script as the run's own report is. Printed: the best and the median
-real-time factor of ``--repeat`` runs each, the overhead in % of wall time
-(best against best, median against median) and the same in CPU time of this
-process (all threads, the SDK's writer included), which a loaded machine
-disturbs less than wall time, and the recording's size and message count.
+timed to the end of the recording (the writer done, the file closed), not to the
+end of the host's script as the run's own report is. Printed: the best and the
+median real-time factor of ``--repeat`` runs each, the overhead in % of wall
+time (best against best, median against median), the same in CPU time of the
+robot's process (all threads), which a loaded machine disturbs less than wall
+time, the CPU time of the recording's worker process (the writer: encoding,
+foxglove-sdk, zstd), and the recording's size and message count.
 
-Usage: python benchmarks/record.py [--repeat N]
+``--in-process`` records with the writer in the robot's process
+(``ROBOT_FIL_RECORD_IN_PROCESS=1``), as before the worker existed.
+
+Usage: python benchmarks/record.py [--repeat N] [--in-process]
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ from __future__ import annotations
 import argparse
 import os
 import pathlib
+import resource
 import statistics
 import sys
 import tempfile
@@ -29,12 +34,19 @@ from emulator.experiments.record import recording_rigs  # noqa: E402
 from emulator.experiments.run import run_job  # noqa: E402
 
 
-def one_run(record: pathlib.Path | None) -> tuple[float, float, float]:
-    """(simulated s, wall s, CPU s) of one default run, recording included."""
-    wall0, cpu0 = time.perf_counter(), time.process_time()
+def _children_cpu_s() -> float:
+    """CPU time of the finished child processes (the recording's workers, once closed)."""
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def one_run(record: pathlib.Path | None) -> tuple[float, float, float, float]:
+    """(simulated s, wall s, CPU s, the worker's CPU s) of one default run, recording included."""
+    wall0, cpu0, child0 = time.perf_counter(), time.process_time(), _children_cpu_s()
     with recording_rigs(record):
         report, _rec = run_job(None, seed=0)
-    return report["sim_time_s"], time.perf_counter() - wall0, time.process_time() - cpu0
+    return (report["sim_time_s"], time.perf_counter() - wall0, time.process_time() - cpu0,
+            _children_cpu_s() - child0)
 
 
 def overhead(plain: list[float], recorded: list[float], pick: str) -> float:
@@ -46,9 +58,14 @@ def overhead(plain: list[float], recorded: list[float], pick: str) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3, help="runs of each kind (default 3)")
+    ap.add_argument("--in-process", action="store_true",
+                    help="the writer in the robot's process, not in a worker")
     args = ap.parse_args()
     if args.repeat < 1:
         ap.error(f"--repeat must be at least 1, got {args.repeat}")
+    if args.in_process:
+        os.environ["ROBOT_FIL_RECORD_IN_PROCESS"] = "1"
+    worker_cpu: list[float] = []
     wall: dict[str, list[float]] = {"plain": [], "recorded": []}
     cpu: dict[str, list[float]] = {"plain": [], "recorded": []}
     rtf: dict[str, list[float]] = {"plain": [], "recorded": []}
@@ -58,7 +75,9 @@ def main() -> None:
         one_run(path)
         for i in range(args.repeat):
             for kind, target in (("plain", None), ("recorded", path)):
-                sim, w, c = one_run(target)
+                sim, w, c, child = one_run(target)
+                if target is not None:
+                    worker_cpu.append(child)
                 wall[kind].append(w)
                 cpu[kind].append(c)
                 rtf[kind].append(sim / w)
@@ -71,14 +90,18 @@ def main() -> None:
             summary = make_reader(f).get_summary()
         messages = summary.statistics.message_count if summary and summary.statistics else 0
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    where = "in the robot's process" if args.in_process else "in a worker process"
     print(f"default robot-emu run (900 mm square), {protocol._native.BUILD} build, "
-          f"{args.repeat} interleaved runs each, load average {load:.1f}")
+          f"{args.repeat} interleaved runs each, the writer {where}, load average {load:.1f}")
     print("real-time factor (simulated s per wall s):")
     for kind, label in (("plain", "without --record"), ("recorded", "with --record:  ")):
         print(f"  {label} best {max(rtf[kind]):.2f}x, median {statistics.median(rtf[kind]):.2f}x")
-    for name, d in (("wall", wall), ("CPU", cpu)):
+    for name, d in (("wall", wall), ("the robot's process's CPU", cpu)):
         print(f"recording costs {overhead(d['plain'], d['recorded'], 'best'):+.1f} % {name} time "
               f"(best runs), {overhead(d['plain'], d['recorded'], 'median'):+.1f} % (medians)")
+    if not args.in_process:
+        print(f"the writer's process: {statistics.median(worker_cpu):.3f} s CPU per recorded run "
+              f"(median; {statistics.median(cpu['plain']):.3f} s for a plain run)")
     print(f"recording: {size_mb:.1f} MB, {messages} messages")
 
 

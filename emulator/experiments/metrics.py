@@ -8,6 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from emulator.world.angles import wrap_deg  # noqa: F401 - the run and tests take it from here
+
 
 @dataclass(frozen=True)
 class Sample:
@@ -25,10 +27,6 @@ class Sample:
 def _local(dx: float, dy: float, heading: float) -> tuple[float, float]:
     c, s = math.cos(heading), math.sin(heading)
     return c * dx + s * dy, -s * dx + c * dy
-
-
-def wrap_deg(a_deg: float) -> float:
-    return math.degrees(math.remainder(math.radians(a_deg), 2 * math.pi))
 
 
 def final_error(s: Sample) -> tuple[float, float]:

@@ -9,27 +9,26 @@ observers and never by patching host code:
   error from the truth at that instant);
 - link events (re-read, BUSY retry, resend, NACK, module error, retries
   exhausted, reboot recovered) as ``/log`` lines, from the link counters and
-  the drivers' reboot counts, checked before every bus message is logged, so
-  each event is stamped within one bus message of when it happened.
+  the drivers' reboot counts (``host.link_watch``), checked before every bus
+  transaction is recorded, so each event is stamped within one transaction of
+  when it happened.
 """
 
 from __future__ import annotations
 
 import contextlib
-import math
-import operator
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 from emulator.experiments import rig as rig_mod
-from emulator.experiments.metrics import wrap_deg
 from emulator.recording import EmulatorRecording
-from emulator.recording.truth import pose_msg
-from host.motion import TickRecord
+from emulator.recording.estimate import HOST_POSE_TOPIC, HOST_TICK_TOPIC, EstimateTicks
+from host.link_watch import EVENTS, LinkWatch
 
-HOST_POSE_TOPIC = "/host/pose"
-HOST_TICK_TOPIC = "/host/tick"
+__all__ = ["HOST_POSE_TOPIC", "HOST_TICK_TOPIC", "LINK_EVENTS_TOPIC", "RunRecording",
+           "numbered", "recording_rigs"]
+
 LINK_EVENTS_TOPIC = "/host/link_events"
 
 # LinkStats counter -> the event it counts (docs/host.md); a counter a newer link layer
@@ -43,12 +42,10 @@ LINK_COUNTERS = {
     "exhausted": "retries exhausted",
 }
 
-_EVENT_KEYS = (*LINK_COUNTERS, "reboots")
-_STATS = operator.attrgetter(*LINK_COUNTERS)  # of one LinkStats
 _DRIVERS = {"motor": "motor", "sensor": "sensors"}  # module -> the HostRig robot's driver
 
 LINK_EVENT = {"title": "robot_fil.LinkEvent", "type": "object", "properties": {
-    "module": {"type": "string"}, "event": {"type": "string", "enum": [*LINK_COUNTERS, "reboots"]},
+    "module": {"type": "string"}, "event": {"type": "string", "enum": list(EVENTS)},
     "count": {"type": "integer", "description": "new events since the last record"},
     "total": {"type": "integer"},
 }, "description": "what the host's link layer counted, within one bus message of it"}
@@ -58,60 +55,32 @@ class RunRecording:
     """Records one HostRig: everything of ``EmulatorRecording`` plus the host's view."""
 
     def __init__(self, rig: Any, mcap_path: str | Path | None = None, *,
-                 foxglove_port: int | None = None) -> None:
-        from emulator.recording import schemas
-        from emulator.recording.recorder import messages
+                 foxglove_port: int | None = None, in_process: bool = False) -> None:
 
         self.rig = rig
-        self.session = EmulatorRecording(rig.emu, mcap_path, foxglove_port=foxglove_port)
-        rec = self.rec = self.session.rec
-        rec.foxglove_channel(HOST_POSE_TOPIC, messages().PoseInFrame)
-        rec.json_channel(HOST_TICK_TOPIC, schemas.ESTIMATE)
-        rec.json_channel(LINK_EVENTS_TOPIC, LINK_EVENT)
-        self.drivers = {name: getattr(rig.robot, attr) for name, attr in _DRIVERS.items()}
-        # read before every bus transaction, so from the objects the counters live on (the
-        # host sets a driver's client and a client's stats once, in their constructors)
-        self._sources = [(drv.client.stats, drv) for drv in self.drivers.values()]
-        self._all_seen = self._all_counters()
-        self.session.syncs.append(self._link)
+        self.session = EmulatorRecording(rig.emu, mcap_path, foxglove_port=foxglove_port,
+                                         in_process=in_process)
+        feed = self.feed = self.session.feed
+        self.estimate = EstimateTicks(self.session)
+        feed.json_channel(LINK_EVENTS_TOPIC, LINK_EVENT)
+        self.links = LinkWatch({name: getattr(rig.robot, attr) for name, attr in _DRIVERS.items()},
+                               on_change=self._link)
+        self.session.syncs.append(self.links.check)  # compiled: this module is not
+        self.on_tick = self.estimate.on_tick
         rig.tick_observers.append(self.on_tick)
-        self.ticks = 0
-
-    def _all_counters(self) -> list[tuple[int, ...]]:
-        """Per driver: its LINK_COUNTERS, then its reboot count (``_EVENT_KEYS``' order)."""
-        return [(*_STATS(stats), drv.reboots) for stats, drv in self._sources]
+        feed.flush()  # the host's channels, for a live viewer
 
     def _link(self, t_ns: int) -> None:
-        now_all = self._all_counters()
-        if now_all == self._all_seen:  # the hot path: nothing new
-            return
-        seen_all, self._all_seen = self._all_seen, now_all
-        for name, now, seen in zip(self.drivers, now_all, seen_all, strict=True):
-            if now == seen:
-                continue
-            for key, total, before in zip(_EVENT_KEYS, now, seen, strict=True):
-                n = total - before
-                if n <= 0:
-                    continue
-                self.rec.log(LINK_EVENTS_TOPIC, {"module": name, "event": key, "count": n,
-                                                 "total": total}, t_ns)
-                what = "reboot recovered" if key == "reboots" else LINK_COUNTERS[key]
-                self.session.log(t_ns, f"link.{name}",
-                                 f"{what}" + (f" x{n}" if n > 1 else "") + f" (total {total})")
+        for name, key, n, total in self.links.events():
+            self.feed.log(LINK_EVENTS_TOPIC, {"module": name, "event": key, "count": n,
+                                              "total": total}, t_ns)
+            what = "reboot recovered" if key == "reboots" else LINK_COUNTERS[key]
+            self.session.log(t_ns, f"link.{name}",
+                             f"{what}" + (f" x{n}" if n > 1 else "") + f" (total {total})")
 
-    def on_tick(self, tr: TickRecord, world: tuple[float, float, float]) -> None:
-        t = self.rig.emu.clock.now_ns()
-        self.session.sync(t)
-        x, y, h = world
-        tx, ty, th = self.rig.truth_pose()
-        self.rec.log(HOST_POSE_TOPIC, pose_msg(t, x, y, h), t)
-        self.rec.log(HOST_TICK_TOPIC, {
-            "line": tr.line, "x_m": x, "y_m": y, "heading_deg": wrap_deg(math.degrees(h)),
-            "commanded_speeds_mm_s": list(tr.speeds_mm_s),
-            "error_position_m": math.hypot(x - tx, y - ty),
-            "error_heading_deg": abs(wrap_deg(math.degrees(h - th))),
-        }, t)
-        self.ticks += 1
+    @property
+    def ticks(self) -> int:
+        return self.estimate.ticks
 
     def close(self) -> None:
         if self.on_tick in self.rig.tick_observers:

@@ -3,8 +3,8 @@
 The program on ``/dev/i2c-1`` is another process, so what is recorded is what
 the emulator sees: the bus (decoded frames and the readings the program got),
 the truth and the fault log. Every message goes to the file and the live
-server alike, under the served robot's lock (the bus observer and the sampling
-clock event already run under it).
+server alike (both in the recording's worker process), fed under the served
+robot's lock (the bus observer and the sampling clock event already run under it).
 """
 
 from __future__ import annotations
@@ -36,13 +36,13 @@ def served_recording(robot: Any, record: str | None, foxglove_port: int | None) 
         return
     if robot.emulator is None:
         raise click.ClickException("--record and --foxglove need an emulated robot")
-    from emulator.recording.recorder import Recorder, RecordingUnavailable
+    from emulator.recording.recorder import RecordingUnavailable, _sdk
     from emulator.recording.session import EmulatorRecording
 
     try:
+        _sdk()  # here, not as the worker's first answer: the install hint is the user's fix
         with robot.lock:
-            rec = Recorder(record, foxglove_port=foxglove_port)
-            session = EmulatorRecording(robot.emulator, recorder=rec)
+            session = EmulatorRecording(robot.emulator, record, foxglove_port=foxglove_port)
     except RecordingUnavailable as e:
         raise click.ClickException(str(e)) from None
     except OSError as e:  # the file cannot be written, the port is taken
@@ -52,5 +52,8 @@ def served_recording(robot: Any, record: str | None, foxglove_port: int | None) 
     try:
         yield session
     finally:
-        with robot.lock:
-            session.close()
+        try:
+            with robot.lock:
+                session.close()
+        except OSError as e:  # the writer failed during the run
+            raise click.ClickException(str(e)) from None

@@ -1,31 +1,45 @@
-"""One Emulator recorded: bus frames, truths and the fault log into one ``Recorder``.
+"""One Emulator recorded: bus frames, truths and the fault log, through one ``Feed``.
 
 ``sync(t_ns)`` runs before anything is logged at time ``t_ns``: it logs what
 happened since (fault-log entries, and whatever the host layer adds to
 ``syncs``), so every topic's times stay in order and equal the emulator's.
+
+The feed's writer runs in a worker process (``emulator.recording.worker``), or in
+this one with ``in_process=True``, a given ``recorder`` or the environment's
+``ROBOT_FIL_RECORD_IN_PROCESS=1`` (docs/recordings.md).
 """
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Final
 
 from emulator.clock import seconds_to_ns
 from emulator.recording import schemas
+from emulator.recording.feed import Feed, Sink
 from emulator.recording.frames import BusFrames
-from emulator.recording.recorder import Recorder, messages, timestamp
+from emulator.recording.recorder import Recorder
 from emulator.recording.truth import DEFAULT_RATE_HZ, TruthSampler
 
 LOG_TOPIC: Final = "/log"
 FAULTS_TOPIC: Final = "/faults"
+IN_PROCESS_ENV: Final = "ROBOT_FIL_RECORD_IN_PROCESS"
 
 
+def open_sink(mcap_path: str | Path | None, foxglove_port: int | None, *,
+              in_process: bool = False, recorder: Recorder | None = None) -> Sink:
+    """The writer of a recording: a worker process, or this one."""
+    from emulator.recording.writer import InlineSink
 
-def log_line(t_ns: int, name: str, message: str, warning: bool = True) -> Any:
-    m = messages()
-    return m.Log(timestamp=timestamp(t_ns), level=m.LogLevel.Warning if warning else m.LogLevel.Info,
-                 message=message, name=name)
+    if recorder is not None:
+        return InlineSink(recorder)
+    if in_process or os.environ.get(IN_PROCESS_ENV, "") not in ("", "0"):
+        return InlineSink(Recorder(mcap_path, foxglove_port=foxglove_port))
+    from emulator.recording.worker import WorkerSink
+
+    return WorkerSink(mcap_path, foxglove_port=foxglove_port)
 
 
 class EmulatorRecording:
@@ -33,29 +47,38 @@ class EmulatorRecording:
 
     def __init__(self, emu: Any, mcap_path: str | Path | None = None, *,
                  foxglove_port: int | None = None, truth_rate_hz: float = DEFAULT_RATE_HZ,
-                 recorder: Recorder | None = None) -> None:
+                 recorder: Recorder | None = None, in_process: bool = False) -> None:
+        """``recorder``: write into this one, in this process; ``in_process``: write in
+        this process, not in a worker."""
         self.emu = emu
-        self.rec = recorder or Recorder(mcap_path, foxglove_port=foxglove_port)
         self.syncs: list[Callable[[int], None]] = [self._faults]
         self._fault_index = 0
         self._syncing = False
-        self.rec.foxglove_channel(LOG_TOPIC, messages().Log)
-        self.rec.json_channel(FAULTS_TOPIC, schemas.FAULT)
+        self.feed = Feed(open_sink(mcap_path, foxglove_port, in_process=in_process,
+                                   recorder=recorder))
         try:
+            self.feed.foxglove_channel(LOG_TOPIC, "Log")
+            self.feed.json_channel(FAULTS_TOPIC, schemas.FAULT)
             # each module's framing (protocol version) as built, to check its frames by
             framings = {fw.address: fw.framing for fw in getattr(emu, "modules", {}).values()
                         if hasattr(fw, "framing")}
-            self.frames = BusFrames(self.rec, as1540=getattr(emu, "as1540", None),
+            self.frames = BusFrames(self.feed, as1540=getattr(emu, "as1540", None),
                                     before_log=self.sync, framings=framings).attach(emu.i2c)
-            self.truth = TruthSampler(self.rec, emu, rate_hz=truth_rate_hz, before_log=self._sample)
+            self.truth = TruthSampler(self.feed, emu, rate_hz=truth_rate_hz, before_log=self.sync)
+            self.feed.flush()  # the channels: a live viewer sees them before the robot runs
         except BaseException:
-            self.rec.close()
+            self.feed.close()
             raise
         self._closed = False
 
     @property
     def port(self) -> int | None:
-        return self.rec.port
+        return self.feed.port
+
+    @property
+    def counts(self) -> dict[str, int]:
+        """Messages written per topic, once closed."""
+        return self.feed.counts
 
     def sync(self, t_ns: int) -> None:
         if self._syncing:  # a sync step logging a line
@@ -67,29 +90,22 @@ class EmulatorRecording:
         finally:
             self._syncing = False
 
-    def _sample(self, t_ns: int) -> None:
-        """Before each truth sample: the frames held so far go out with it (the live view
-        sees them within one sample period)."""
-        self.sync(t_ns)
-        self.frames.flush()
-
     def log(self, t_ns: int, name: str, message: str, warning: bool = True) -> None:
         """A line on ``/log`` (after ``sync``, so it stays in time order)."""
         self.sync(t_ns)
-        self.rec.log(LOG_TOPIC, log_line(t_ns, name, message, warning), t_ns)
+        self.feed.line(LOG_TOPIC, t_ns, name, message, warning)
 
     def _faults(self, t_ns: int) -> None:
         log = self.emu.faults.log
         while self._fault_index < len(log):
             r = log[self._fault_index]
             self._fault_index += 1
-            t = max(seconds_to_ns(r.time_s), self.rec.last_ns)
+            t = max(seconds_to_ns(r.time_s), self.feed.last_ns)
             detail = ", ".join(f"{k}={v}" for k, v in r.detail.items())
-            self.rec.log(FAULTS_TOPIC, {"time_s": r.time_s, "kind": r.kind, "target": r.target,
-                                        "detail": r.detail}, t)
-            self.rec.log(LOG_TOPIC, log_line(t, "faults", f"{r.kind} {r.target}"
-                                             + (f" ({detail})" if detail else ""),
-                                             not r.kind.endswith(":armed")), t)
+            self.feed.log(FAULTS_TOPIC, {"time_s": r.time_s, "kind": r.kind, "target": r.target,
+                                         "detail": dict(r.detail)}, t)
+            self.feed.line(LOG_TOPIC, t, "faults", f"{r.kind} {r.target}"
+                           + (f" ({detail})" if detail else ""), not r.kind.endswith(":armed"))
 
     def close(self) -> None:
         if self._closed:
@@ -98,7 +114,7 @@ class EmulatorRecording:
         self.sync(self.emu.clock.now_ns())
         self.truth.close()
         self.frames.close()
-        self.rec.close()
+        self.feed.close()
 
     def __enter__(self) -> EmulatorRecording:
         return self

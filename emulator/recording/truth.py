@@ -4,7 +4,9 @@ A clock event (it only reads state, so the run is the same with or without it)
 logs the true pose, the transform tree, the drive train (rim and ground speed,
 slip, current, duty, bridge temperature) and the power system (pack, cutoff,
 rails). The static part of the tree (the sensors in the robot frame) is
-repeated once a second, so a live viewer that joins late still gets it.
+repeated once a second, so a live viewer that joins late still gets it. With a
+live server, each sample also flushes the feed, so the viewer is at most one
+sample period behind.
 """
 
 from __future__ import annotations
@@ -13,9 +15,11 @@ import math
 from collections.abc import Callable
 from typing import Any, Final
 
+from emulator.emulator import Emulator
+from emulator.interfaces import BridgeMode
 from emulator.plant.drivetrain import WHEEL_NAMES, wheel_positions_m
 from emulator.recording import schemas
-from emulator.recording.recorder import Recorder, messages, timestamp
+from emulator.recording.feed import Feed, Transform
 
 TRUTH_POSE_TOPIC: Final = "/truth/pose"
 TRUTH_BODY_TOPIC: Final = "/truth/body"
@@ -27,46 +31,29 @@ WORLD_FRAME: Final = "world"
 ROBOT_FRAME: Final = "robot"
 IMU_UNITS: Final = 2  # the sensor module's two IMU units; the model puts both at the body origin
 STATIC_EVERY_S: Final = 1.0
+# by value: an enum member's ``name`` runs Python code, four times a sample
+_MODE_NAMES: Final = {int(m): m.name for m in BridgeMode}
 DEFAULT_RATE_HZ: Final = 25.0  # truth for plots and the 3D view; the host estimate has every tick
 
 
-def quaternion_z(yaw_rad: float) -> Any:
-    half = yaw_rad / 2.0
-    return messages().Quaternion(x=0.0, y=0.0, z=math.sin(half), w=math.cos(half))
-
-
-def pose_msg(t_ns: int, x_m: float, y_m: float, yaw_rad: float, frame: str = WORLD_FRAME) -> Any:
-    m = messages()
-    return m.PoseInFrame(timestamp=timestamp(t_ns), frame_id=frame,
-                         pose=m.Pose(position=m.Vector3(x=x_m, y=y_m, z=0.0),
-                                     orientation=quaternion_z(yaw_rad)))
-
-
-def transform(t_ns: int, parent: str, child: str, x_m: float, y_m: float, yaw_rad: float) -> Any:
-    m = messages()
-    return m.FrameTransform(timestamp=timestamp(t_ns), parent_frame_id=parent, child_frame_id=child,
-                            translation=m.Vector3(x=x_m, y=y_m, z=0.0), rotation=quaternion_z(yaw_rad))
-
-
 class TruthSampler:
-    """Samples ``emu`` every ``1 / rate_hz`` s of virtual time into ``rec``."""
+    """Samples ``emu`` every ``1 / rate_hz`` s of virtual time into ``feed``."""
 
-    def __init__(self, rec: Recorder, emu: Any, *, rate_hz: float = DEFAULT_RATE_HZ,
+    def __init__(self, feed: Feed, emu: Emulator, *, rate_hz: float = DEFAULT_RATE_HZ,
                  before_log: Callable[[int], None] | None = None) -> None:
-        m = messages()
         if not rate_hz > 0:
             raise ValueError(f"truth sample rate must be positive, got {rate_hz!r} Hz")
-        self.rec, self.emu, self.before_log = rec, emu, before_log
+        self.feed, self.emu, self.before_log = feed, emu, before_log
         self.period_s = 1.0 / rate_hz
         r = emu.scenario.robot
         self._positions = wheel_positions_m(r.track_mm / 1000.0, r.wheelbase_mm / 1000.0)
         self._static_next_ns = 0
-        rec.foxglove_channel(TRUTH_POSE_TOPIC, m.PoseInFrame)
-        rec.foxglove_channel(TF_TOPIC, m.FrameTransforms)
-        rec.foxglove_channel(TF_STATIC_TOPIC, m.FrameTransforms)
-        rec.json_channel(TRUTH_BODY_TOPIC, schemas.BODY)
-        rec.json_channel(WHEELS_TOPIC, schemas.WHEELS)
-        rec.json_channel(POWER_TOPIC, schemas.POWER)
+        feed.foxglove_channel(TRUTH_POSE_TOPIC, "PoseInFrame")
+        feed.foxglove_channel(TF_TOPIC, "FrameTransforms")
+        feed.foxglove_channel(TF_STATIC_TOPIC, "FrameTransforms")
+        feed.json_channel(TRUTH_BODY_TOPIC, schemas.BODY)
+        feed.json_channel(WHEELS_TOPIC, schemas.WHEELS)
+        feed.json_channel(POWER_TOPIC, schemas.POWER)
         self.event = emu.clock.schedule_every(self.period_s, self.sample, start_s=emu.clock.now())
         self.samples = 0
 
@@ -74,34 +61,34 @@ class TruthSampler:
         self.event.cancel()
 
     def sample(self) -> None:
-        emu, rec = self.emu, self.rec
+        emu, feed = self.emu, self.feed
         t = emu.clock.now_ns()
         if self.before_log is not None:
             self.before_log(t)
-        FrameTransforms = messages().FrameTransforms  # noqa: N806 - the message's own name
-
         x, y, h = (float(v) for v in emu.truth.pose)
-        rec.log(TRUTH_POSE_TOPIC, pose_msg(t, x, y, h), t)
-        rec.log(TF_TOPIC, FrameTransforms(transforms=[transform(t, WORLD_FRAME, ROBOT_FRAME, x, y, h)]), t)
+        feed.pose(TRUTH_POSE_TOPIC, t, WORLD_FRAME, x, y, h)
+        feed.transforms(TF_TOPIC, t, [(WORLD_FRAME, ROBOT_FRAME, x, y, h)])
         if t >= self._static_next_ns:
-            rec.log(TF_STATIC_TOPIC, FrameTransforms(transforms=self._static(t)), t)
+            feed.transforms(TF_STATIC_TOPIC, t, self._static())
             self._static_next_ns = t + round(STATIC_EVERY_S * 1e9)
         body = emu.body
-        rec.log(TRUTH_BODY_TOPIC, {
+        feed.log(TRUTH_BODY_TOPIC, {
             "x_m": x, "y_m": y, "heading_deg": math.degrees(h),
             "vx_m_s": body.vx_m_s, "vy_m_s": body.vy_m_s,
             "yaw_rate_dps": math.degrees(body.yaw_rate_rad_s)}, t)
-        rec.log(WHEELS_TOPIC, self._wheels(), t)
-        rec.log(POWER_TOPIC, self._power(), t)
+        feed.log(WHEELS_TOPIC, self._wheels(), t)
+        feed.log(POWER_TOPIC, self._power(), t)
         self.samples += 1
+        if feed.port is not None:  # a live viewer: everything so far goes out now
+            feed.flush()
 
-    def _static(self, t: int) -> list[Any]:
+    def _static(self) -> list[Transform]:
         truth = self.emu.truth
-        out = [transform(t, ROBOT_FRAME, f"imu{u}", 0.0, 0.0, 0.0) for u in range(IMU_UNITS)]
+        out: list[Transform] = [(ROBOT_FRAME, f"imu{u}", 0.0, 0.0, 0.0) for u in range(IMU_UNITS)]
         for i, m in enumerate(truth.proximity_mounts):
-            out.append(transform(t, ROBOT_FRAME, f"proximity{i}", m.x_m, m.y_m, m.axis_rad))
+            out.append((ROBOT_FRAME, f"proximity{i}", m.x_m, m.y_m, m.axis_rad))
         for i, m in enumerate(truth.sharp_mounts):
-            out.append(transform(t, ROBOT_FRAME, f"sharp{i}", m.x_m, m.y_m, m.axis_rad))
+            out.append((ROBOT_FRAME, f"sharp{i}", m.x_m, m.y_m, m.axis_rad))
         return out
 
     def _wheels(self) -> dict[str, Any]:
@@ -115,7 +102,7 @@ class TruthSampler:
             slip.append(u - g)
             cur.append(w.current_a)
             duty.append(w.bridge.duty)
-            mode.append(w.bridge.mode.name)
+            mode.append(_MODE_NAMES[int(w.bridge.mode)])
             temp.append(w.bridge.tj_c)
             alert.append(bool(w.alert))
         return {"names": list(WHEEL_NAMES), "rim_speed_mm_s": rim, "ground_speed_mm_s": ground,

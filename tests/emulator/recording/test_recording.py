@@ -98,12 +98,12 @@ def test_a_taken_port_is_a_clear_error():
 
 
 def test_frames_held_in_batches_keep_bus_order_and_times(tmp_path):
-    """The observer decodes in batches: batch edges and flushes at truth samples lose nothing."""
+    """The feed hands entries over in batches: batch edges and flushes lose nothing."""
     emu = Emulator(seed=2)
     path, pcap = tmp_path / "emu.mcap", tmp_path / "emu.pcap"
     cap = PcapCapture(pcap).attach(emu.i2c)
     with EmulatorRecording(emu, path, truth_rate_hz=200) as session:
-        session.frames.flush_every = 3
+        session.feed.flush_every = 3
         _probe_and_read(emu)
     cap.close()
     r = read_recording(path)

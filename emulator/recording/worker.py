@@ -1,0 +1,215 @@
+"""The recording's writer in a worker process, so the run's own core does not pay for it.
+
+``WorkerSink`` (the robot's process) starts a Python running ``worker.main``
+and streams a feed's batches to its stdin, each a length-prefixed pickle of plain
+tuples; the worker applies them with ``Writer`` (foxglove-sdk: the MCAP file and
+the live server live there). Its stdout carries one JSON line when its sinks are
+open (``{"ready": true, "port": ...}`` or ``{"error": ...}``) and one at the end
+(``{"counts": {...}}`` or ``{"error": ...}``); its stderr is the caller's.
+
+What can go wrong is caught where the user sees it: a path that cannot be written
+and a non-loopback host are checked before the worker starts, a taken port is
+the worker's first answer (the caller waits for it when a live server was asked
+for), and a writer that failed later makes ``close()`` raise ``RecordingFailed``.
+The worker ignores Ctrl-C and ends when its stdin does, so a run that is
+interrupted or crashes still leaves a readable file of what it fed.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pickle
+import select
+import signal
+import struct
+import subprocess
+import sys
+from pathlib import Path
+from typing import IO, Any, Final
+
+from mypy_extensions import mypyc_attr
+
+_HEADER: Final = struct.Struct("<Q")  # a batch's length in bytes
+LOOPBACK: Final = ("127.0.0.1", "localhost", "::1")
+READY_TIMEOUT_S: Final = 60.0  # the worker's start: an interpreter and foxglove-sdk's import
+CLOSE_TIMEOUT_S: Final = 300.0  # the backlog the worker still has to write at the end
+_PIPE_BYTES: Final = 1 << 20  # the feed's pipe: a fast run does not wait for the worker's start
+_F_SETPIPE_SZ: Final = 1031  # Linux's fcntl (fcntl.F_SETPIPE_SZ from Python 3.12)
+_WORKER_MAIN: Final = "import sys; from emulator.recording.worker import main; sys.exit(main())"
+
+
+@mypyc_attr(native_class=False)  # an OSError subclass (docs/dev/compiled.md)
+class RecordingFailed(OSError):
+    """The recording's writer failed after the run started (the file may be incomplete)."""
+
+
+def check_writable(path: Path) -> None:
+    """Creates (or truncates) ``path`` now, so a path that cannot be written is an error
+    before the run, not after it."""
+    try:
+        with open(path, "wb"):
+            pass
+    except OSError as e:
+        raise OSError(f"cannot write the recording {path}: {e}") from None
+
+
+class WorkerSink:
+    """A feed's sink in a worker process: ``emulator.recording.feed.Sink``."""
+
+    def __init__(self, mcap_path: str | Path | None = None, *, foxglove_port: int | None = None,
+                 foxglove_host: str = "127.0.0.1", name: str = "robot-fil") -> None:
+        if foxglove_port is not None and foxglove_host not in LOOPBACK:
+            raise ValueError(f"the live server listens on loopback only, not {foxglove_host!r}")
+        self.mcap_path = None if mcap_path is None else Path(mcap_path)
+        if self.mcap_path is not None:
+            check_writable(self.mcap_path)
+        config = {"mcap_path": None if self.mcap_path is None else str(self.mcap_path),
+                  "foxglove_port": foxglove_port, "foxglove_host": foxglove_host, "name": name}
+        env = dict(os.environ)
+        root = str(Path(__file__).resolve().parents[2])  # the worker imports this checkout
+        env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH")) if p)
+        # not ``-m``: runpy cannot run a compiled module as __main__
+        self.proc = subprocess.Popen([sys.executable, "-c", _WORKER_MAIN, json.dumps(config)],
+                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, bufsize=0,
+                                     env=env, close_fds=True)
+        assert self.proc.stdin is not None and self.proc.stdout is not None
+        self._in: IO[bytes] = self.proc.stdin
+        self._out: IO[bytes] = self.proc.stdout
+        try:
+            import fcntl
+
+            fcntl.fcntl(self._in.fileno(), _F_SETPIPE_SZ, _PIPE_BYTES)
+        except (ImportError, OSError):  # not Linux, or over /proc/sys/fs/pipe-max-size
+            pass
+        self._ready: dict[str, Any] | None = None
+        self._broken = False
+        self._closed = False
+        self.counts: dict[str, int] = {}
+        if foxglove_port is not None:  # the caller needs the port now
+            ready = self._first_answer()
+            if "error" in ready:
+                self._end()
+                raise OSError(ready["error"])
+
+    @property
+    def port(self) -> int | None:
+        if self._ready is None:
+            return None
+        port = self._ready.get("port")
+        return None if port is None else int(port)
+
+    def _first_answer(self) -> dict[str, Any]:
+        """The worker's first line (read byte by byte: what follows is ``close()``'s)."""
+        if self._ready is None:
+            fd = self._out.fileno()
+            line = b""
+            while not line.endswith(b"\n"):
+                ready, _, _ = select.select([fd], [], [], READY_TIMEOUT_S)
+                if not ready:
+                    self._end()
+                    raise RecordingFailed(f"the recording's writer did not start within "
+                                          f"{READY_TIMEOUT_S:.0f} s")
+                byte = os.read(fd, 1)
+                if not byte:
+                    break
+                line += byte
+            self._ready = _answer(line, "the recording's writer ended before it started")
+        return self._ready
+
+    def send(self, batch: list[Any]) -> None:
+        if self._broken:  # the writer is gone; close() says why
+            return
+        data = pickle.dumps(batch, protocol=pickle.HIGHEST_PROTOCOL)
+        view = memoryview(_HEADER.pack(len(data)) + data)
+        try:
+            while view:  # a signal can cut a write to a pipe short
+                view = view[self._in.write(view) or 0:]
+        except BrokenPipeError:
+            self._broken = True
+
+    def _end(self) -> bytes:
+        """Closes the worker's stdin and waits for it; the rest of its stdout."""
+        try:
+            # typeshed says (bytes, bytes), but stderr is not piped: (bytes, None)
+            answered: Any = self.proc.communicate(timeout=CLOSE_TIMEOUT_S)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.communicate()
+            raise RecordingFailed(f"the recording's writer did not finish within "
+                                  f"{CLOSE_TIMEOUT_S:.0f} s; {self.mcap_path} is incomplete") from None
+        return answered[0] or b""
+
+    def close(self) -> dict[str, int]:
+        """Waits for the worker to finish the recording; the messages written per topic."""
+        if self._closed:
+            return self.counts
+        self._closed = True
+        out = self._end()
+        lines = out.splitlines()
+        if self._ready is None:
+            self._ready = _answer(lines.pop(0) if lines else b"",
+                                  "the recording's writer ended before it started")
+        if "error" in self._ready:
+            raise RecordingFailed(self._ready["error"])
+        end = _answer(lines[-1] if lines else b"",
+                      f"the recording's writer ended with exit code {self.proc.returncode}"
+                      f" (its stderr says why); {self.mcap_path} may be incomplete")
+        if "error" in end:
+            raise RecordingFailed(f"{end['error']}; {self.mcap_path} may be incomplete")
+        self.counts = {str(k): int(v) for k, v in end["counts"].items()}
+        return self.counts
+
+
+def _answer(line: bytes, missing: str) -> dict[str, Any]:
+    try:
+        out = json.loads(line)
+    except ValueError:
+        return {"error": missing}
+    return out if isinstance(out, dict) else {"error": missing}
+
+
+def _serve(config: dict[str, Any], answers: IO[str]) -> int:
+    from emulator.recording.recorder import Recorder, RecordingUnavailable
+    from emulator.recording.writer import Writer
+
+    def say(msg: dict[str, Any]) -> None:
+        answers.write(json.dumps(msg) + "\n")
+        answers.flush()
+
+    try:
+        rec = Recorder(config["mcap_path"], foxglove_port=config["foxglove_port"],
+                       foxglove_host=config["foxglove_host"], name=config["name"])
+    except (OSError, ValueError, RecordingUnavailable) as e:
+        say({"error": str(e)})
+        return 1
+    say({"ready": True, "port": rec.port})
+    writer = Writer(rec)
+    feed = sys.stdin.buffer
+    try:
+        while True:
+            head = feed.read(_HEADER.size)
+            if not head:
+                break
+            if len(head) < _HEADER.size:
+                raise EOFError("the feed ended inside a batch's header")
+            (n,) = _HEADER.unpack(head)
+            data = feed.read(n)
+            if len(data) < n:
+                raise EOFError(f"the feed ended inside a batch ({len(data)} of {n} bytes)")
+            writer.apply(pickle.loads(data))
+    except Exception as e:  # what was written so far stays readable
+        try:
+            writer.close()
+        finally:
+            say({"error": f"the recording's writer failed: {type(e).__name__}: {e}"})
+        return 1
+    say({"counts": writer.close()})
+    return 0
+
+
+def main() -> int:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the run's Ctrl-C: finish what was fed
+    answers = os.fdopen(os.dup(1), "w")
+    os.dup2(2, 1)  # anything a library prints goes to stderr, not into the answers
+    return _serve(json.loads(sys.argv[1]), answers)

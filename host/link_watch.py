@@ -1,0 +1,70 @@
+"""What the host's links counted since the last look: their events, as they happen.
+
+For observers of a running host (the recording's link events, checked before
+every bus transaction): ``changed()`` is one cheap sum per module, and
+``events()`` the details only when something grew. Counters only grow, so a
+changed sum is a new event.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from typing import Final
+
+from host.drivers.base import ModuleDriver
+from host.link import LinkStats
+
+# LinkStats counters (docs/host.md), then the driver's reboots recovered
+EVENTS: Final = ("rereads", "busy_retries", "resends", "nacks", "module_errors", "exhausted",
+                 "reboots")
+
+
+def _counts(stats: LinkStats, drv: ModuleDriver) -> tuple[int, int, int, int, int, int, int]:
+    return (stats.rereads, stats.busy_retries, stats.resends, stats.nacks, stats.module_errors,
+            stats.exhausted, drv.reboots)
+
+
+def _sum(stats: LinkStats, drv: ModuleDriver) -> int:
+    return (stats.rereads + stats.busy_retries + stats.resends + stats.nacks
+            + stats.module_errors + stats.exhausted + drv.reboots)
+
+
+class LinkWatch:
+    """The link events of ``drivers`` (by module name) since the last ``events()``."""
+
+    def __init__(self, drivers: Mapping[str, ModuleDriver],
+                 on_change: Callable[[int], None] | None = None) -> None:
+        """``on_change(t_ns)``: what ``check(t_ns)`` calls when a counter grew."""
+        self.on_change = on_change
+        self.names = list(drivers)
+        # the host sets a driver's client and a client's stats once, in their constructors
+        self._sources = [(drv.client.stats, drv) for drv in drivers.values()]
+        self._seen = [_counts(s, d) for s, d in self._sources]
+        self._sums = [_sum(s, d) for s, d in self._sources]
+
+    def changed(self) -> bool:
+        """Whether any counter grew since the last ``events()``."""
+        for i, (stats, drv) in enumerate(self._sources):
+            if _sum(stats, drv) != self._sums[i]:
+                return True
+        return False
+
+    def check(self, t_ns: int) -> None:
+        """``on_change(t_ns)`` if any counter grew: the per-transaction hook, compiled."""
+        if self.on_change is not None and self.changed():
+            self.on_change(t_ns)
+
+    def events(self) -> list[tuple[str, str, int, int]]:
+        """(module, event, new count, total) of every counter that grew, in ``EVENTS`` order."""
+        out: list[tuple[str, str, int, int]] = []
+        for i, (stats, drv) in enumerate(self._sources):
+            now = _counts(stats, drv)
+            before = self._seen[i]
+            if now == before:
+                continue
+            self._seen[i] = now
+            self._sums[i] = sum(now)
+            for key, total, was in zip(EVENTS, now, before, strict=True):
+                if total > was:
+                    out.append((self.names[i], key, total - was, total))
+        return out

@@ -1,0 +1,81 @@
+"""The recording's writer in a worker process: the same file as in-process, errors that say why."""
+
+from __future__ import annotations
+
+import pytest
+
+from emulator.emulator import Emulator
+from emulator.recording import EmulatorRecording, Recorder
+from emulator.recording.feed import Feed
+from emulator.recording.worker import RecordingFailed, WorkerSink
+from tests.emulator.recording.test_recording import _probe_and_read
+from tests.recording_helpers import read_recording
+
+pytestmark = pytest.mark.timeout(120)
+
+
+def _payloads(path):
+    """Every message's (topic, log time, bytes), in log-time order (per topic: file order)."""
+    from mcap.reader import make_reader
+
+    with open(path, "rb") as f:
+        return sorted(((c.topic, m.log_time, m.data)
+                       for _s, c, m in make_reader(f).iter_messages(log_time_order=False)),
+                      key=lambda x: (x[0], x[1]))
+
+
+def test_worker_and_in_process_write_the_same_messages(tmp_path):
+    paths = {}
+    counts = {}
+    for in_process in (False, True):
+        emu = Emulator(seed=5)
+        emu.faults.apply("corrupt", {"address": 0x10, "direction": "response", "rate": 0.5,
+                                     "start_s": 0.0})
+        paths[in_process] = tmp_path / f"in_process_{in_process}.mcap"
+        with EmulatorRecording(emu, paths[in_process], in_process=in_process) as session:
+            _probe_and_read(emu)
+        counts[in_process] = {t: n for t, n in session.counts.items() if n}  # as the file's
+    worker, inline = (read_recording(paths[k]) for k in (False, True))
+    assert worker.counts == inline.counts == counts[False] == counts[True]
+    assert worker.schemas == inline.schemas and worker.encodings == inline.encodings
+    assert worker.json == inline.json and worker.times == inline.times
+    assert _payloads(paths[False]) == _payloads(paths[True])  # protobuf topics too
+    assert worker.counts["/bus/frames"] > 8 and worker.counts["/faults"] > 0
+
+
+def test_the_worker_checks_the_path_before_the_run(tmp_path):
+    target = tmp_path / "missing" / "x.mcap"
+    with pytest.raises(OSError, match=f"cannot write the recording {target}: .*No such file"):
+        EmulatorRecording(Emulator(seed=1), target)
+
+
+def test_the_live_server_is_loopback_only_in_the_worker_too():
+    with pytest.raises(ValueError, match="loopback"):
+        WorkerSink(foxglove_port=0, foxglove_host="0.0.0.0")
+
+
+def test_a_port_taken_is_the_workers_first_answer():
+    with Recorder(foxglove_port=0) as first:
+        with pytest.raises(OSError, match=f"Foxglove server on 127.0.0.1:{first.port}"):
+            EmulatorRecording(Emulator(seed=1), foxglove_port=first.port)
+
+
+def test_a_writer_that_fails_says_why_and_keeps_what_it_wrote(tmp_path):
+    path = tmp_path / "bad.mcap"
+    feed = Feed(WorkerSink(path))
+    feed.json_channel("/a", {"type": "object"})
+    feed.log("/a", {"x": 1}, 5)
+    feed.flush()
+    feed._put((99, "/b", 6, None))  # what no producer feeds
+    feed.log("/a", {"x": 2}, 7)  # after the failure: dropped, not a hang
+    with pytest.raises(RecordingFailed, match=r"unknown recording entry kind 99 \(topic '/b'\)"):
+        feed.close()
+    assert read_recording(path).json["/a"] == [{"x": 1}]
+
+
+def test_closing_twice_is_harmless(tmp_path):
+    feed = Feed(WorkerSink(tmp_path / "x.mcap"))
+    feed.json_channel("/a", {"type": "object"})
+    feed.log("/a", {"x": 1}, 5)
+    assert feed.close() == {"/a": 1}
+    assert feed.close() == {"/a": 1}
