@@ -43,14 +43,14 @@ from host.frozen import FrozenValue
 from host.robot_constants import MM_PER_COUNT
 from protocol import MAX_SPEED_MM_S
 
-MAX_PLAUSIBLE_WHEEL_SPEED_MM_S = 3 * MAX_SPEED_MM_S
-ENCODER_SLACK_MS = 20  # two control periods: counts and timestamp latch at the period
-COUNT_SLACK = 2  # the counts' quantisation, both readings
-IMPLAUSIBLE_RETRIES = 3  # fresh GET_ENCODERS reads after a refused one, before giving up
+MAX_PLAUSIBLE_WHEEL_SPEED_MM_S: Final = 3 * MAX_SPEED_MM_S
+ENCODER_SLACK_MS: Final = 20  # two control periods: counts and timestamp latch at the period
+COUNT_SLACK: Final = 2  # the counts' quantisation, both readings
+IMPLAUSIBLE_RETRIES: Final = 3  # fresh GET_ENCODERS reads after a refused one, before giving up
 
-PLAUSIBLE = 0
-IMPLAUSIBLE = 1
-WENT_BACK = 2  # the timestamp went back: a reboot, or a corrupted timestamp
+PLAUSIBLE: Final = 0
+IMPLAUSIBLE: Final = 1
+WENT_BACK: Final = 2  # the timestamp went back: a reboot, or a corrupted timestamp
 
 
 class EncoderSample(FrozenValue):

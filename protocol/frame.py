@@ -21,11 +21,11 @@ from construct import Byte, Bytes, Checksum, RawCopy, Rebuild, Struct, len_, thi
 from protocol._native import BUILD
 from protocol.errors import BadChecksum, LengthMismatch, ShortFrame
 
-MAX_DATA = 29  # 32-byte SMBus block minus CODE, LEN, CHK
-HEADER = 2
-OVERHEAD = 3
-ERROR_FLAG = 0x80
-NO_CODE = 0x80  # CODE of an error answer to a request too short to carry one
+MAX_DATA: Final = 29  # 32-byte SMBus block minus CODE, LEN, CHK
+HEADER: Final = 2
+OVERHEAD: Final = 3
+ERROR_FLAG: Final = 0x80
+NO_CODE: Final = 0x80  # CODE of an error answer to a request too short to carry one
 _BYTE: Final = tuple(bytes((i,)) for i in range(256))  # every one-byte bytes, built once
 _POPCOUNT: Final = bytes(i.bit_count() for i in range(256))
 _COMPILED: Final = BUILD == "compiled"

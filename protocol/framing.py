@@ -17,7 +17,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Any
+from typing import Any, Final
 
 from protocol.codec import Request, check_request, error_response
 from protocol.commands import Command
@@ -26,7 +26,7 @@ from protocol.errors import ErrorCode, FrameError
 from protocol.frame import NO_CODE, FrameCheck, check_matches, checksum, decode_frame, split_read
 from protocol.values import PROTOCOL_VERSIONS, Capability
 
-IDENTIFY_CODE = 0x01  # the one command a version 2 module accepts in version 1 (discovery)
+IDENTIFY_CODE: Final = 0x01  # the one command a version 2 module accepts in version 1 (discovery)
 
 
 def crc_check(address: int, read: bool) -> FrameCheck:

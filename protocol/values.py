@@ -8,6 +8,7 @@ firmware models and the host drivers use these names and nothing else.
 from __future__ import annotations
 
 from enum import Enum, IntEnum, IntFlag
+from typing import Final
 
 
 class Module(Enum):
@@ -97,9 +98,9 @@ class Wheel(IntEnum):
 N_WHEELS = len(Wheel)
 ALL_WHEELS = 0xFF
 """SET_PID ``wheel`` for all four."""
-MAX_SPEED_MM_S = 1000
+MAX_SPEED_MM_S: Final = 1000
 """SET_SPEED accepts -MAX_SPEED_MM_S..MAX_SPEED_MM_S per wheel."""
-ENCODER_COUNTS_PER_REV = 5760
+ENCODER_COUNTS_PER_REV: Final = 5760
 """GET_ENCODERS counts per wheel revolution."""
 MAX_DUTY_PERMILLE = 1000
 """SET_DUTY accepts -MAX_DUTY_PERMILLE..MAX_DUTY_PERMILLE per wheel."""
@@ -129,7 +130,7 @@ N_PROXIMITY = 12
 ACCEL_FS_G = (2, 4, 8, 16)
 GYRO_FS_DPS = (250, 500, 2000)
 ODR_HZ = (50, 100, 200, 400)
-TEMPERATURE_ABSENT = -0x8000
+TEMPERATURE_ABSENT: Final = -0x8000
 """GET_TEMPERATURE value of a channel without a sensor (0x8000 as i16)."""
 MAG_OVERFLOW = -4096
 """GET_MAG value of an axis whose HMC5883L channel overflowed (passed through)."""

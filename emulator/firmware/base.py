@@ -223,7 +223,8 @@ class FirmwareModel:
         self.rx_errors = 0
         self.error_counts = dict.fromkeys(_COUNTER_FOR.values(), 0)
         self._response: bytes | None = None  # None: NO_REQUEST
-        self._busy_response = b""
+        self._busy_response: bytes | None = None  # built when first read (_current_response)
+        self._response_code = 0  # the CODE of ``_response``
         self._answer_check = self.framing.response  # v1 for the answer to a discovery IDENTIFY
         self._ready_at_ns = 0
         self._pending: bytes | None = None
@@ -263,8 +264,20 @@ class FirmwareModel:
         if self._response is None:
             return self.framing.no_request
         if self._read_time_ns < self._ready_at_ns:
-            return self._busy_response
+            busy = self._busy_response
+            if busy is None:
+                busy = self._busy_response = self._busy_for(self._response_code)
+            return busy
         return self._response
+
+    def _busy_for(self, code: int) -> bytes:
+        """The BUSY answer to the request of ``code``, framed as its answer will be."""
+        key = (code, self._answer_check)
+        busy = _BUSY_RESPONSES.get(key)
+        if busy is None:  # the same few commands all the time: built once per CODE and check
+            busy = _BUSY_RESPONSES[key] = protocol.error_response(
+                code, ErrorCode.BUSY, self._answer_check)
+        return busy
 
     def _on_stop(self) -> None:
         if self._pending is not None:
@@ -292,12 +305,9 @@ class FirmwareModel:
             ready = self._ready_ns.get(code, self._default_ready_ns)
         self._ready_at_ns = end_ns + ready
         self._response = resp
-        key = (code, self._answer_check)
-        busy = _BUSY_RESPONSES.get(key)
-        if busy is None:  # the same few commands all the time: built once per CODE and check
-            busy = _BUSY_RESPONSES[key] = protocol.error_response(
-                code, ErrorCode.BUSY, self._answer_check)
-        self._busy_response = busy
+        # most answers are read after their ready time: the BUSY one only when asked for
+        self._response_code = code
+        self._busy_response = None
 
     def _reject(self, code: int, error: ErrorCode) -> None:
         self.rx_errors = (self.rx_errors + 1) & _U16_MAX

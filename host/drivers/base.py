@@ -17,18 +17,18 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from enum import IntFlag
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Final
 
 from host.clock import Clock
 from host.errors import WrongModule
 from host.link import NoAcknowledge, ProtocolClient
 from protocol import ModuleId, ResetCause, flag_names
 
-UPTIME_WRAP_MS = 1 << 32
-_WRAP_WINDOW_MS = 600_000  # a drop from the last 10 min of the range to its first 10 min is a wrap
-UPTIME_SLACK_MS = 100
+UPTIME_WRAP_MS: Final = 1 << 32
+_WRAP_WINDOW_MS: Final = 600_000  # a drop from the last 10 min of the range to its first 10 min is a wrap
+UPTIME_SLACK_MS: Final = 100
 """Latching delay of a returned timestamp plus the bus time of the read (A)."""
-UPTIME_RATE_TOLERANCE = 0.02
+UPTIME_RATE_TOLERANCE: Final = 0.02
 """Module clock (internal RC or crystal) against the host's, generous (A)."""
 
 

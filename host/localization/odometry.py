@@ -85,16 +85,25 @@ class WheelOdometry:
         (boot of the controller), only sets the baseline."""
         if len(counts) != 4:
             raise ValueError(f"need 4 wheel counts, got {len(counts)}")
-        cur = tuple(int(c) for c in counts)
-        if self._last is None or epoch != self._epoch:
+        # index loops, not generators or zip: compiled, each of those is a Python-level
+        # iterator on every tick of the motion loop (the sums are the same ints)
+        cur = (int(counts[0]), int(counts[1]), int(counts[2]), int(counts[3]))
+        last = self._last
+        if last is None or epoch != self._epoch:
             self._last = cur
             self._epoch = epoch
             return OdometryStep(0.0, 0.0)
-        d = [count_delta(c, o) for c, o in zip(cur, self._last, strict=True)]
+        d = [count_delta(cur[i], last[i]) for i in range(4)]
         self._last = cur
         k = self.mm_per_count
-        left = k * sum(d[i] for i in LEFT_WHEELS) / len(LEFT_WHEELS)
-        right = k * sum(d[i] for i in RIGHT_WHEELS) / len(RIGHT_WHEELS)
+        left_sum = 0
+        for i in LEFT_WHEELS:
+            left_sum += d[i]
+        right_sum = 0
+        for i in RIGHT_WHEELS:
+            right_sum += d[i]
+        left = k * left_sum / len(LEFT_WHEELS)
+        right = k * right_sum / len(RIGHT_WHEELS)
         st = OdometryStep(left, right)
         dth = st.dtheta_rad(self.track_mm)
         dx, dy = arc_displacement(st.centre_mm, dth, self.heading_rad)

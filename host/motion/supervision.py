@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import Final
 
 from host.errors import HostError
 from host.motion.script import (
@@ -33,7 +34,7 @@ from host.motion.script import (
 )
 from host.robot_constants import MM_PER_COUNT
 
-WHEEL_NAMES = ("left front", "left rear", "right front", "right rear")
+WHEEL_NAMES: Final = ("left front", "left rear", "right front", "right rear")
 
 
 class MotionError(HostError):
@@ -138,10 +139,15 @@ class StallMonitor:
     def update(self, speeds_mm_s: tuple[int, int, int, int], moved_mm: tuple[float, ...],
                dt_s: float) -> str | None:
         c = self.cfg
+        # one Python tuple: compiled, indexing the fixed-size tuple by a loop variable
+        # would box all four speeds again on every access
+        speeds: tuple[int, ...] = speeds_mm_s
+        cmd_mm = self._cmd_mm
+        moved = self._moved_mm
         for i in range(4):
-            sign = 1.0 if speeds_mm_s[i] >= 0 else -1.0
-            self._cmd_mm[i] += abs(speeds_mm_s[i]) * dt_s
-            self._moved_mm[i] += sign * moved_mm[i]
+            sign = 1.0 if speeds[i] >= 0 else -1.0
+            cmd_mm[i] += abs(speeds[i]) * dt_s
+            moved[i] += sign * moved_mm[i]
         self._t += dt_s
         if self._t < c.stall_window_s:
             return None
