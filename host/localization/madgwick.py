@@ -57,8 +57,12 @@ class Madgwick:
     def update(self, gyro_rad_s: Vector3, accel: Vector3, dt_s: float | None = None) -> Quaternion:
         """One filter step. ``accel`` in any unit (it is normalised); all zeros skips the
         correction. ``dt_s`` defaults to 1 / sample_rate_hz."""
-        gx, gy, gz = (float(v) for v in gyro_rad_s)
-        ax, ay, az = (float(v) for v in accel)
+        # unpacked, then converted: compiled, a generator here is a Python-level iterator
+        # on every tick of the motion loop
+        gx, gy, gz = gyro_rad_s
+        ax, ay, az = accel
+        gx, gy, gz = float(gx), float(gy), float(gz)
+        ax, ay, az = float(ax), float(ay), float(az)
         dt = 1.0 / self.sample_rate_hz if dt_s is None else float(dt_s)
         q0, q1, q2, q3 = self._q
 
@@ -95,7 +99,8 @@ class Madgwick:
 
 
 def _normalised(q: Quaternion) -> Quaternion:
-    w, x, y, z = (float(v) for v in q)
+    w, x, y, z = q
+    w, x, y, z = float(w), float(x), float(y), float(z)
     n = math.sqrt(w * w + x * x + y * y + z * z)
     if n == 0.0:
         raise ValueError("quaternion of zero norm")

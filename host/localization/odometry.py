@@ -75,6 +75,9 @@ class WheelOdometry:
         self.y_mm = 0.0
         self.heading_rad = 0.0
         self.distance_mm = 0.0  # centre path length, unsigned sum
+        # the wheel indices as lists: compiled, a list loop is native, a tuple's is an iterator
+        self._left_wheels = list(LEFT_WHEELS)
+        self._right_wheels = list(RIGHT_WHEELS)
 
     def rebaseline(self) -> None:
         """Forget the previous reading (e.g. the controller rebooted and its counts restarted)."""
@@ -97,10 +100,10 @@ class WheelOdometry:
         self._last = cur
         k = self.mm_per_count
         left_sum = 0
-        for i in LEFT_WHEELS:
+        for i in self._left_wheels:
             left_sum += d[i]
         right_sum = 0
-        for i in RIGHT_WHEELS:
+        for i in self._right_wheels:
             right_sum += d[i]
         left = k * left_sum / len(LEFT_WHEELS)
         right = k * right_sum / len(RIGHT_WHEELS)

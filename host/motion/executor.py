@@ -20,7 +20,7 @@ from host.errors import LinkError
 from host.localization.odometry import OdometryStep, WheelOdometry
 from host.localization.pose import Pose, PoseEstimator, Segment
 from host.motion.config import MotionConfig, RunStats, TickRecord
-from host.motion.interfaces import Drive, EncoderReading, Health, Imu, ImuReading
+from host.motion.interfaces import Drive, Health, Imu, ImuReading
 from host.motion.script import (
     POWER_LOSS_POLICIES,
     Backward,
@@ -101,7 +101,7 @@ class Executor:
         self._stall = StallMonitor(sv)
         self._imu_mon = ImuMonitor(sv)
         self._cmd_failures = 0
-        self._counts: tuple[int, int, int, int] | None = None
+        self._counts: tuple[int, ...] | None = None
         self._moved_mm: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0)
         self._gyro_z = 0.0
         self._dt = self._period
@@ -139,17 +139,21 @@ class Executor:
         dt = self._period if self._last_t is None else max(1e-4, now - self._last_t)
         self._last_t = now
         self._dt = dt
-        self._wheel_travel(enc)
+        # the counts as one Python tuple for both: compiled, each use of the reading's
+        # fixed-size tuple as a sequence would box its four ints again
+        counts: tuple[int, ...] = enc.counts
+        self._wheel_travel(counts)
         self._gyro_z = imu.gyro_rad_s[2]
-        step = self.odometry.step(enc.counts, enc.epoch)
+        step = self.odometry.step(counts, enc.epoch)
         self._last_step = step
         self.pose_estimator.update(step, imu.gyro_rad_s, imu.accel_g, dt)
         self._check(self._imu_mon.sample(imu.seq, now))
         return True
 
-    def _wheel_travel(self, enc: EncoderReading) -> None:
-        prev, self._counts = self._counts, enc.counts
-        self._moved_mm = (0.0, 0.0, 0.0, 0.0) if prev is None else wheel_travel_mm(prev, enc.counts)
+    def _wheel_travel(self, counts: tuple[int, ...]) -> None:
+        prev = self._counts
+        self._counts = counts
+        self._moved_mm = (0.0, 0.0, 0.0, 0.0) if prev is None else wheel_travel_mm(prev, counts)
 
     # -- supervision -----------------------------------------------------------------
     def _check(self, reason: str | None) -> None:
