@@ -89,8 +89,9 @@ class WheelOdometry:
         if len(counts) != 4:
             raise ValueError(f"need 4 wheel counts, got {len(counts)}")
         # index loops, not generators or zip: compiled, each of those is a Python-level
-        # iterator on every tick of the motion loop (the sums are the same ints)
-        cur = (int(counts[0]), int(counts[1]), int(counts[2]), int(counts[3]))
+        # iterator on every tick of the motion loop (the sums are the same ints); ``cur``
+        # one Python tuple, as a fixed-size one would be boxed again at every use below
+        cur: tuple[int, ...] = (int(counts[0]), int(counts[1]), int(counts[2]), int(counts[3]))
         last = self._last
         if last is None or epoch != self._epoch:
             self._last = cur
