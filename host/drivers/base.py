@@ -34,11 +34,15 @@ UPTIME_RATE_TOLERANCE: Final = 0.02
 
 def uptime_floor_ms(last_ms: int | None, last_t_s: float, now_s: float) -> int | None:
     """The least uptime a module seen at ``last_ms`` (host time ``last_t_s``) can show at
-    ``now_s`` if it did not reboot; None before the first reading."""
+    ``now_s`` if it did not reboot; None before the first reading.
+
+    Up to ``UPTIME_SLACK_MS`` below ``last_ms`` soon after it: a latched timestamp (the
+    encoders') can be a few ms older than an uptime read just before (GET_STATUS's), and
+    taking that for a reboot cost a GET_STATUS on one host tick in twenty."""
     if last_ms is None:
         return None
-    gain = int((now_s - last_t_s) * 1000.0 * (1.0 - UPTIME_RATE_TOLERANCE)) - UPTIME_SLACK_MS
-    return last_ms if gain <= 0 else (last_ms + gain) % UPTIME_WRAP_MS
+    floor = last_ms + int((now_s - last_t_s) * 1000.0 * (1.0 - UPTIME_RATE_TOLERANCE)) - UPTIME_SLACK_MS
+    return floor % UPTIME_WRAP_MS if floor >= 0 else 0
 
 
 def uptime_went_back(new_ms: int, last_ms: int) -> bool:

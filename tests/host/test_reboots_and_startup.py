@@ -74,3 +74,39 @@ def test_cutoff_is_seen_on_the_logic_line_while_the_adc_answers() -> None:
     emu.power.set_battery_voltage(9.2)
     with pytest.raises(PowerLost, match=r"^undervoltage cutoff at \d+\.\d s, pack 9\.\d\d V$"):
         health.power_check()
+
+
+# (last uptime ms, its host time s, now s, new uptime ms, taken for a reboot)
+UPTIME_CASES = [
+    (5_000, 10.0, 10.002, 4_997, False),  # a latched timestamp a few ms older: no reboot
+    (5_000, 10.0, 10.002, 4_899, True),   # more than the slack older
+    (5_000, 10.0, 12.0, 6_000, True),     # two seconds on, the module shows one: it rebooted
+    (5_000, 10.0, 12.0, 6_860, False),    # within the rate tolerance and the slack
+    (50, 1.0, 1.001, 0, False),           # a young module: nothing below 0
+    (2**32 - 10, 1.0, 1.02, 5, False),    # the 32-bit uptime wrapped
+]
+
+
+@pytest.mark.parametrize(("last_ms", "last_t_s", "now_s", "new_ms", "rebooted"), UPTIME_CASES)
+def test_an_uptime_going_back_is_a_reboot_beyond_the_slack(last_ms, last_t_s, now_s, new_ms,
+                                                           rebooted):
+    from host.drivers.base import uptime_floor_ms, uptime_went_back
+
+    floor = uptime_floor_ms(last_ms, last_t_s, now_s)
+    assert floor is not None and uptime_went_back(new_ms, floor) is rebooted
+
+
+@pytest.mark.timeout(60)
+def test_encoders_right_after_a_status_poll_send_no_second_status():
+    """The encoders' latched timestamp trails GET_STATUS's uptime by up to a motor tick."""
+    emu = make_emulator(seed=2)
+    robot = make_robot(emu)
+    robot.start()
+    stats = robot.motor.client.stats
+    for _ in range(50):
+        robot.motor.status()
+        before = stats.calls
+        robot.motor.read_encoders()
+        assert stats.calls == before + 1  # GET_ENCODERS alone
+        robot.clock.sleep(0.0037)  # lands anywhere in the 10 ms motor tick
+    assert robot.motor.reboots == 0
