@@ -11,7 +11,6 @@ same instant as a physics step always sees the integrated state.
 
 from __future__ import annotations
 
-import heapq
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -70,6 +69,56 @@ class ClockReentryError(RuntimeError):
 EventRunner = Callable[[Event], None]
 
 
+def _before(a: Event, b: Event) -> bool:
+    """The queue order: (time, priority, insertion sequence); the keys are unique."""
+    if a.time_ns != b.time_ns:
+        return a.time_ns < b.time_ns
+    if a.priority != b.priority:
+        return a.priority < b.priority
+    return a.seq < b.seq
+
+
+# The queue is a binary heap of Events ordered by their own fields, not heapq over
+# (time, priority, seq, event) tuples: heapq compares tuples through generic rich
+# compares and every push builds a tuple, where these compare native ints (compiled).
+# The keys are unique, so the run order is the same for any correct heap.
+def _sift_up(heap: list[Event], pos: int) -> None:
+    ev = heap[pos]
+    while pos > 0:
+        parent = (pos - 1) >> 1
+        p = heap[parent]
+        if not _before(ev, p):
+            break
+        heap[pos] = p
+        pos = parent
+    heap[pos] = ev
+
+
+def _sift_down(heap: list[Event], pos: int) -> None:
+    n = len(heap)
+    ev = heap[pos]
+    child = 2 * pos + 1
+    while child < n:
+        right = child + 1
+        if right < n and _before(heap[right], heap[child]):
+            child = right
+        c = heap[child]
+        if not _before(c, ev):
+            break
+        heap[pos] = c
+        pos = child
+        child = 2 * pos + 1
+    heap[pos] = ev
+
+
+def _heap_pop(heap: list[Event]) -> None:
+    """Remove the first event."""
+    last = heap.pop()
+    if heap:
+        heap[0] = last
+        _sift_down(heap, 0)
+
+
 class VirtualClock:
     """Deterministic discrete-event clock. ``sleep()`` runs the simulation forward.
 
@@ -81,7 +130,7 @@ class VirtualClock:
 
     def __init__(self) -> None:
         self._now_ns = 0
-        self._heap: list[tuple[int, int, int, Event]] = []
+        self._heap: list[Event] = []  # a binary heap in queue order (_before)
         self._seq = 0
         self._running = False
         self.run_event: EventRunner | None = None
@@ -107,7 +156,7 @@ class VirtualClock:
         heap = self._heap
         # fast path: the bus advances the clock three times per message, and
         # most of those steps have no event due (the next is the 1 ms physics step)
-        if dt_ns >= 0 and not self._running and (not heap or heap[0][0] > t_ns):
+        if dt_ns >= 0 and not self._running and (not heap or heap[0].time_ns > t_ns):
             self._now_ns = t_ns
             return
         self.advance_to_ns(t_ns)
@@ -119,29 +168,28 @@ class VirtualClock:
         if self._running:
             raise ClockReentryError("an event callback may not advance the clock")
         heap = self._heap
-        if not heap or heap[0][0] > t_ns:  # nothing due (the common case on the bus)
+        if not heap or heap[0].time_ns > t_ns:  # nothing due (the common case on the bus)
             self._now_ns = t_ns
             return
         self._running = True
-        heappop = heapq.heappop
         run_event = self.run_event
         try:
-            while heap and heap[0][0] <= t_ns:
-                ev_t, _prio, _seq, ev = heap[0]
+            while heap and heap[0].time_ns <= t_ns:
+                ev = heap[0]
                 if ev.cancelled:
-                    heappop(heap)
+                    _heap_pop(heap)
                     continue
-                self._now_ns = ev_t
+                self._now_ns = ev.time_ns
                 if ev.period_ns:
-                    # re-queue a periodic event in the same heap operation as the pop;
-                    # the keys are unique (seq), so the run order is the same as pop + push
-                    t_next = ev_t + ev.period_ns
-                    ev.time_ns = t_next
+                    # re-queue a periodic event in the same heap operation as the pop
+                    # (its new key moves it down from the top); the keys are unique
+                    # (seq), so the run order is the same as pop + push
+                    ev.time_ns += ev.period_ns
                     self._seq += 1
                     ev.seq = self._seq
-                    heapq.heapreplace(heap, (t_next, ev.priority, self._seq, ev))
+                    _sift_down(heap, 0)
                 else:
-                    heappop(heap)
+                    _heap_pop(heap)
                 if run_event is None:
                     ev.callback()
                 else:
@@ -153,7 +201,9 @@ class VirtualClock:
     def _push(self, ev: Event) -> None:
         self._seq += 1
         ev.seq = self._seq
-        heapq.heappush(self._heap, (ev.time_ns, ev.priority, ev.seq, ev))
+        heap = self._heap
+        heap.append(ev)
+        _sift_up(heap, len(heap) - 1)
 
     def schedule_at_ns(
         self, t_ns: int, callback: Callable[[], None], *, priority: int = PRIORITY_DEFAULT
@@ -203,4 +253,4 @@ class VirtualClock:
         return ev
 
     def pending(self) -> int:
-        return sum(1 for *_, ev in self._heap if not ev.cancelled)
+        return sum(1 for ev in self._heap if not ev.cancelled)
