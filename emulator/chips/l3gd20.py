@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Final
 
 import numpy as np
 
@@ -21,7 +22,7 @@ from emulator.sensors.params import InertialParams
 
 WHO_AM_I_VALUE = 0xD4
 ADDRESSES = (0x6A, 0x6B)  # (D) SDO low / high: unit 0, unit 1 (hardware.md 4)
-RAD_TO_DPS = 180.0 / math.pi
+RAD_TO_DPS: Final = 180.0 / math.pi
 
 REGMAP = RegMap([
     Reg("WHO_AM_I", 0x0F, WHO_AM_I_VALUE, "ro", "identity 0xD4"),
@@ -49,11 +50,12 @@ ODR_HZ = (95.0, 190.0, 380.0, 760.0)                       # DR[7:6]
 BW_HZ = ((12.5, 25.0, 25.0, 25.0), (12.5, 25.0, 50.0, 70.0),
          (20.0, 25.0, 50.0, 100.0), (30.0, 35.0, 50.0, 100.0))  # [DR][BW]
 FULL_SCALE_DPS = (250, 500, 2000, 2000)                    # FS[5:4]
-SENSITIVITY_MDPS = (8.75, 17.5, 70.0, 70.0)
+SENSITIVITY_MDPS: Final = (8.75, 17.5, 70.0, 70.0)
 FS_CODE = {250: 0, 500: 1, 2000: 2}
-_ENABLE_BIT = (0x02, 0x01, 0x04)  # x, y, z in CTRL_REG1
-_OUT = 0x28
-_STATUS = 0x27
+# Final: C constants when compiled, not module dict lookups on the sample path
+_ENABLE_BIT: Final = (0x02, 0x01, 0x04)  # x, y, z in CTRL_REG1
+_OUT: Final = 0x28
+_STATUS: Final = 0x27
 
 
 def dr_code_for(odr_hz: float) -> int:
@@ -143,18 +145,20 @@ class L3GD20(MeasuringChip):
         lsb = SENSITIVITY_MDPS[(regs[0x23] >> 4) & 3] * 1e-3
         ctrl1 = regs[0x20]
         ble = regs[0x23] & 0x40
-        floor = math.floor
-        for i in (0, 1, 2):
+        # range(), math.floor by name, one store per statement: native when compiled
+        for i in range(3):
             if not ctrl1 & _ENABLE_BIT[i]:
                 continue
             # quantise() inlined (same arithmetic): it runs for every axis of every sample
-            n = floor(m[i] / lsb + 0.5)
+            n = math.floor(m[i] / lsb + 0.5)
             raw = (-32768 if n < -32768 else 32767 if n > 32767 else n) & 0xFFFF
             a = _OUT + 2 * i
             if ble:
-                regs[a], regs[a + 1] = raw >> 8, raw & 0xFF
+                regs[a] = raw >> 8
+                regs[a + 1] = raw & 0xFF
             else:
-                regs[a], regs[a + 1] = raw & 0xFF, raw >> 8
+                regs[a] = raw & 0xFF
+                regs[a + 1] = raw >> 8
         regs[0x26] = round_half_even(self.model.params.t_ref_c - temp_c) & 0xFF
 
     def status_burst(self) -> int:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Final
 
 import numpy as np
 
@@ -19,7 +20,7 @@ from emulator.clock import VirtualClock
 from emulator.interfaces import Truth
 from emulator.sensors.params import InertialParams
 
-STANDARD_GRAVITY = 9.80665
+STANDARD_GRAVITY: Final = 9.80665
 WHO_AM_I_VALUE = 0x33
 ADDRESSES = (0x18, 0x19)  # (D) SA0 low / high: unit 0, unit 1 (hardware.md 4)
 
@@ -63,8 +64,8 @@ SENSITIVITY_MG = {
     10: (4.0, 8.0, 16.0, 48.0),   # normal
     8: (16.0, 32.0, 64.0, 192.0),  # low power
 }
-_OUT = 0x28
-_STATUS = 0x27
+_OUT: Final = 0x28  # Final: a C constant when compiled, not a module dict lookup
+_STATUS: Final = 0x27
 
 
 class LIS3DH(MeasuringChip):
@@ -161,20 +162,24 @@ class LIS3DH(MeasuringChip):
     def write_out(self, m: tuple[float, float, float], temp_c: float) -> None:
         lsb, fs, lo, hi, shift, enabled, ble = self._output_format()
         regs = self.regs
-        floor = math.floor
-        for i in (0, 1, 2):
+        # range(), math.floor by name, one store per statement: native loops and calls
+        # when compiled (a tuple iterated, a local alias of floor, a tuple assignment are
+        # generic Python operations there)
+        for i in range(3):
             if not enabled & (1 << i):
                 continue  # a disabled axis keeps its last value
             v = m[i]
             v = -fs if v < -fs else fs if v > fs else v
             # quantise() inlined (same arithmetic): 100 samples/s x 3 axes x 2 chips
-            n = floor(v / lsb + 0.5)
+            n = math.floor(v / lsb + 0.5)
             raw = ((lo if n < lo else hi if n > hi else n) << shift) & 0xFFFF
             a = _OUT + 2 * i
             if ble:
-                regs[a], regs[a + 1] = raw >> 8, raw & 0xFF
+                regs[a] = raw >> 8
+                regs[a + 1] = raw & 0xFF
             else:
-                regs[a], regs[a + 1] = raw & 0xFF, raw >> 8
+                regs[a] = raw & 0xFF
+                regs[a + 1] = raw >> 8
 
     def status_burst(self) -> int:
         # STATUS_REG .. OUT_Z_H: reading every high byte consumes every new-data and overrun flag

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Final
 
 import numpy as np
 
@@ -27,7 +28,7 @@ from emulator.sensors.params import InertialParams
 
 WHO_AM_I_VALUE = 0xB1
 ADDRESSES = (0x58, 0x59)  # (D) unit 0, unit 1 (hardware.md 4)
-RAD_TO_DPS = 180.0 / math.pi
+RAD_TO_DPS: Final = 180.0 / math.pi
 
 REGMAP = RegMap([
     # user bank 0
@@ -50,7 +51,7 @@ REGMAP = RegMap([
 ])
 
 FULL_SCALE_DPS = (2000, 1000, 500, 250)     # FS[7:6]
-LSB_PER_DPS = (15.0, 30.0, 60.0, 120.0)
+LSB_PER_DPS: Final = (15.0, 30.0, 60.0, 120.0)
 FS_CODE = {dps: i for i, dps in enumerate(FULL_SCALE_DPS)}
 PW_NORMAL = 0b001
 
@@ -139,17 +140,18 @@ class MAX21000(MeasuringChip):
         cfg0 = self.regs[0x00]
         lsb = 1.0 / LSB_PER_DPS[cfg0 >> 6]
         regs = self.regs
-        floor = math.floor
-        for i, v in enumerate(m):
+        # range(), math.floor by name, one store per statement: native when compiled
+        for i in range(3):
             if not cfg0 & (1 << i):
                 continue
             # quantise() inlined (same arithmetic): it runs for every axis of every sample
-            n = floor(v / lsb + 0.5)
+            n = math.floor(m[i] / lsb + 0.5)
             raw = (-32768 if n < -32768 else 32767 if n > 32767 else n) & 0xFFFF
             regs[0x23 + 2 * i] = raw >> 8
             regs[0x24 + 2 * i] = raw & 0xFF
         t = round_half_even(temp_c * 256) & 0xFFFF
-        regs[0x29], regs[0x2A] = t >> 8, t & 0xFF
+        regs[0x29] = t >> 8
+        regs[0x2A] = t & 0xFF
 
     def status_burst(self) -> int:
         # SYSTEM_STATUS .. GYRO_Z_L (common bank): SYSTEM_STATUS is cleared by the read

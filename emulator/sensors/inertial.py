@@ -62,7 +62,14 @@ class InertialModel:
         self._t_last_ns: int | None = None
         # demand-driven sampling: deferred samples not yet computed (``defer``)
         self._pending_t: list[int] = []
-        self._pending_in: tuple[float, float, float, float, int] | None = None
+        # the latest deferred sample's inputs (x, y, z, temp_c, t_ns) when _has_pending_in:
+        # typed fields, not a tuple (a tuple of boxed floats per sample when compiled)
+        self._has_pending_in = False
+        self._pin_x = 0.0
+        self._pin_y = 0.0
+        self._pin_z = 0.0
+        self._pin_temp_c = 0.0
+        self._pin_t_ns = 0
         self._latest: tuple[float, float, float] = (0.0, 0.0, 0.0)
         self.max_pending = _MAX_PENDING
         # the Gauss-Markov step's decay and drive for the last (interval, tau, sigma)
@@ -93,7 +100,7 @@ class InertialModel:
         self._frozen_value = None
 
     def measure(self, x: float, y: float, z: float, temp_c: float, t_ns: int) -> tuple[float, float, float]:
-        if self._pending_t or self._pending_in is not None:
+        if self._pending_t or self._has_pending_in:
             self.settle()
         if self._frozen:
             if self._frozen_value is None:
@@ -114,29 +121,32 @@ class InertialModel:
         if self._frozen:  # a frozen chip's value is fixed at its first sample: take it now
             self._latest = self.measure(x, y, z, temp_c, t_ns)
             return
-        prev = self._pending_in
-        if prev is not None:
-            self._pending_t.append(prev[4])
+        if self._has_pending_in:
+            self._pending_t.append(self._pin_t_ns)
             if len(self._pending_t) >= self.max_pending:
                 self._catch_up()  # bounded memory; the same work as measuring them
-        self._pending_in = (x, y, z, temp_c, t_ns)
+        self._has_pending_in = True
+        self._pin_x = x
+        self._pin_y = y
+        self._pin_z = z
+        self._pin_temp_c = temp_c
+        self._pin_t_ns = t_ns
 
     def settle(self) -> tuple[float, float, float]:
         """The value of the latest sample (``measure``d or ``defer``red), every sample computed."""
         if self._pending_t:
             self._catch_up()
-        inputs = self._pending_in
-        if inputs is not None:
-            self._pending_in = None
-            x, y, z, temp_c, t_ns = inputs  # not ``*inputs``: a generic call when compiled
-            self._latest = self._measure(x, y, z, temp_c, t_ns)
+        if self._has_pending_in:
+            self._has_pending_in = False
+            self._latest = self._measure(self._pin_x, self._pin_y, self._pin_z, self._pin_temp_c,
+                                         self._pin_t_ns)
         return self._latest
 
     def _catch_up(self) -> None:
         for t_ns in self._pending_t:
             self._step_bias(t_ns)
             if self.noise_sigma > 0.0:
-                self._pool.take3()  # the white noise of a sample nobody read
+                self._pool.skip(3)  # the white noise of a sample nobody read
         self._pending_t.clear()
 
     def _step_bias(self, t_ns: int) -> None:

@@ -31,6 +31,21 @@ class NormalPool:
         self._i = i + 1
         return self._buf[i]
 
+    def skip(self, n: int) -> None:
+        """Pass over the next ``n`` variates, as ``n`` ``take()`` calls would (the same draws
+        from the Generator, none of them boxed into a result)."""
+        i = self._i
+        size = len(self._buf)
+        while n > 0:
+            if i >= size:
+                self._buf = self._rng.standard_normal(_BLOCK).tolist()
+                size = len(self._buf)
+                i = 0
+            step = n if n < size - i else size - i
+            i += step
+            n -= step
+        self._i = i
+
     def take3(self) -> tuple[float, float, float]:
         """The next three variates, as three ``take()`` calls would give them (one call
         instead of three: an inertial sample needs three or six)."""
