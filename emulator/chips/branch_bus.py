@@ -62,10 +62,12 @@ class BranchBus:
         self.bus = bus
         self.switches: dict[int, MAX4562] = {}
         self._proxies: dict[int, _BranchProxy] = {}
+        self.generation = 0  # moves on when a switch or a device is added (who is where)
 
     def add_switch(self, index: int, switch: MAX4562) -> None:
         """Register switch ``index`` (it is attached to the main bus by the caller, if fitted)."""
         self.switches[index] = switch
+        self.generation += 1
 
     def add_device(self, switch: int, branch: int, addr: int, device: I2CDevice) -> None:
         if switch not in self.switches:
@@ -77,6 +79,7 @@ class BranchBus:
             self.bus.attach(addr, proxy)
         proxy.members.append((switch, branch, device))
         proxy._cache.clear()
+        self.generation += 1
 
     def closed_populated_branches(self, addr: int) -> list[tuple[int, int]]:
         proxy = self._proxies.get(addr)

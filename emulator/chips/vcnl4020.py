@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, Final
 
 import numpy as np
 
@@ -49,6 +49,8 @@ PROX_RATE_HZ = (1.953125, 3.90625, 7.8125, 16.625, 31.25, 62.5, 125.0, 250.0)
 ALS_RATE_HZ = (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0)
 LUX_PER_COUNT = 0.25
 ALS_OD_CONVERSION_S = 0.1  # (A) one on-demand ALS conversion with default averaging
+_SWEEP_POINTER: Final = 0x80  # the firmware's sweep read: COMMAND .. LOW_THRESHOLD_H
+_SWEEP_LENGTH: Final = 11
 
 
 class DeferredProx:
@@ -242,8 +244,19 @@ class VCNL4020(RegisterChip):
         the bytes returned is then stale (``pending_prox`` stands for it). The caller has
         made sure this chip alone acknowledges."""
         self._deferring = True
-        self._ptr, self._inc = self.decode_pointer(pointer)
-        out = self.i2c_read(length)
+        if pointer == _SWEEP_POINTER and length == _SWEEP_LENGTH:
+            # the sweep's read, COMMAND .. LOW_THRESHOLD_H: what ``i2c_read`` does for it
+            # (a plain burst inside the file; both results are read, which clears both
+            # ready flags) without its generic per-address membership tests
+            self.before_read(_SWEEP_POINTER, _SWEEP_LENGTH)
+            out = bytes(self.regs[_SWEEP_POINTER:_SWEEP_POINTER + _SWEEP_LENGTH])
+            self._ptr = _SWEEP_POINTER + _SWEEP_LENGTH
+            self._inc = True
+            self._ready &= ~0x60
+            self._sync_command()
+        else:
+            self._ptr, self._inc = self.decode_pointer(pointer)
+            out = self.i2c_read(length)
         self._writing_first = True
         self._deferring = False
         return out

@@ -74,11 +74,13 @@ class BranchSwitches:
                     if k != j and present & _SWITCH_PRESENT[k]]
             self.unknown = False
             self.closed = None
-        if self.closed is not None and self.closed[0] != j:
-            msgs.append(_OPEN_SWITCH[self.closed[0]])
-        if self.closed != (j, b):
+        closed = self.closed
+        if closed is not None and closed[0] != j:
+            msgs.append(_OPEN_SWITCH[closed[0]])
+        # element by element, not ``closed != (j, b)`` (a generic tuple compare when compiled)
+        if closed is None or closed[0] != j or closed[1] != b:
             msgs.append(_CLOSE_BRANCH[j][b])
-        self.closed = (j, b)
+            self.closed = (j, b)
         return msgs
 
     def select(self, i: int) -> bool:
@@ -116,7 +118,8 @@ class ProximitySweep:
         self.clock = clock
         self.branches = branches
         self.eager = eager
-        self._wire_ns: dict[tuple[int, int], int] = {}
+        self._wire_ns: dict[int, int] = {}  # by the number of SWITCHSET writes, at _wire_bit_ns
+        self._wire_bit_ns = 0
         self.switches = switches
         self.master = switches.master
         self.params = params
@@ -146,7 +149,9 @@ class ProximitySweep:
         self._stopped = False
         # the switches as the bus has them, resolved again after an attach/detach
         self._switch_devs: list[MAX4562 | None] = []
+        self._sensor_devs: list[VCNL4020 | None] = []  # each sensor if alone on its branch
         self._switch_gen = -1
+        self._branch_gen = -1
 
     def stop(self) -> None:
         """No more steps (the firmware halted: its tasks are cancelled, this one too)."""
@@ -235,13 +240,20 @@ class ProximitySweep:
         if branches is None or bus.taps or switches.unknown:
             return False
         devs = self._switch_devs
-        if self._switch_gen != bus.generation:
+        if self._switch_gen != bus.generation or self._branch_gen != branches.generation:
+            # who is where changes only at an attach/detach or a device added to a branch
             devs = []
             for k in range(N_SWITCHES):
                 sw = branches.switches.get(k)
                 devs.append(sw if sw is not None and bus.device(mux.BASE_ADDRESS + k) is sw else None)
             self._switch_devs = devs
+            sensors: list[VCNL4020 | None] = []
+            for n in range(N_PROXIMITY):
+                dev = branches.sole_device(n // mux.BRANCHES, n % mux.BRANCHES, vcnl.ADDRESS)
+                sensors.append(dev if isinstance(dev, VCNL4020) else None)
+            self._sensor_devs = sensors
             self._switch_gen = bus.generation
+            self._branch_gen = branches.generation
         closed = switches.closed
         closed_j = -1 if closed is None else closed[0]
         for k in range(N_SWITCHES):
@@ -251,10 +263,8 @@ class ProximitySweep:
             expect = mux.branch_bits(closed[1]) if closed is not None and closed_j == k else 0
             if sw.switches != expect:
                 return False
-        j = i // mux.BRANCHES
-        b = i % mux.BRANCHES
-        chip = branches.sole_device(j, b, vcnl.ADDRESS)
-        if not isinstance(chip, VCNL4020) or not chip.powered or not chip.can_defer:
+        chip = self._sensor_devs[i]
+        if chip is None or not chip.powered or not chip.can_defer:
             return False
         now = self.clock.now_ns()
         msgs = switches.select_msgs(i)
@@ -266,11 +276,15 @@ class ProximitySweep:
                 dev.i2c_stop()
         d = chip.read_deferred(_VCNL_READ_MSGS[0].data[0], _VCNL_READ_LEN)
         # the wire time depends on the number of SWITCHSET writes and the bit rate only
-        key = (len(msgs), bus.bit_time_ns)
-        wire = self._wire_ns.get(key, -1)
+        if self._wire_bit_ns != bus.bit_time_ns:
+            self._wire_ns.clear()
+            self._wire_bit_ns = bus.bit_time_ns
+        n_switch = len(msgs)
+        wire = self._wire_ns.get(n_switch, -1)
         if wire < 0:
             msgs += _VCNL_READ_MSGS
-            wire = self._wire_ns[key] = bus.wire_time_of(msgs)
+            wire = bus.wire_time_of(msgs)
+            self._wire_ns[n_switch] = wire
         bus.account_transaction(wire)
         master.free_ns = max(master.free_ns, now) + wire
         self._check(i, d, chip)
