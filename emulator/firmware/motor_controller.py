@@ -41,6 +41,7 @@ from emulator.firmware.base import FirmwareModel
 from emulator.firmware.motor_params import MotorControllerParams
 from emulator.firmware.pid import Pid
 from emulator.interfaces import BridgeMode, MotorSupply, WheelIO
+from emulator.plant.wheel import Wheel
 from protocol import ALL_WHEELS, N_WHEELS, DriveMode, ErrorCode, Module, MotorFault
 
 _I32: Final = 1 << 32
@@ -121,7 +122,10 @@ class MotorControllerFirmware(FirmwareModel):
         self._pids = [Pid(p.kp, p.ki, p.kd, self.period_us) for _ in range(N_WHEELS)]
         self._setpoints = [0] * N_WHEELS
         self._duty = [0] * N_WHEELS  # applied, signed per mille
-        self._bridge: list[tuple[BridgeMode, int] | None] = [None] * N_WHEELS
+        # the inputs last written to each bridge pair (mode -1: none yet), as two typed
+        # lists: a list of (mode, duty) tuples is a generic tuple compare per write when compiled
+        self._bridge_mode: list[int] = [-1] * N_WHEELS
+        self._bridge_duty: list[int] = [0] * N_WHEELS
         self._enc_base = [0] * N_WHEELS
         self._counts = [0] * N_WHEELS
         self._latch_ms = 0
@@ -174,10 +178,14 @@ class MotorControllerFirmware(FirmwareModel):
     # -- bridges ------------------------------------------------------------------------
     def _write(self, i: int, mode: BridgeMode, duty: int) -> None:
         # Only touch the bridge when its inputs change (a register write on the MCU).
-        cfg = (mode, duty)
-        if self._bridge[i] != cfg:
-            self._bridge[i] = cfg
-            self.wheels[i].set_bridge(mode, duty)
+        if self._bridge_mode[i] != mode or self._bridge_duty[i] != duty:
+            self._bridge_mode[i] = mode
+            self._bridge_duty[i] = duty
+            w = self.wheels[i]
+            if isinstance(w, Wheel):  # the emulator's own wheel: a native call when compiled
+                w.set_bridge(mode, duty)
+            else:
+                w.set_bridge(mode, duty)
 
     def _write_all(self, mode: BridgeMode, duty: int) -> None:
         for i in range(N_WHEELS):
@@ -225,14 +233,22 @@ class MotorControllerFirmware(FirmwareModel):
         zero16 = self._zero16
         for i in range(N_WHEELS):
             w = wheels[i]
-            c = _wrap_i32(w.encoder_count() - self._enc_base[i])
+            # the emulator's own wheels through native calls (compiled), any other WheelIO
+            # through the protocol; the same calls in the same order
+            if isinstance(w, Wheel):
+                enc = w.encoder_count()
+                adc = w.read_current_adc()
+            else:
+                enc = w.encoder_count()
+                adc = w.read_current_adc()
+            c = _wrap_i32(enc - self._enc_base[i])
             d = _wrap_i32(c - counts[i])
             counts[i] = c
             # d counts in one period -> mm/s, rounded to nearest
             speeds[i] = (d * num + half) // den if d >= 0 else -((-d * num + half) // den)
             # ACS712 through the ADC; the sensor is wired so that forward drive
             # current reads above zero ("signed with the drive direction")
-            x = (w.read_current_adc() * 16 - zero16[i]) * ma_q16
+            x = (adc * 16 - zero16[i]) * ma_q16
             ma = x >> 20 if x >= 0 else -((-x) >> 20)
             cur[i] = ma
             filt[i] += (ma - filt[i]) >> shift
