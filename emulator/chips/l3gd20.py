@@ -19,6 +19,7 @@ from emulator.clock import VirtualClock, round_half_even
 from emulator.interfaces import Truth
 from emulator.sensors.lowpass import RateLowPass
 from emulator.sensors.params import InertialParams
+from emulator.world.truth import WorldTruth
 
 WHO_AM_I_VALUE = 0xD4
 ADDRESSES = (0x6A, 0x6B)  # (D) SDO low / high: unit 0, unit 1 (hardware.md 4)
@@ -131,20 +132,28 @@ class L3GD20(MeasuringChip):
         self.regs[_STATUS] = (self._overrun << 4) | (0x80 if self._overrun else 0) | (0x08 if u else 0) | u
 
     def _enabled_mask(self) -> int:
-        c = self.regs[0x20]
+        c: int = self.regs[0x20]  # an int, not a bytearray item object: native bit operations
         return (1 if c & 0x02 else 0) | (2 if c & 0x01 else 0) | (4 if c & 0x04 else 0)
 
     def truth_sample(self) -> tuple[float, float, float, float]:
         # the chip's low-pass runs at every latched sample, deferred or not, so both modes agree
-        wx, wy, wz = self._lowpass.filter(self.truth.angular_rate_rad_s(), self.clock.now_ns())
+        t = self.truth
+        if isinstance(t, WorldTruth):  # the emulator's own truth: native calls when compiled
+            rate = t.angular_rate_rad_s()
+            temp_c = t.temperature_c()
+        else:
+            rate = t.angular_rate_rad_s()
+            temp_c = t.temperature_c()
+        wx, wy, wz = self._lowpass.filter(rate, self.clock.now_ns())
         k = RAD_TO_DPS
-        return wx * k, wy * k, wz * k, self.truth.temperature_c()
+        return wx * k, wy * k, wz * k, temp_c
 
     def write_out(self, m: tuple[float, float, float], temp_c: float) -> None:
         regs = self.regs
-        lsb = SENSITIVITY_MDPS[(regs[0x23] >> 4) & 3] * 1e-3
-        ctrl1 = regs[0x20]
-        ble = regs[0x23] & 0x40
+        ctrl4: int = regs[0x23]  # ints, not bytearray item objects: native bit operations
+        ctrl1: int = regs[0x20]
+        lsb = SENSITIVITY_MDPS[(ctrl4 >> 4) & 3] * 1e-3
+        ble = ctrl4 & 0x40
         # range(), math.floor by name, one store per statement: native when compiled
         for i in range(3):
             if not ctrl1 & _ENABLE_BIT[i]:

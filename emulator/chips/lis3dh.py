@@ -19,6 +19,7 @@ from emulator.chips.regmap import Reg, RegMap
 from emulator.clock import VirtualClock
 from emulator.interfaces import Truth
 from emulator.sensors.params import InertialParams
+from emulator.world.truth import WorldTruth
 
 STANDARD_GRAVITY: Final = 9.80665
 WHO_AM_I_VALUE = 0x33
@@ -133,7 +134,9 @@ class LIS3DH(MeasuringChip):
             self._latched = idx
             self._latch_sample()
             self._unread = 7
-        ctrl1 = self.regs[0x20]
+        # annotated: a bytearray item is an object to mypyc, and the bit operations on it
+        # generic; as an int they are machine instructions
+        ctrl1: int = self.regs[0x20]
         u = self._unread & ctrl1 & 7
         self.regs[_STATUS] = (self._overrun << 4) | (0x80 if self._overrun else 0) | (0x08 if u else 0) | u
 
@@ -155,9 +158,15 @@ class LIS3DH(MeasuringChip):
         return fmt
 
     def truth_sample(self) -> tuple[float, float, float, float]:
-        ax, ay, az = self.truth.specific_force_mps2()
+        t = self.truth
+        if isinstance(t, WorldTruth):  # the emulator's own truth: native calls when compiled
+            ax, ay, az = t.specific_force_mps2()
+            temp_c = t.temperature_c()
+        else:
+            ax, ay, az = t.specific_force_mps2()
+            temp_c = t.temperature_c()
         g = STANDARD_GRAVITY
-        return ax / g, ay / g, az / g, self.truth.temperature_c()
+        return ax / g, ay / g, az / g, temp_c
 
     def write_out(self, m: tuple[float, float, float], temp_c: float) -> None:
         lsb, fs, lo, hi, shift, enabled, ble = self._output_format()

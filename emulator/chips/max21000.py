@@ -25,6 +25,7 @@ from emulator.chips.regmap import Reg, RegMap
 from emulator.clock import VirtualClock, round_half_even
 from emulator.interfaces import Truth
 from emulator.sensors.params import InertialParams
+from emulator.world.truth import WorldTruth
 
 WHO_AM_I_VALUE = 0xB1
 ADDRESSES = (0x58, 0x59)  # (D) unit 0, unit 1 (hardware.md 4)
@@ -132,12 +133,18 @@ class MAX21000(MeasuringChip):
             self.regs[0x22] = (0x02 if self._overrun else 0) | (0x01 if self._unread else 0)
 
     def truth_sample(self) -> tuple[float, float, float, float]:
-        wx, wy, wz = self.truth.angular_rate_rad_s()
+        t = self.truth
+        if isinstance(t, WorldTruth):  # the emulator's own truth: native calls when compiled
+            wx, wy, wz = t.angular_rate_rad_s()
+            temp_c = t.temperature_c()
+        else:
+            wx, wy, wz = t.angular_rate_rad_s()
+            temp_c = t.temperature_c()
         k = RAD_TO_DPS
-        return wx * k, wy * k, wz * k, self.truth.temperature_c()
+        return wx * k, wy * k, wz * k, temp_c
 
     def write_out(self, m: tuple[float, float, float], temp_c: float) -> None:
-        cfg0 = self.regs[0x00]
+        cfg0: int = self.regs[0x00]  # an int, not a bytearray item object: native bit operations
         lsb = 1.0 / LSB_PER_DPS[cfg0 >> 6]
         regs = self.regs
         # range(), math.floor by name, one store per statement: native when compiled
