@@ -159,7 +159,8 @@ class L3GD20(MeasuringChip):
             if not ctrl1 & _ENABLE_BIT[i]:
                 continue
             # quantise() inlined (same arithmetic): it runs for every axis of every sample
-            n = math.floor(m[i] / lsb + 0.5)
+            v = m[0] if i == 0 else m[1] if i == 1 else m[2]  # a constant index: no boxed tuple
+            n = math.floor(v / lsb + 0.5)
             raw = (-32768 if n < -32768 else 32767 if n > 32767 else n) & 0xFFFF
             a = _OUT + 2 * i
             if ble:

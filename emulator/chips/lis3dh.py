@@ -177,7 +177,7 @@ class LIS3DH(MeasuringChip):
         for i in range(3):
             if not enabled & (1 << i):
                 continue  # a disabled axis keeps its last value
-            v = m[i]
+            v = m[0] if i == 0 else m[1] if i == 1 else m[2]  # a constant index: no boxed tuple
             v = -fs if v < -fs else fs if v > fs else v
             # quantise() inlined (same arithmetic): 100 samples/s x 3 axes x 2 chips
             n = math.floor(v / lsb + 0.5)

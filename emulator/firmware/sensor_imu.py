@@ -37,8 +37,8 @@ ACCEL: Final = 0  # the kinds of sample: LIS3DH, L3GD20, MAX21000
 GYRO: Final = 1
 AUX: Final = 2
 _NEW_DATA: Final = (0x08, 0x08, 0x01)  # per kind: the status bit of a new sample (ZYXDA, new data)
-_FORMAT = (_XYZ_S16LE, _XYZ_S16LE, _XYZ_S16BE)
-_DATA_ADDR = (0x28, 0x28, 0x23)  # the output registers after the status byte
+_FORMAT: Final = (_XYZ_S16LE, _XYZ_S16LE, _XYZ_S16BE)
+_DATA_ADDR: Final = (0x28, 0x28, 0x23)  # the output registers after the status byte
 
 PlanEntry = tuple[int, int, int, int]  # (kind, unit, address, sub-address byte)
 

@@ -8,9 +8,12 @@ offset (normal, OFFSET_SIGMA_V); noise is white gaussian with sigma = p-p / 6 pe
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:  # imported at the first reading (see output_v)
+    from emulator.sensors.noise import NormalPool
 
 SENSITIVITY_V_PER_A = 0.185   # (D)
 ZERO_CURRENT_V = 2.5          # (D) VCC / 2 at VCC = 5 V
@@ -37,7 +40,9 @@ class ACS712:
         self.sens_v_per_a = sensitivity_v_per_a * gain
         self.zero_v = ZERO_CURRENT_V + float(rng.normal(0.0, offset_sigma_v)) if offset_sigma_v else ZERO_CURRENT_V
         self.noise_sigma_v = noise_pp_v / 6.0
-        self._pool: Any = None  # NormalPool over rng, made at the first reading
+        # NormalPool over rng, made at the first reading; typed, so that its take() is a
+        # native call when compiled (an Any attribute is a generic method call per read)
+        self._pool: NormalPool | None = None
 
 
     def output_v(self, current_a: float) -> float:

@@ -9,12 +9,14 @@ output, i.e. about +-13 A; resolution 1.21 mV of sensor output, 6.5 mA.
 
 from __future__ import annotations
 
+from typing import Final
+
 from emulator.plant.acs712 import SENSITIVITY_V_PER_A, ZERO_CURRENT_V
 
 ADC_BITS = 12                 # (A) of the KL15's 8/10/12/16-bit single-ended modes
 ADC_VREF_V = 3.3              # (A) VREFH tied to VDDA
 ADC_MAX_CODE = (1 << ADC_BITS) - 1
-CURRENT_DIVIDER = 2.0 / 3.0   # (A) 10k over 20k
+CURRENT_DIVIDER: Final = 2.0 / 3.0  # (A) 10k over 20k; Final: read per current reading
 
 
 class KinetisADC:

@@ -33,11 +33,22 @@ def cell_ocv_v(soc: float) -> float:
         return _OCV[0]
     if soc >= 1.0:
         return _OCV[-1]
-    # bisect.bisect_right(_SOC, soc), as a loop: the bisect call is generic (boxed floats) in
-    # the compiled build and runs every physics step; 0 < soc < 1 = _SOC[-1] ends it
-    i = 1
+    return _ocv_in_segment(soc, _segment(soc, 1))
+
+
+def _segment(soc: float, i: int) -> int:
+    """bisect.bisect_right(_SOC, soc) for 0 < soc < 1, searched from the segment ``i`` (1..12):
+    the state of charge moves slowly, so a battery keeps its last segment as the start. A
+    loop: the bisect call is generic (boxed floats) in the compiled build and runs every
+    physics step; 0 = _SOC[0] < soc < 1 = _SOC[-1] ends both loops."""
+    while i > 1 and _SOC[i - 1] > soc:
+        i -= 1
     while _SOC[i] <= soc:
         i += 1
+    return i
+
+
+def _ocv_in_segment(soc: float, i: int) -> float:
     s0, s1 = _SOC[i - 1], _SOC[i]
     v0, v1 = _OCV[i - 1], _OCV[i]
     return v0 + (v1 - v0) * (soc - s0) / (s1 - s0)
@@ -56,7 +67,7 @@ def cell_soc(ocv_v: float) -> float:
 
 class Battery:
     __slots__ = ("cells", "capacity_as", "resistance_ohm", "soc", "_ocv_offset_v",
-                 "current_a", "terminal_v", "_ocv_v")
+                 "current_a", "terminal_v", "_ocv_v", "_segment")
 
     def __init__(
         self,
@@ -75,6 +86,7 @@ class Battery:
         # set_ocv may ask for a voltage outside the curve; the rest is kept as an offset
         self._ocv_offset_v = 0.0
         self.current_a = 0.0
+        self._segment = 1  # where step() starts looking up the OCV curve
         self._ocv_v = self.cells * cell_ocv_v(soc)
         self.terminal_v = self._ocv_v
 
@@ -95,8 +107,15 @@ class Battery:
         self.current_a = current_a
         if current_a:
             soc = self.soc - current_a * dt_s / self.capacity_as
-            self.soc = 0.0 if soc < 0.0 else (1.0 if soc > 1.0 else soc)
-            self._ocv_v = self.cells * cell_ocv_v(self.soc) + self._ocv_offset_v
+            soc = 0.0 if soc < 0.0 else (1.0 if soc > 1.0 else soc)
+            self.soc = soc
+            if 0.0 < soc < 1.0:  # cell_ocv_v(soc), from the last segment on
+                i = _segment(soc, self._segment)
+                self._segment = i
+                cell_v = _ocv_in_segment(soc, i)
+            else:
+                cell_v = cell_ocv_v(soc)
+            self._ocv_v = self.cells * cell_v + self._ocv_offset_v
         v = self._ocv_v - current_a * self.resistance_ohm
         self.terminal_v = v if v > 0.0 else 0.0
         return self.terminal_v

@@ -191,3 +191,17 @@ def test_as1540_long_read_repeats_the_result() -> None:
     adc.i2c_address(read=True)
     data = adc.i2c_read(6)
     assert data[0:2] == data[2:4] == data[4:6]
+
+
+@pytest.mark.parametrize("socs", [
+    [0.95, 0.91, 0.5, 0.02, 0.73, 0.999, 0.001],  # jumps across segments both ways
+    [0.9, 0.9, 0.8, 0.1, 0.0, 1.0, 0.45],          # on the table's points and its ends
+])
+def test_battery_step_follows_the_ocv_curve_from_its_last_segment(socs: list[float]) -> None:
+    # step() looks the curve up from the segment it used last: the same voltage as cell_ocv_v
+    b = Battery(soc=0.9, cells=3, packs=1, pack_capacity_ah=1.0, pack_resistance_ohm=0.0,
+                wiring_resistance_ohm=0.0)
+    for soc in socs:
+        b.soc = soc + 1e-12 if soc < 1.0 else soc  # the step's tiny draw lands it on soc
+        b.step(1e-12 * b.capacity_as, 1.0)
+        assert b.ocv_v == 3 * cell_ocv_v(b.soc)
