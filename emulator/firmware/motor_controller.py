@@ -251,7 +251,8 @@ class MotorControllerFirmware(FirmwareModel):
             x = (adc * 16 - zero16[i]) * ma_q16
             ma = x >> 20 if x >= 0 else -((-x) >> 20)
             cur[i] = ma
-            filt[i] += (ma - filt[i]) >> shift
+            # not ``+=``: a list item's augmented assignment is a generic add when compiled
+            filt[i] = filt[i] + ((ma - filt[i]) >> shift)
         self._latch_ms = self.uptime_ms()
         self._supply_mv = self._read_supply_mv()
 
