@@ -108,12 +108,9 @@ class Power:
         i = self.aux_current_a
         if self.cutoff.on:
             i += self.logic_base_current_a
-            rail_on = self.rail_on
-            currents = self.module_current_a
-            # the rails in rail_on's order, by key: dict.items() makes a tuple per rail
-            for rail in rail_on:
-                if rail_on[rail]:
-                    i += currents.get(rail, 0.0)
+            for rail, on in self.rail_on.items():
+                if on:
+                    i += self.module_current_a.get(rail, 0.0)
         return i + self.motor_current_a
 
     def step(self, motor_current_a: float, dt_s: float) -> None:

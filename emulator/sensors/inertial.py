@@ -58,8 +58,13 @@ class InertialModel:
         self.bias_tempco: list[float] = [p.bias_tempco[i] + p.bias_tempco_sigma * g[12 + i]
                                          for i in range(3)]
         # Gauss-Markov state starts in its stationary distribution
-        self.gm: list[float] = [p.bias_instability * v for v in g[15:18]]
-        self._t_last_ns: int | None = None
+        # as three typed fields (``gm`` is their list): every sample steps them, and list
+        # items are boxed floats when compiled
+        self._gm0 = p.bias_instability * g[15]
+        self._gm1 = p.bias_instability * g[16]
+        self._gm2 = p.bias_instability * g[17]
+        self._t_last_ns = 0  # the latest sample's instant, once _has_t_last
+        self._has_t_last = False
         # demand-driven sampling: deferred samples not yet computed (``defer``)
         self._pending_t: list[int] = []
         # the latest deferred sample's inputs (x, y, z, temp_c, t_ns) when _has_pending_in:
@@ -81,6 +86,15 @@ class InertialModel:
         self.noise_sigma = self.params.noise_density
         self._frozen = False
         self._frozen_value: tuple[float, float, float] | None = None
+
+    @property
+    def gm(self) -> list[float]:
+        """The Gauss-Markov bias state per axis (a copy)."""
+        return [self._gm0, self._gm1, self._gm2]
+
+    @gm.setter
+    def gm(self, value: list[float]) -> None:
+        self._gm0, self._gm1, self._gm2 = value[0], value[1], value[2]
 
     def set_bandwidth(self, bandwidth_hz: float) -> None:
         """White-noise bandwidth of the chip's current output rate/filter."""
@@ -153,7 +167,7 @@ class InertialModel:
         """One sample's step of the Gauss-Markov bias (its draws first, as in ``_measure``)."""
         p = self.params
         if p.bias_instability > 0.0:
-            if self._t_last_ns is not None and t_ns > self._t_last_ns:
+            if self._has_t_last and t_ns > self._t_last_ns:
                 # samples come at the output rate: the step's decay and drive repeat, so
                 # they are kept for the last (interval, tau, sigma) instead of exp + sqrt
                 # (the key as three typed fields: a tuple compare is generic when compiled)
@@ -170,25 +184,24 @@ class InertialModel:
                     self._gm_dt_ns, self._gm_tau_s, self._gm_sigma = dt_ns, tau_s, sigma
                     self._gm_a, self._gm_s = a, s
                 n0, n1, n2 = self._pool.take3()
-                gm = self.gm
-                gm[0] = a * gm[0] + s * n0
-                gm[1] = a * gm[1] + s * n1
-                gm[2] = a * gm[2] + s * n2
+                self._gm0 = a * self._gm0 + s * n0
+                self._gm1 = a * self._gm1 + s * n1
+                self._gm2 = a * self._gm2 + s * n2
         self._t_last_ns = t_ns
+        self._has_t_last = True
 
     def _measure(self, x: float, y: float, z: float, temp_c: float, t_ns: int) -> tuple[float, float, float]:
         self._step_bias(t_ns)
         p = self.params
-        gm = self.gm
         dT = temp_c - p.t_ref_c
         sf = 1.0 + p.scale_tempco * dT
         m = self.matrix
         b = self.bias
         bt = self.bias_tempco
         ns = self.noise_sigma
-        ox = sf * (m[0][0] * x + m[0][1] * y + m[0][2] * z) + b[0] + bt[0] * dT + gm[0]
-        oy = sf * (m[1][0] * x + m[1][1] * y + m[1][2] * z) + b[1] + bt[1] * dT + gm[1]
-        oz = sf * (m[2][0] * x + m[2][1] * y + m[2][2] * z) + b[2] + bt[2] * dT + gm[2]
+        ox = sf * (m[0][0] * x + m[0][1] * y + m[0][2] * z) + b[0] + bt[0] * dT + self._gm0
+        oy = sf * (m[1][0] * x + m[1][1] * y + m[1][2] * z) + b[1] + bt[1] * dT + self._gm1
+        oz = sf * (m[2][0] * x + m[2][1] * y + m[2][2] * z) + b[2] + bt[2] * dT + self._gm2
         if ns > 0.0:
             n0, n1, n2 = self._pool.take3()
             ox += ns * n0
