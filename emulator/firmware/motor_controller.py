@@ -42,6 +42,7 @@ from emulator.firmware.motor_params import MotorControllerParams
 from emulator.firmware.pid import Pid
 from emulator.interfaces import BridgeMode, MotorSupply, WheelIO
 from emulator.plant.wheel import Wheel
+from emulator.power.rails import Power
 from protocol import ALL_WHEELS, N_WHEELS, DriveMode, ErrorCode, Module, MotorFault
 
 _I32: Final = 1 << 32
@@ -52,6 +53,10 @@ _BRIDGE_ALERT: Final = int(MotorFault.BRIDGE_ALERT)
 _OVERCURRENT: Final = int(MotorFault.OVERCURRENT)
 _WATCHDOG: Final = int(MotorFault.WATCHDOG)
 _MOTOR_SUPPLY_LOW: Final = int(MotorFault.MOTOR_SUPPLY_LOW)
+# the modes the control tick tests, as C statics when compiled (``DriveMode.SPEED`` is a
+# module dict lookup and an attribute read of the enum class there)
+_SPEED: Final = DriveMode.SPEED
+_DUTY: Final = DriveMode.DUTY
 
 
 def _wrap_i32(x: int) -> int:
@@ -209,13 +214,21 @@ class MotorControllerFirmware(FirmwareModel):
 
     # -- measurement ----------------------------------------------------------------------
     def _read_supply_mv(self) -> int:
-        mv = round_half_even(self.supply.motor_supply_v() * 1000)
+        supply = self.supply
+        if isinstance(supply, Power):  # the emulator's own power: a native call when compiled
+            v = supply.motor_supply_v()
+        else:
+            v = supply.motor_supply_v()
+        mv = round_half_even(v * 1000)
         return 0 if mv < 0 else (0xFFFF if mv > 0xFFFF else mv)
 
     def _alert_bits(self) -> int:
         bits = 0
         for i, w in enumerate(self.wheels):
-            if w.alert:
+            if isinstance(w, Wheel):  # the emulator's own wheel: a native call when compiled
+                if w.alert:
+                    bits |= 1 << i
+            elif w.alert:
                 bits |= 1 << i
         return bits
 
@@ -261,7 +274,7 @@ class MotorControllerFirmware(FirmwareModel):
             # A tripped bridge: latch the fault and stop the whole robot (one dead
             # wheel on a skid-steer base would make it veer).
             self._faults |= _BRIDGE_ALERT
-            if self.mode is DriveMode.SPEED or self.mode is DriveMode.DUTY:
+            if self.mode is _SPEED or self.mode is _DUTY:
                 self._coast()
         limit = self.params.overcurrent_ma
         for f in filt:
@@ -269,7 +282,7 @@ class MotorControllerFirmware(FirmwareModel):
                 self._faults |= _OVERCURRENT
                 break
 
-        if self.mode is DriveMode.SPEED:
+        if self.mode is _SPEED:
             if self._supply_mv < self.params.supply_low_mv:
                 # The bridges cannot drive below 10 V: hold the loop at rest rather
                 # than let the integrators wind up and lurch when the line returns.
