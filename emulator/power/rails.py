@@ -59,15 +59,6 @@ class Power:
         self.rail_on: dict[str, bool] = dict.fromkeys(SWITCH_NAMES, False)
         self.motor_line_v = 0.0
         self.motor_current_a = 0.0
-        # load_current_a's sum of everything but the motors, and what it was summed from
-        # (it changes only when a rail or the cutoff does: every physics step reads it)
-        self._load_a = 0.0
-        self._load_on = False
-        self._load_aux_a = 0.0
-        self._load_logic_a = 0.0
-        self._load_rails: dict[str, bool] = {}
-        self._load_modules: dict[str, float] = {}
-        self._refresh_load()
         cutoff.update(battery.terminal_v)
         gpio.add_listener(lambda _n, _on: self._update_rails(from_cutoff=False))
 
@@ -114,27 +105,13 @@ class Power:
 
     # -- simulation ----------------------------------------------------------------
     def load_current_a(self) -> float:
-        if (self.cutoff.on != self._load_on or self.aux_current_a != self._load_aux_a
-                or self.logic_base_current_a != self._load_logic_a
-                or self.rail_on != self._load_rails or self.module_current_a != self._load_modules):
-            self._refresh_load()
-        # the same sum, in the same order, as adding every term here
-        return self._load_a + self.motor_current_a
-
-    def _refresh_load(self) -> None:
-        on = self.cutoff.on
         i = self.aux_current_a
-        if on:
+        if self.cutoff.on:
             i += self.logic_base_current_a
-            for rail, rail_on in self.rail_on.items():
-                if rail_on:
+            for rail, on in self.rail_on.items():
+                if on:
                     i += self.module_current_a.get(rail, 0.0)
-        self._load_a = i
-        self._load_on = on
-        self._load_aux_a = self.aux_current_a
-        self._load_logic_a = self.logic_base_current_a
-        self._load_rails = dict(self.rail_on)
-        self._load_modules = dict(self.module_current_a)
+        return i + self.motor_current_a
 
     def step(self, motor_current_a: float, dt_s: float) -> None:
         self.motor_current_a = motor_current_a if self.rail_on["motor_power"] else 0.0

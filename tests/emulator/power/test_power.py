@@ -205,32 +205,3 @@ def test_battery_step_follows_the_ocv_curve_from_its_last_segment(socs: list[flo
         b.soc = soc + 1e-12 if soc < 1.0 else soc  # the step's tiny draw lands it on soc
         b.step(1e-12 * b.capacity_as, 1.0)
         assert b.ocv_v == 3 * cell_ocv_v(b.soc)
-
-
-def _load_by_hand(p: Power) -> float:
-    i = p.aux_current_a
-    if p.cutoff.on:
-        i += p.logic_base_current_a
-        for rail, on in p.rail_on.items():
-            if on:
-                i += p.module_current_a.get(rail, 0.0)
-    return i + p.motor_current_a
-
-
-def test_load_current_follows_every_input_it_is_summed_from() -> None:
-    # load_current_a keeps its sum between changes: every input, changed any way, shows
-    _clock, p, _mods = make_power()
-    gpio = p.gpio
-    changes = [
-        lambda: gpio.set("motor_power", True),
-        lambda: p.step(2.5, 0.001),
-        lambda: gpio.set("sensor_power", False),
-        lambda: setattr(p, "aux_current_a", 0.37),
-        lambda: setattr(p, "logic_base_current_a", 0.011),
-        lambda: p.module_current_a.__setitem__("motor_logic_power", 0.123),
-        lambda: p.set_battery_voltage(8.0),  # the cutoff opens: only the aux line draws
-        lambda: p.set_battery_voltage(11.5),
-    ]
-    for change in changes:
-        change()
-        assert p.load_current_a() == _load_by_hand(p)
