@@ -13,13 +13,12 @@ from typing import Final
 
 import numpy as np
 
-from emulator.chips.measuring import MeasuringChip
+from emulator.chips.measuring import TRUTH_RATE, MeasuringChip
 from emulator.chips.regmap import Reg, RegMap
 from emulator.clock import VirtualClock, round_half_even
 from emulator.interfaces import Truth
 from emulator.sensors.lowpass import RateLowPass
 from emulator.sensors.params import InertialParams
-from emulator.world.truth import WorldTruth
 
 WHO_AM_I_VALUE = 0xD4
 ADDRESSES = (0x6A, 0x6B)  # (D) SDO low / high: unit 0, unit 1 (hardware.md 4)
@@ -137,14 +136,8 @@ class L3GD20(MeasuringChip):
 
     def truth_sample(self) -> tuple[float, float, float, float]:
         # the chip's low-pass runs at every latched sample, deferred or not, so both modes agree
-        t = self.truth
-        if isinstance(t, WorldTruth):  # the emulator's own truth: native calls when compiled
-            rate = t.angular_rate_rad_s()
-            temp_c = t.temperature_c()
-        else:
-            rate = t.angular_rate_rad_s()
-            temp_c = t.temperature_c()
-        wx, wy, wz = self._lowpass.filter(rate, self.clock.now_ns())
+        rx, ry, rz, temp_c = self.truth_now(TRUTH_RATE)
+        wx, wy, wz = self._lowpass.filter((rx, ry, rz), self.clock.now_ns())
         k = RAD_TO_DPS
         return wx * k, wy * k, wz * k, temp_c
 

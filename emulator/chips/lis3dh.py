@@ -14,12 +14,11 @@ from typing import Final
 
 import numpy as np
 
-from emulator.chips.measuring import MeasuringChip
+from emulator.chips.measuring import TRUTH_FORCE, MeasuringChip
 from emulator.chips.regmap import Reg, RegMap
 from emulator.clock import VirtualClock
 from emulator.interfaces import Truth
 from emulator.sensors.params import InertialParams
-from emulator.world.truth import WorldTruth
 
 STANDARD_GRAVITY: Final = 9.80665
 WHO_AM_I_VALUE = 0x33
@@ -158,13 +157,7 @@ class LIS3DH(MeasuringChip):
         return fmt
 
     def truth_sample(self) -> tuple[float, float, float, float]:
-        t = self.truth
-        if isinstance(t, WorldTruth):  # the emulator's own truth: native calls when compiled
-            ax, ay, az = t.specific_force_mps2()
-            temp_c = t.temperature_c()
-        else:
-            ax, ay, az = t.specific_force_mps2()
-            temp_c = t.temperature_c()
+        ax, ay, az, temp_c = self.truth_now(TRUTH_FORCE)
         g = STANDARD_GRAVITY
         return ax / g, ay / g, az / g, temp_c
 

@@ -20,12 +20,11 @@ from typing import Final
 
 import numpy as np
 
-from emulator.chips.measuring import MeasuringChip
+from emulator.chips.measuring import TRUTH_RATE, MeasuringChip
 from emulator.chips.regmap import Reg, RegMap
 from emulator.clock import VirtualClock, round_half_even
 from emulator.interfaces import Truth
 from emulator.sensors.params import InertialParams
-from emulator.world.truth import WorldTruth
 
 WHO_AM_I_VALUE = 0xB1
 ADDRESSES = (0x58, 0x59)  # (D) unit 0, unit 1 (hardware.md 4)
@@ -133,13 +132,7 @@ class MAX21000(MeasuringChip):
             self.regs[0x22] = (0x02 if self._overrun else 0) | (0x01 if self._unread else 0)
 
     def truth_sample(self) -> tuple[float, float, float, float]:
-        t = self.truth
-        if isinstance(t, WorldTruth):  # the emulator's own truth: native calls when compiled
-            wx, wy, wz = t.angular_rate_rad_s()
-            temp_c = t.temperature_c()
-        else:
-            wx, wy, wz = t.angular_rate_rad_s()
-            temp_c = t.temperature_c()
+        wx, wy, wz, temp_c = self.truth_now(TRUTH_RATE)
         k = RAD_TO_DPS
         return wx * k, wy * k, wz * k, temp_c
 

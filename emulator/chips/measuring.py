@@ -12,7 +12,7 @@ is computed then is bit for bit what latching it eagerly would have written.
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import ClassVar, Final
 
 import numpy as np
 from mypy_extensions import mypyc_attr
@@ -22,6 +22,10 @@ from emulator.clock import VirtualClock
 from emulator.interfaces import Truth
 from emulator.sensors.inertial import InertialModel
 from emulator.sensors.params import InertialParams
+from emulator.world.truth import WorldTruth
+
+TRUTH_FORCE: Final = 0  # truth_now's quantities: specific force (m/s^2), the accelerometers'
+TRUTH_RATE: Final = 1   # angular rate (rad/s), the gyros'
 
 
 @mypyc_attr(allow_interpreted_subclasses=True)  # a user's own sensor chip in Python
@@ -54,6 +58,17 @@ class MeasuringChip(RegisterChip):
     def truth_sample(self) -> tuple[float, float, float, float]:
         """The measured quantity in the model's unit (x, y, z) and the temperature, now."""
         raise NotImplementedError
+
+    def truth_now(self, quantity: int) -> tuple[float, float, float, float]:
+        """The Truth's ``quantity`` (TRUTH_FORCE or TRUTH_RATE) on x, y, z and the temperature,
+        now; the emulator's own WorldTruth through native calls when compiled (any other
+        Truth through the protocol, the same calls in the same order)."""
+        t = self.truth
+        if isinstance(t, WorldTruth):
+            x, y, z = t.specific_force_mps2() if quantity == TRUTH_FORCE else t.angular_rate_rad_s()
+            return x, y, z, t.temperature_c()
+        x, y, z = t.specific_force_mps2() if quantity == TRUTH_FORCE else t.angular_rate_rad_s()
+        return x, y, z, t.temperature_c()
 
     def write_out(self, m: tuple[float, float, float], temp_c: float) -> None:
         """Data registers from one measured sample (quantised in the current format)."""

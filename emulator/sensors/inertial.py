@@ -67,14 +67,13 @@ class InertialModel:
         self._has_t_last = False
         # demand-driven sampling: deferred samples not yet computed (``defer``)
         self._pending_t: list[int] = []
-        # the latest deferred sample's inputs (x, y, z, temp_c, t_ns) when _has_pending_in:
-        # typed fields, not a tuple (a tuple of boxed floats per sample when compiled)
-        self._has_pending_in = False
+        # the latest deferred sample's inputs (x, y, z, temp_c, t_ns), none while _pin_t_ns < 0
+        # (instants are >= 0): typed fields, not a tuple (boxed floats per sample when compiled)
         self._pin_x = 0.0
         self._pin_y = 0.0
         self._pin_z = 0.0
         self._pin_temp_c = 0.0
-        self._pin_t_ns = 0
+        self._pin_t_ns = -1
         self._latest: tuple[float, float, float] = (0.0, 0.0, 0.0)
         self.max_pending = _MAX_PENDING
         # the Gauss-Markov step's decay and drive for the last (interval, tau, sigma)
@@ -114,7 +113,7 @@ class InertialModel:
         self._frozen_value = None
 
     def measure(self, x: float, y: float, z: float, temp_c: float, t_ns: int) -> tuple[float, float, float]:
-        if self._pending_t or self._has_pending_in:
+        if self._pending_t or self._pin_t_ns >= 0:
             self.settle()
         if self._frozen:
             if self._frozen_value is None:
@@ -135,11 +134,10 @@ class InertialModel:
         if self._frozen:  # a frozen chip's value is fixed at its first sample: take it now
             self._latest = self.measure(x, y, z, temp_c, t_ns)
             return
-        if self._has_pending_in:
+        if self._pin_t_ns >= 0:
             self._pending_t.append(self._pin_t_ns)
             if len(self._pending_t) >= self.max_pending:
                 self._catch_up()  # bounded memory; the same work as measuring them
-        self._has_pending_in = True
         self._pin_x = x
         self._pin_y = y
         self._pin_z = z
@@ -150,10 +148,10 @@ class InertialModel:
         """The value of the latest sample (``measure``d or ``defer``red), every sample computed."""
         if self._pending_t:
             self._catch_up()
-        if self._has_pending_in:
-            self._has_pending_in = False
-            self._latest = self._measure(self._pin_x, self._pin_y, self._pin_z, self._pin_temp_c,
-                                         self._pin_t_ns)
+        t_ns = self._pin_t_ns
+        if t_ns >= 0:
+            self._pin_t_ns = -1
+            self._latest = self._measure(self._pin_x, self._pin_y, self._pin_z, self._pin_temp_c, t_ns)
         return self._latest
 
     def _catch_up(self) -> None:
