@@ -16,10 +16,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Final
 
 import numpy as np
 
-from emulator.chips.measuring import MeasuringChip
+from emulator.chips.measuring import TRUTH_RATE, MeasuringChip
 from emulator.chips.regmap import Reg, RegMap
 from emulator.clock import VirtualClock, round_half_even
 from emulator.interfaces import Truth
@@ -27,7 +28,7 @@ from emulator.sensors.params import InertialParams
 
 WHO_AM_I_VALUE = 0xB1
 ADDRESSES = (0x58, 0x59)  # (D) unit 0, unit 1 (hardware.md 4)
-RAD_TO_DPS = 180.0 / math.pi
+RAD_TO_DPS: Final = 180.0 / math.pi
 
 REGMAP = RegMap([
     # user bank 0
@@ -50,7 +51,7 @@ REGMAP = RegMap([
 ])
 
 FULL_SCALE_DPS = (2000, 1000, 500, 250)     # FS[7:6]
-LSB_PER_DPS = (15.0, 30.0, 60.0, 120.0)
+LSB_PER_DPS: Final = (15.0, 30.0, 60.0, 120.0)
 FS_CODE = {dps: i for i, dps in enumerate(FULL_SCALE_DPS)}
 PW_NORMAL = 0b001
 
@@ -131,25 +132,27 @@ class MAX21000(MeasuringChip):
             self.regs[0x22] = (0x02 if self._overrun else 0) | (0x01 if self._unread else 0)
 
     def truth_sample(self) -> tuple[float, float, float, float]:
-        wx, wy, wz = self.truth.angular_rate_rad_s()
+        wx, wy, wz, temp_c = self.truth_now(TRUTH_RATE)
         k = RAD_TO_DPS
-        return wx * k, wy * k, wz * k, self.truth.temperature_c()
+        return wx * k, wy * k, wz * k, temp_c
 
     def write_out(self, m: tuple[float, float, float], temp_c: float) -> None:
-        cfg0 = self.regs[0x00]
+        cfg0: int = self.regs[0x00]  # an int, not a bytearray item object: native bit operations
         lsb = 1.0 / LSB_PER_DPS[cfg0 >> 6]
         regs = self.regs
-        floor = math.floor
-        for i, v in enumerate(m):
+        # range(), math.floor by name, one store per statement: native when compiled
+        for i in range(3):
             if not cfg0 & (1 << i):
                 continue
             # quantise() inlined (same arithmetic): it runs for every axis of every sample
-            n = floor(v / lsb + 0.5)
+            v = m[0] if i == 0 else m[1] if i == 1 else m[2]  # a constant index: no boxed tuple
+            n = math.floor(v / lsb + 0.5)
             raw = (-32768 if n < -32768 else 32767 if n > 32767 else n) & 0xFFFF
             regs[0x23 + 2 * i] = raw >> 8
             regs[0x24 + 2 * i] = raw & 0xFF
         t = round_half_even(temp_c * 256) & 0xFFFF
-        regs[0x29], regs[0x2A] = t >> 8, t & 0xFF
+        regs[0x29] = t >> 8
+        regs[0x2A] = t & 0xFF
 
     def status_burst(self) -> int:
         # SYSTEM_STATUS .. GYRO_Z_L (common bank): SYSTEM_STATUS is cleared by the read

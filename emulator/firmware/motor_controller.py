@@ -41,6 +41,8 @@ from emulator.firmware.base import FirmwareModel
 from emulator.firmware.motor_params import MotorControllerParams
 from emulator.firmware.pid import Pid
 from emulator.interfaces import BridgeMode, MotorSupply, WheelIO
+from emulator.plant.wheel import Wheel
+from emulator.power.rails import Power
 from protocol import ALL_WHEELS, N_WHEELS, DriveMode, ErrorCode, Module, MotorFault
 
 _I32: Final = 1 << 32
@@ -51,6 +53,10 @@ _BRIDGE_ALERT: Final = int(MotorFault.BRIDGE_ALERT)
 _OVERCURRENT: Final = int(MotorFault.OVERCURRENT)
 _WATCHDOG: Final = int(MotorFault.WATCHDOG)
 _MOTOR_SUPPLY_LOW: Final = int(MotorFault.MOTOR_SUPPLY_LOW)
+# the modes the control tick tests, as C statics when compiled (``DriveMode.SPEED`` is a
+# module dict lookup and an attribute read of the enum class there)
+_SPEED: Final = DriveMode.SPEED
+_DUTY: Final = DriveMode.DUTY
 
 
 def _wrap_i32(x: int) -> int:
@@ -121,7 +127,10 @@ class MotorControllerFirmware(FirmwareModel):
         self._pids = [Pid(p.kp, p.ki, p.kd, self.period_us) for _ in range(N_WHEELS)]
         self._setpoints = [0] * N_WHEELS
         self._duty = [0] * N_WHEELS  # applied, signed per mille
-        self._bridge: list[tuple[BridgeMode, int] | None] = [None] * N_WHEELS
+        # the inputs last written to each bridge pair (mode -1: none yet), as two typed
+        # lists: a list of (mode, duty) tuples is a generic tuple compare per write when compiled
+        self._bridge_mode: list[int] = [-1] * N_WHEELS
+        self._bridge_duty: list[int] = [0] * N_WHEELS
         self._enc_base = [0] * N_WHEELS
         self._counts = [0] * N_WHEELS
         self._latch_ms = 0
@@ -174,10 +183,14 @@ class MotorControllerFirmware(FirmwareModel):
     # -- bridges ------------------------------------------------------------------------
     def _write(self, i: int, mode: BridgeMode, duty: int) -> None:
         # Only touch the bridge when its inputs change (a register write on the MCU).
-        cfg = (mode, duty)
-        if self._bridge[i] != cfg:
-            self._bridge[i] = cfg
-            self.wheels[i].set_bridge(mode, duty)
+        if self._bridge_mode[i] != mode or self._bridge_duty[i] != duty:
+            self._bridge_mode[i] = mode
+            self._bridge_duty[i] = duty
+            w = self.wheels[i]
+            if isinstance(w, Wheel):  # the emulator's own wheel: a native call when compiled
+                w.set_bridge(mode, duty)
+            else:
+                w.set_bridge(mode, duty)
 
     def _write_all(self, mode: BridgeMode, duty: int) -> None:
         for i in range(N_WHEELS):
@@ -201,13 +214,21 @@ class MotorControllerFirmware(FirmwareModel):
 
     # -- measurement ----------------------------------------------------------------------
     def _read_supply_mv(self) -> int:
-        mv = round_half_even(self.supply.motor_supply_v() * 1000)
+        supply = self.supply
+        if isinstance(supply, Power):  # the emulator's own power: a native call when compiled
+            v = supply.motor_supply_v()
+        else:
+            v = supply.motor_supply_v()
+        mv = round_half_even(v * 1000)
         return 0 if mv < 0 else (0xFFFF if mv > 0xFFFF else mv)
 
     def _alert_bits(self) -> int:
         bits = 0
         for i, w in enumerate(self.wheels):
-            if w.alert:
+            if isinstance(w, Wheel):  # the emulator's own wheel: a native call when compiled
+                if w.alert:
+                    bits |= 1 << i
+            elif w.alert:
                 bits |= 1 << i
         return bits
 
@@ -225,17 +246,26 @@ class MotorControllerFirmware(FirmwareModel):
         zero16 = self._zero16
         for i in range(N_WHEELS):
             w = wheels[i]
-            c = _wrap_i32(w.encoder_count() - self._enc_base[i])
+            # the emulator's own wheels through native calls (compiled), any other WheelIO
+            # through the protocol; the same calls in the same order
+            if isinstance(w, Wheel):
+                enc = w.encoder_count()
+                adc = w.read_current_adc()
+            else:
+                enc = w.encoder_count()
+                adc = w.read_current_adc()
+            c = _wrap_i32(enc - self._enc_base[i])
             d = _wrap_i32(c - counts[i])
             counts[i] = c
             # d counts in one period -> mm/s, rounded to nearest
             speeds[i] = (d * num + half) // den if d >= 0 else -((-d * num + half) // den)
             # ACS712 through the ADC; the sensor is wired so that forward drive
             # current reads above zero ("signed with the drive direction")
-            x = (w.read_current_adc() * 16 - zero16[i]) * ma_q16
+            x = (adc * 16 - zero16[i]) * ma_q16
             ma = x >> 20 if x >= 0 else -((-x) >> 20)
             cur[i] = ma
-            filt[i] += (ma - filt[i]) >> shift
+            # not ``+=``: a list item's augmented assignment is a generic add when compiled
+            filt[i] = filt[i] + ((ma - filt[i]) >> shift)
         self._latch_ms = self.uptime_ms()
         self._supply_mv = self._read_supply_mv()
 
@@ -244,7 +274,7 @@ class MotorControllerFirmware(FirmwareModel):
             # A tripped bridge: latch the fault and stop the whole robot (one dead
             # wheel on a skid-steer base would make it veer).
             self._faults |= _BRIDGE_ALERT
-            if self.mode is DriveMode.SPEED or self.mode is DriveMode.DUTY:
+            if self.mode is _SPEED or self.mode is _DUTY:
                 self._coast()
         limit = self.params.overcurrent_ma
         for f in filt:
@@ -252,7 +282,7 @@ class MotorControllerFirmware(FirmwareModel):
                 self._faults |= _OVERCURRENT
                 break
 
-        if self.mode is DriveMode.SPEED:
+        if self.mode is _SPEED:
             if self._supply_mv < self.params.supply_low_mv:
                 # The bridges cannot drive below 10 V: hold the loop at rest rather
                 # than let the integrators wind up and lurch when the line returns.
