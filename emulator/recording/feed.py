@@ -33,7 +33,7 @@ Transform = tuple[str, str, float, float, float]
 
 JSON_CHANNEL: Final = 0  # payload: the topic's JSON schema (a dict)
 FOXGLOVE_CHANNEL: Final = 1  # payload: the name of a foxglove.messages class ("PoseInFrame")
-JSON: Final = 2  # payload: a dict, encoded as JSON
+JSON: Final = 2  # payload: a message's JSON (bytes), encoded when it was fed
 POSE: Final = 3  # payload: (frame, x m, y m, yaw rad), a foxglove.PoseInFrame
 TRANSFORMS: Final = 4  # payload: a list of Transform, a foxglove.FrameTransforms
 LOG_LINE: Final = 5  # payload: (name, message, warning), a foxglove.Log
@@ -86,6 +86,10 @@ class Feed:
     in order."""
 
     def __init__(self, sink: Sink, *, flush_every: int = FLUSH_EVERY) -> None:
+        import orjson  # the recording's own dependency (the record extra), checked with the SDK
+
+        self._dumps = orjson.dumps
+        self._json_options = orjson.OPT_SERIALIZE_NUMPY
         self.sink = sink
         self.last_ns = 0
         self.counts: dict[str, int] = {}  # messages written per topic, after close()
@@ -134,8 +138,10 @@ class Feed:
             self.last_ns = t_ns
 
     def log(self, topic: str, payload: dict[str, Any], t_ns: int) -> None:
-        """A message of a JSON topic."""
-        self._put((JSON, topic, t_ns, payload))
+        """A message of a JSON topic. Encoded now: a dict held until the batch goes out
+        survived the garbage collector's young generation, whose collections then cost more
+        than the encoding; bytes are not tracked, and pickle copies them as they are."""
+        self._put((JSON, topic, t_ns, self._dumps(payload, option=self._json_options)))
         self._at(t_ns)
 
     def pose(self, topic: str, t_ns: int, frame: str, x_m: float, y_m: float,

@@ -59,7 +59,7 @@ class Writer:
                     raise ValueError("bus messages fed before the frames' configuration")
                 self.frames.decode(kinds.unpack_wire(payload))
             elif kind == kinds.JSON:
-                rec.log(topic, payload, t)
+                rec.log_bytes(topic, payload, t)
             elif kind == kinds.POSE:
                 frame, x, y, yaw = payload
                 rec.log(topic, pose_msg(t, frame, x, y, yaw), t)
