@@ -10,10 +10,10 @@ robot's process (all threads), which a loaded machine disturbs less than wall
 time, the CPU time of the recording's worker process (the writer: encoding,
 foxglove-sdk, zstd), and the recording's size and message count.
 
-``--in-process`` records with the writer in the robot's process
-(``ROBOT_FIL_RECORD_IN_PROCESS=1``), as before the worker existed.
+``--worker`` records with the writer in a worker process
+(``ROBOT_FIL_RECORD_WORKER=1``; docs/recordings.md).
 
-Usage: python benchmarks/record.py [--repeat N] [--in-process]
+Usage: python benchmarks/record.py [--repeat N] [--worker]
 """
 
 from __future__ import annotations
@@ -58,13 +58,12 @@ def overhead(plain: list[float], recorded: list[float], pick: str) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3, help="runs of each kind (default 3)")
-    ap.add_argument("--in-process", action="store_true",
-                    help="the writer in the robot's process, not in a worker")
+    ap.add_argument("--worker", action="store_true",
+                    help="the writer in a worker process, not in the robot's")
     args = ap.parse_args()
     if args.repeat < 1:
         ap.error(f"--repeat must be at least 1, got {args.repeat}")
-    if args.in_process:
-        os.environ["ROBOT_FIL_RECORD_IN_PROCESS"] = "1"
+    os.environ["ROBOT_FIL_RECORD_WORKER"] = "1" if args.worker else "0"
     worker_cpu: list[float] = []
     wall: dict[str, list[float]] = {"plain": [], "recorded": []}
     cpu: dict[str, list[float]] = {"plain": [], "recorded": []}
@@ -90,7 +89,7 @@ def main() -> None:
             summary = make_reader(f).get_summary()
         messages = summary.statistics.message_count if summary and summary.statistics else 0
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    where = "in the robot's process" if args.in_process else "in a worker process"
+    where = "in a worker process" if args.worker else "in the robot's process"
     print(f"default robot-emu run (900 mm square), {protocol._native.BUILD} build, "
           f"{args.repeat} interleaved runs each, the writer {where}, load average {load:.1f}")
     print("real-time factor (simulated s per wall s):")
@@ -99,7 +98,7 @@ def main() -> None:
     for name, d in (("wall", wall), ("the robot's process's CPU", cpu)):
         print(f"recording costs {overhead(d['plain'], d['recorded'], 'best'):+.1f} % {name} time "
               f"(best runs), {overhead(d['plain'], d['recorded'], 'median'):+.1f} % (medians)")
-    if not args.in_process:
+    if args.worker:
         print(f"the writer's process: {statistics.median(worker_cpu):.3f} s CPU per recorded run "
               f"(median; {statistics.median(cpu['plain']):.3f} s for a plain run)")
     print(f"recording: {size_mb:.1f} MB, {messages} messages")

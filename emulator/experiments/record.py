@@ -55,11 +55,11 @@ class RunRecording:
     """Records one HostRig: everything of ``EmulatorRecording`` plus the host's view."""
 
     def __init__(self, rig: Any, mcap_path: str | Path | None = None, *,
-                 foxglove_port: int | None = None, in_process: bool = False) -> None:
+                 foxglove_port: int | None = None, worker: bool | None = None) -> None:
 
         self.rig = rig
         self.session = EmulatorRecording(rig.emu, mcap_path, foxglove_port=foxglove_port,
-                                         in_process=in_process)
+                                         worker=worker)
         feed = self.feed = self.session.feed
         self.estimate = EstimateTicks(self.session)
         feed.json_channel(LINK_EVENTS_TOPIC, LINK_EVENT)

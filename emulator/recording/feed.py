@@ -1,11 +1,11 @@
 """What a recording's producers log, as plain data, batched for its writer.
 
 The producers (the bus observer, the truth sampler, the fault log, the host
-layer) run in the robot's process, on the run's own path; encoding and writing
-(foxglove-sdk, protobuf, JSON, zstd) run in the writer, ``emulator.recording.writer``,
-which sits in a worker process by default (``emulator.recording.worker``), so the
-run's core pays only for handing plain tuples over. The writer applies the
-entries in the order they were fed.
+layer) run in the robot's process, on the run's own path; building the
+Foxglove messages, decoding the bus and writing (foxglove-sdk, protobuf, zstd)
+happen in the writer, ``emulator.recording.writer``, in batches: in the same
+process, or in a worker process (``emulator.recording.worker``) when asked. The
+writer applies the entries in the order they were fed.
 
 An entry is a tuple ``(kind, topic, t_ns, payload)``; the kinds are this
 module's constants. The bus messages, hundreds a simulated second, are packed

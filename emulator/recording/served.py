@@ -3,8 +3,7 @@
 The program on ``/dev/i2c-1`` is another process, so what is recorded is what
 the emulator sees: the bus (decoded frames and the readings the program got),
 the truth and the fault log. Every message goes to the file and the live
-server alike (both in the recording's worker process), fed under the served
-robot's lock (the bus observer and the sampling clock event already run under it).
+server alike, fed under the served robot's lock (the bus observer and the sampling clock event already run under it).
 """
 
 from __future__ import annotations

@@ -4,9 +4,9 @@
 happened since (fault-log entries, and whatever the host layer adds to
 ``syncs``), so every topic's times stay in order and equal the emulator's.
 
-The feed's writer runs in a worker process (``emulator.recording.worker``), or in
-this one with ``in_process=True``, a given ``recorder`` or the environment's
-``ROBOT_FIL_RECORD_IN_PROCESS=1`` (docs/recordings.md).
+The feed's writer runs in this process, or in a worker process
+(``emulator.recording.worker``) with ``worker=True`` or the environment's
+``ROBOT_FIL_RECORD_WORKER=1`` (docs/recordings.md says when that pays).
 """
 
 from __future__ import annotations
@@ -25,17 +25,20 @@ from emulator.recording.truth import DEFAULT_RATE_HZ, TruthSampler
 
 LOG_TOPIC: Final = "/log"
 FAULTS_TOPIC: Final = "/faults"
-IN_PROCESS_ENV: Final = "ROBOT_FIL_RECORD_IN_PROCESS"
+WORKER_ENV: Final = "ROBOT_FIL_RECORD_WORKER"
 
 
 def open_sink(mcap_path: str | Path | None, foxglove_port: int | None, *,
-              in_process: bool = False, recorder: Recorder | None = None) -> Sink:
-    """The writer of a recording: a worker process, or this one."""
+              worker: bool | None = None, recorder: Recorder | None = None) -> Sink:
+    """The writer of a recording: this process, or a worker (``worker``; None: as the
+    environment's ``ROBOT_FIL_RECORD_WORKER`` says)."""
     from emulator.recording.writer import InlineSink
 
     if recorder is not None:
         return InlineSink(recorder)
-    if in_process or os.environ.get(IN_PROCESS_ENV, "") not in ("", "0"):
+    if worker is None:
+        worker = os.environ.get(WORKER_ENV, "") not in ("", "0")
+    if not worker:
         return InlineSink(Recorder(mcap_path, foxglove_port=foxglove_port))
     from emulator.recording.worker import WorkerSink
 
@@ -47,15 +50,14 @@ class EmulatorRecording:
 
     def __init__(self, emu: Any, mcap_path: str | Path | None = None, *,
                  foxglove_port: int | None = None, truth_rate_hz: float = DEFAULT_RATE_HZ,
-                 recorder: Recorder | None = None, in_process: bool = False) -> None:
-        """``recorder``: write into this one, in this process; ``in_process``: write in
-        this process, not in a worker."""
+                 recorder: Recorder | None = None, worker: bool | None = None) -> None:
+        """``recorder``: write into this one, in this process; ``worker``: write in a
+        worker process (None: as ``ROBOT_FIL_RECORD_WORKER`` says; default not)."""
         self.emu = emu
         self.syncs: list[Callable[[int], None]] = [self._faults]
         self._fault_index = 0
         self._syncing = False
-        self.feed = Feed(open_sink(mcap_path, foxglove_port, in_process=in_process,
-                                   recorder=recorder))
+        self.feed = Feed(open_sink(mcap_path, foxglove_port, worker=worker, recorder=recorder))
         try:
             self.feed.foxglove_channel(LOG_TOPIC, "Log")
             self.feed.json_channel(FAULTS_TOPIC, schemas.FAULT)

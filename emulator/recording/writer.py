@@ -1,8 +1,7 @@
 """The writer's side of a recording: a feed's entries encoded and logged to a ``Recorder``.
 
-It runs wherever the recording's sinks are: in a worker process
-(``emulator.recording.worker``, the default) or in the robot's own process
-(``InlineSink``). Either way the same ``Writer.apply`` turns the entries into
+It runs wherever the recording's sinks are: in the robot's own process
+(``InlineSink``, the default) or in a worker process (``emulator.recording.worker``). Either way the same ``Writer.apply`` turns the entries into
 foxglove messages, JSON and decoded bus frames, so a recording is the same
 wherever it was written.
 """
@@ -85,7 +84,7 @@ class Writer:
 
 
 class InlineSink:
-    """A feed's sink that writes in this process (``in_process=True``; docs/recordings.md)."""
+    """A feed's sink that writes in this process (the default; docs/recordings.md)."""
 
     def __init__(self, rec: Recorder) -> None:
         self.writer = Writer(rec)

@@ -27,26 +27,26 @@ def _payloads(path):
 def test_worker_and_in_process_write_the_same_messages(tmp_path):
     paths = {}
     counts = {}
-    for in_process in (False, True):
+    for worker in (True, False):
         emu = Emulator(seed=5)
         emu.faults.apply("corrupt", {"address": 0x10, "direction": "response", "rate": 0.5,
                                      "start_s": 0.0})
-        paths[in_process] = tmp_path / f"in_process_{in_process}.mcap"
-        with EmulatorRecording(emu, paths[in_process], in_process=in_process) as session:
+        paths[worker] = tmp_path / f"worker_{worker}.mcap"
+        with EmulatorRecording(emu, paths[worker], worker=worker) as session:
             _probe_and_read(emu)
-        counts[in_process] = {t: n for t, n in session.counts.items() if n}  # as the file's
-    worker, inline = (read_recording(paths[k]) for k in (False, True))
-    assert worker.counts == inline.counts == counts[False] == counts[True]
-    assert worker.schemas == inline.schemas and worker.encodings == inline.encodings
-    assert worker.json == inline.json and worker.times == inline.times
+        counts[worker] = {t: n for t, n in session.counts.items() if n}  # as the file's
+    in_worker, inline = (read_recording(paths[k]) for k in (True, False))
+    assert in_worker.counts == inline.counts == counts[False] == counts[True]
+    assert in_worker.schemas == inline.schemas and in_worker.encodings == inline.encodings
+    assert in_worker.json == inline.json and in_worker.times == inline.times
     assert _payloads(paths[False]) == _payloads(paths[True])  # protobuf topics too
-    assert worker.counts["/bus/frames"] > 8 and worker.counts["/faults"] > 0
+    assert in_worker.counts["/bus/frames"] > 8 and in_worker.counts["/faults"] > 0
 
 
 def test_the_worker_checks_the_path_before_the_run(tmp_path):
     target = tmp_path / "missing" / "x.mcap"
     with pytest.raises(OSError, match=f"cannot write the recording {target}: .*No such file"):
-        EmulatorRecording(Emulator(seed=1), target)
+        EmulatorRecording(Emulator(seed=1), target, worker=True)
 
 
 def test_the_live_server_is_loopback_only_in_the_worker_too():
@@ -57,7 +57,7 @@ def test_the_live_server_is_loopback_only_in_the_worker_too():
 def test_a_port_taken_is_the_workers_first_answer():
     with Recorder(foxglove_port=0) as first:
         with pytest.raises(OSError, match=f"Foxglove server on 127.0.0.1:{first.port}"):
-            EmulatorRecording(Emulator(seed=1), foxglove_port=first.port)
+            EmulatorRecording(Emulator(seed=1), foxglove_port=first.port, worker=True)
 
 
 def test_a_writer_that_fails_says_why_and_keeps_what_it_wrote(tmp_path):
@@ -71,6 +71,15 @@ def test_a_writer_that_fails_says_why_and_keeps_what_it_wrote(tmp_path):
     with pytest.raises(RecordingFailed, match=r"unknown recording entry kind 99 \(topic '/b'\)"):
         feed.close()
     assert read_recording(path).json["/a"] == [{"x": 1}]
+
+
+def test_the_environment_chooses_the_worker(tmp_path, monkeypatch):
+    from emulator.recording.session import WORKER_ENV
+
+    for value, expected in (("1", WorkerSink), ("0", None), ("", None)):
+        monkeypatch.setenv(WORKER_ENV, value)
+        with EmulatorRecording(Emulator(seed=1), tmp_path / "e.mcap") as session:
+            assert isinstance(session.feed.sink, WorkerSink) == (expected is WorkerSink)
 
 
 def test_closing_twice_is_harmless(tmp_path):
