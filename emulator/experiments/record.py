@@ -31,8 +31,7 @@ __all__ = ["HOST_POSE_TOPIC", "HOST_TICK_TOPIC", "LINK_EVENTS_TOPIC", "RunRecord
 
 LINK_EVENTS_TOPIC = "/host/link_events"
 
-# LinkStats counter -> the event it counts (docs/host.md); a counter a newer link layer
-# lacks reads as 0
+# LinkStats counter -> the event it counts (docs/host.md); host.link_watch.EVENTS in order
 LINK_COUNTERS = {
     "rereads": "re-read (response failed its check)",
     "busy_retries": "BUSY, read again",
@@ -48,7 +47,7 @@ LINK_EVENT = {"title": "robot_fil.LinkEvent", "type": "object", "properties": {
     "module": {"type": "string"}, "event": {"type": "string", "enum": list(EVENTS)},
     "count": {"type": "integer", "description": "new events since the last record"},
     "total": {"type": "integer"},
-}, "description": "what the host's link layer counted, within one bus message of it"}
+}, "description": "what the host's link layer counted, within one bus transaction of it"}
 
 
 class RunRecording:
@@ -56,7 +55,6 @@ class RunRecording:
 
     def __init__(self, rig: Any, mcap_path: str | Path | None = None, *,
                  foxglove_port: int | None = None, worker: bool | None = None) -> None:
-
         self.rig = rig
         self.session = EmulatorRecording(rig.emu, mcap_path, foxglove_port=foxglove_port,
                                          worker=worker)

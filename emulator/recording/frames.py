@@ -143,10 +143,7 @@ class FrameDecoder:
             elif addr == self._adc_addr:
                 self._adc(record, frame, t)
             log_frame(dumps(frame), t)
-        rec = self.rec
-        rec.counts[FRAMES_TOPIC] += len(records)
-        if records:
-            rec.last_ns = max(rec.last_ns, records[-1][1])
+        self.rec.counts[FRAMES_TOPIC] += len(records)
 
     def _request(self, record: WireRecord, t: int) -> bytes:
         """A request's frame, encoded; the command it asks is now pending at its address."""

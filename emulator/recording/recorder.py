@@ -57,9 +57,8 @@ class Recorder:
 
     ``log(topic, msg, t_ns)`` logs one message; ``writer(topic)`` is the raw
     ``(data, t_ns)`` logger of a channel, for producers that encode their own
-    batches (the bus frames). ``last_ns`` is the newest time logged through
-    ``log``, so producers that learn of something late (the fault log) can keep
-    their topics' times in order.
+    batches (the bus frames). It is the writer's end: the producers' time order
+    is kept by the feed (``emulator.recording.feed.Feed.last_ns``).
 
     Every channel is a plain SDK channel logged with bytes: JSON topics take
     orjson's encoding (the stdlib encoder was most of what recording cost), the
@@ -83,7 +82,6 @@ class Recorder:
         self.channels: dict[str, Any] = {}
         self.counts: dict[str, int] = {}
         self._writers: dict[str, Callable[[bytes, int], None]] = {}
-        self.last_ns = 0
         self.mcap_path: Path | None = None if mcap_path is None else Path(mcap_path)
         self._writer: Any = None  # the SDK's MCAP writer
         self.server: Any = None  # the SDK's WebSocket server
@@ -126,12 +124,6 @@ class Recorder:
                                               schema=message_cls.get_schema(),
                                               context=self.context))
 
-    def typed_channel(self, topic: str, channel_cls: Any) -> None:
-        """``foxglove_channel`` by the SDK's typed channel class (``foxglove.channels.*Channel``)."""
-        from foxglove import messages
-
-        self.foxglove_channel(topic, getattr(messages, channel_cls.__name__.removesuffix("Channel")))
-
     def json_channel(self, topic: str, schema: dict[str, Any]) -> None:
         if topic not in self.channels:
             self._add(topic, self._fg.Channel(topic, schema=schema, context=self.context))
@@ -152,15 +144,11 @@ class Recorder:
         """``msg``: a foxglove message for a Foxglove channel, a dict for a JSON one."""
         self._writers[topic](self.encode(msg), t_ns)
         self.counts[topic] += 1
-        if t_ns > self.last_ns:
-            self.last_ns = t_ns
 
     def log_bytes(self, topic: str, data: bytes, t_ns: int) -> None:
         """``log`` of a message encoded already."""
         self._writers[topic](data, t_ns)
         self.counts[topic] += 1
-        if t_ns > self.last_ns:
-            self.last_ns = t_ns
 
     def close(self) -> None:
         if self._writer is not None:
