@@ -1,13 +1,11 @@
 """The host bus as decoded frames, and the readings the host got out of them.
 
-Two halves. ``BusFrames`` is a bus observer in the robot's process: it gets each
-transaction once, after it ended and after every tap (faults included), so what
-it passes on is what the host received, and it leaves the bus its fast path; it
-only hands the transaction's messages, as plain tuples, to the recording's feed
-(and runs ``before_log``). ``FrameDecoder`` runs in the recording's writer (a
-worker process by default): each message becomes one ``/bus/frames`` record
-(command, fields, check ok); every successful exchange also goes to the topic of
-its command, ``/host/<module>/<command>``, with the fields the host decoded (the
+``FrameDecoder`` runs in the recording's writer. The bus messages come from a
+bus observer (``emulator.recording.session.BusFrames``), which sees each
+transaction after every tap (faults included), so what is decoded is what the
+host received. Each message becomes one ``/bus/frames`` record (command,
+fields, check ok); every successful exchange also goes to the topic of its
+command, ``/host/<module>/<command>``, with the fields the host decoded (the
 same ``protocol.parse_response``), and every four-channel sweep of the AS1540 to
 ``/host/battery``. It costs the host nothing and needs no hook in host code: it
 works the same for an in-process host (``run``) and for a program on
@@ -15,20 +13,22 @@ works the same for an in-process host (``run``) and for a program on
 
 A request's frame is a function of its bytes and timing, and the host sends the
 same few requests over and over, so each distinct one is decoded and encoded
-once; a response's fields are encoded once for both of its topics.
+once; a response's fields are encoded once for both of its topics, and a
+successful response's frame is its encoded fields and raw bytes set into a
+template that ``_frame``'s own encoding made once per command (``_Template``).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+import binascii
+from collections.abc import Mapping, Sequence
 from typing import Any, Final
 
 import protocol
-from emulator.bus import BusObserver, I2CBus, MessageRecord
 from emulator.chips.as1540 import AS1540, CHANNEL_BY_CODE, CMD_CHANNEL_SHIFT, FULL_SCALE
 from emulator.recording import schemas
-from emulator.recording.feed import Feed, WireRecord
-from emulator.recording.recorder import Recorder
+from emulator.recording.entries import WireRecord
+from emulator.recording.recorder import Recorder, TopicLog
 
 FRAMES_TOPIC: Final = "/bus/frames"
 BATTERY_TOPIC: Final = "/host/battery"
@@ -37,7 +37,8 @@ _IDENTIFY_CODE: Final = protocol.command("IDENTIFY").code  # the discovery reque
 _NO_FIELDS: Final[dict[str, Any]] = {}
 # a request decoded: its frame, the pending (command, answer check) or None, and the
 # topic and encoded fields of a setting (None, b"" for the others)
-_Request = tuple[bytes, tuple[protocol.Command, protocol.FrameCheck] | None, str | None, bytes]
+_Request = tuple[bytes, tuple[protocol.Command, protocol.FrameCheck] | None, TopicLog | None,
+                 bytes]
 
 
 def command_topic(module: protocol.Module, cmd: protocol.Command) -> str:
@@ -53,34 +54,28 @@ def frames_config(framings: Mapping[int, protocol.Framing] | None = None,
             "as1540": None if as1540 is None else (as1540.address, as1540.vref_v)}
 
 
-class BusFrames(BusObserver):
-    """Feeds the host bus's messages to ``feed``; ``before_log(t_ns)`` runs before each
-    transaction is kept (the host's counters change between transactions, never inside one)."""
+class _Template:
+    """A successful response's ``/bus/frames`` record around its three variable parts:
+    the raw bytes, the encoded fields and the wire time. Made from ``_frame``'s own
+    record, encoded with marks where those parts go, so it cannot drift from the
+    records the other messages get."""
 
-    def __init__(self, feed: Feed, *, as1540: AS1540 | None = None,
-                 before_log: Callable[[int], None] | None = None,
-                 framings: Mapping[int, protocol.Framing] | None = None) -> None:
-        """``framings``: each module's framing by address (version 1 where not given)."""
-        self.feed = feed
-        self.before_log = before_log
-        self._bus: I2CBus | None = None
-        feed.frames_config(frames_config(framings, as1540))
+    def __init__(self, frame: dict[str, Any], dumps: Any, fragment: Any) -> None:
+        frame.update(raw=_RAW_MARK, fields=fragment(b'"' + _FIELDS_MARK + b'"'),
+                     wire_time_us=fragment(b'"' + _WIRE_MARK + b'"'))
+        encoded: bytes = dumps(frame)
+        self.head, rest = encoded.split(_RAW_MARK.encode())
+        self.mid, rest = rest.split(b'"' + _FIELDS_MARK + b'"')
+        self.wire, self.tail = rest.split(b'"' + _WIRE_MARK + b'"')
 
-    def attach(self, bus: I2CBus) -> BusFrames:
-        bus.add_observer(self)
-        self._bus = bus
-        return self
+    def fill(self, raw: bytes, fields: bytes, wire_time: bytes) -> bytes:
+        return b"".join((self.head, binascii.hexlify(raw), self.mid, fields, self.wire,
+                         wire_time, self.tail))
 
-    def close(self) -> None:
-        if self._bus is not None:
-            self._bus.remove_observer(self)
-            self._bus = None
 
-    def on_transaction(self, bus: I2CBus, records: list[MessageRecord]) -> None:
-        # the hot path (every host transfer): packed, decoded in the writer
-        if self.before_log is not None:
-            self.before_log(records[0].end_ns)
-        self.feed.transaction(records)
+_RAW_MARK: Final = "@raw@"
+_FIELDS_MARK: Final = b"@fields@"
+_WIRE_MARK: Final = b"@wire_time_us@"
 
 
 class FrameDecoder:
@@ -91,9 +86,6 @@ class FrameDecoder:
         self.rec = rec
         self.modules = {addr: m for m, addr in protocol.MODULE_ADDRESS.items()}
         self._tables = {addr: protocol.commands_of(m) for addr, m in self.modules.items()}
-        self._topics = {addr: {code: command_topic(self.modules[addr], cmd)
-                               for code, cmd in table.items()}
-                        for addr, table in self._tables.items()}
         versions: Mapping[int, int] = config.get("versions") or {}
         self._framings = {addr: protocol.framing(int(versions.get(addr, 1)), addr)
                           for addr in self.modules}
@@ -101,38 +93,44 @@ class FrameDecoder:
         self._pending: dict[int, tuple[protocol.Command, protocol.FrameCheck]] = {}
         # decoded requests by (address, bytes, repeated START, wire time)
         self._requests: dict[tuple[int, bytes, bool, int], _Request] = {}
+        # successful responses' templates by (address, CODE, repeated START)
+        self._templates: dict[tuple[int, int, bool], _Template] = {}
+        self._wire_times: dict[int, bytes] = {}  # the wire time's JSON by its ns
         adc = config.get("as1540")
         self._adc_addr: int | None = None if adc is None else int(adc[0])
         self._vref_v = 0.0 if adc is None else float(adc[1])
         self._adc_channel = 0
         self._sweep: dict[int, int] = {}
         rec.json_channel(FRAMES_TOPIC, schemas.FRAME)
+        # each command's topic by address and CODE: its response's fields, or a
+        # setting's request fields (SET_SPEED...: what the host asked for)
+        self._topics: dict[int, dict[int, TopicLog]] = {}
         for addr, table in self._tables.items():
+            topics = self._topics[addr] = {}
             for cmd in table.values():
-                module = self.modules[addr]
-                if cmd.response:
-                    rec.json_channel(command_topic(module, cmd),
-                                     schemas.command_schema(cmd, "response"))
-                elif cmd.request:  # a setting (SET_SPEED...): what the host asked for
-                    rec.json_channel(command_topic(module, cmd), schemas.command_schema(cmd, "request"))
+                if cmd.response or cmd.request:
+                    topic = command_topic(self.modules[addr], cmd)
+                    rec.json_channel(topic, schemas.command_schema(
+                        cmd, "response" if cmd.response else "request"))
+                    topics[cmd.code] = rec.topic(topic)
         if adc is not None:
             rec.json_channel(BATTERY_TOPIC, schemas.BATTERY)
-        self._log_frame = rec.writer(FRAMES_TOPIC)
+        self._frames = rec.topic(FRAMES_TOPIC)
         self._dumps = rec.encode
         self._fragment = rec.fragment
 
-    def decode(self, records: list[WireRecord]) -> None:
-        """Bus messages in bus order (``feed.WireRecord``s, ``feed.unpack_wire``'s)."""
-        dumps, log_frame, tables = self._dumps, self._log_frame, self._tables
+    def decode(self, records: Sequence[WireRecord]) -> None:
+        """Bus messages in bus order: ``entries.WireRecord``s or ``emulator.bus.MessageRecord``s."""
+        dumps, frames, tables = self._dumps, self._frames, self._tables
         for record in records:
             t = record[1]
             addr = record[2]
             data = record[4]
             if addr in tables and record[5] and data:
                 if record[3]:
-                    log_frame(self._response(record, t), t)
+                    frames.log(self._response(record, t), t)
                 else:
-                    log_frame(self._request(record, t), t)
+                    frames.log(self._request(record, t), t)
                 continue
             frame = _frame(record, t)
             if not record[5]:
@@ -142,8 +140,7 @@ class FrameDecoder:
                 frame["kind"] = "probe"
             elif addr == self._adc_addr:
                 self._adc(record, frame, t)
-            log_frame(dumps(frame), t)
-        self.rec.counts[FRAMES_TOPIC] += len(records)
+            frames.log(dumps(frame), t)
 
     def _request(self, record: WireRecord, t: int) -> bytes:
         """A request's frame, encoded; the command it asks is now pending at its address."""
@@ -161,7 +158,7 @@ class FrameDecoder:
         else:
             self._pending[addr] = pending
         if topic is not None:
-            self.rec.log_bytes(topic, fields, t)
+            topic.log(fields, t)
         return frame
 
     def _decode_request(self, record: WireRecord, t: int) -> _Request:
@@ -186,28 +183,38 @@ class FrameDecoder:
 
     def _response(self, record: WireRecord, t: int) -> bytes:
         addr = record[2]
-        frame = _frame(record, t)
-        frame["kind"] = "response"
         pending = self._pending.get(addr)
         if pending is None:
+            frame = _frame(record, t)
+            frame["kind"] = "response"
             return self._dumps(frame)
         cmd, answer = pending
-        frame["command"] = cmd.name
         try:
             fields = protocol.parse_response(cmd, record[4], answer)
         except protocol.FrameError as e:
-            frame["check_ok"], frame["error"] = False, str(e)
-            return self._dumps(frame)
+            return self._failed(record, t, cmd, "response", False, str(e))
         except protocol.ProtocolError as e:
-            frame["kind"], frame["check_ok"] = "error", True
-            frame["error"] = _error_name(int(e.code))
-            return self._dumps(frame)
+            return self._failed(record, t, cmd, "error", True, _error_name(int(e.code)))
         encoded = self._dumps(fields)
-        frame["check_ok"], frame["fields"] = True, self._fragment(encoded)
         if cmd.response:
-            self.rec.log_bytes(self._topics[addr][cmd.code], encoded, t)
-        return self._dumps(frame)
+            self._topics[addr][cmd.code].log(encoded, t)
+        key = (addr, cmd.code, record[6])
+        template = self._templates.get(key)
+        if template is None:
+            frame = _frame(record, t)
+            frame.update(command=cmd.name, kind="response", check_ok=True)
+            template = self._templates[key] = _Template(frame, self._dumps, self._fragment)
+        wire_ns = t - record[0]
+        wire = self._wire_times.get(wire_ns)
+        if wire is None:
+            wire = self._wire_times[wire_ns] = self.rec.dumps(wire_ns / 1000.0)
+        return template.fill(record[4], encoded, wire)
 
+    def _failed(self, record: WireRecord, t: int, cmd: protocol.Command, kind: str,
+                check_ok: bool, error: str) -> bytes:
+        frame = _frame(record, t)
+        frame.update(command=cmd.name, kind=kind, check_ok=check_ok, error=error)
+        return self._dumps(frame)
     def _adc(self, record: WireRecord, frame: dict[str, Any], t: int) -> None:
         data = record[4]
         if not record[3]:

@@ -52,13 +52,27 @@ def timestamp(t_ns: int) -> Any:
     return (_MESSAGES or messages()).Timestamp(sec, nsec)
 
 
+class TopicLog:
+    """One channel's raw logger, ``log(encoded message, t_ns)``, and how many it logged.
+
+    The hot paths (the bus frames, the host's ticks) hold one per topic, so a message
+    costs the SDK's call and an increment, not two lookups by topic name."""
+
+    def __init__(self, log: Callable[[bytes, int], None]) -> None:
+        self._log = log
+        self.count = 0
+
+    def log(self, data: bytes, t_ns: int) -> None:
+        self._log(data, t_ns)
+        self.count += 1
+
+
 class Recorder:
     """Channels by topic over a private context; sinks: an MCAP file and/or a live server.
 
-    ``log(topic, msg, t_ns)`` logs one message; ``writer(topic)`` is the raw
-    ``(data, t_ns)`` logger of a channel, for producers that encode their own
-    batches (the bus frames). It is the writer's end: the producers' time order
-    is kept by the feed (``emulator.recording.feed.Feed.last_ns``).
+    ``log(topic, msg, t_ns)`` logs one message; ``topic(name)`` is a channel's
+    ``TopicLog``, for producers that encode their own messages (the bus frames). It
+    is the writer's end: the producers keep their topics' time order.
 
     Every channel is a plain SDK channel logged with bytes: JSON topics take
     orjson's encoding (the stdlib encoder was most of what recording cost), the
@@ -75,25 +89,26 @@ class Recorder:
 
         self._fg = fg
         self._dumps = orjson.dumps
+        self.dumps: Callable[[Any], bytes] = orjson.dumps  # any value as JSON
         self._numpy = orjson.OPT_SERIALIZE_NUMPY
         # JSON encoded already, to put inside another message as it is (the bus frames)
         self.fragment: Callable[[bytes], Any] = orjson.Fragment
         self.context = fg.Context()
         self.channels: dict[str, Any] = {}
-        self.counts: dict[str, int] = {}
-        self._writers: dict[str, Callable[[bytes, int], None]] = {}
+        self.topics: dict[str, TopicLog] = {}
         self.mcap_path: Path | None = None if mcap_path is None else Path(mcap_path)
         self._writer: Any = None  # the SDK's MCAP writer
         self.server: Any = None  # the SDK's WebSocket server
         if self.mcap_path is not None:
-            # zstd level 1 in the logging thread: the SDK's default (level 3, a pool of
-            # compression threads) costs a third more CPU for a file no smaller
-            # (docs/recordings.md)
+            # zstd level 1 in one thread of its own: the SDK's default (level 3, a pool of
+            # threads) costs a third more CPU for a file no smaller, and compressing in
+            # the logging thread costs the run 5 k instructions a message, where handing
+            # the data to the compression thread costs 2.6 k (docs/recordings.md)
             try:
                 self._writer = fg.open_mcap(self.mcap_path, allow_overwrite=True,
                                             context=self.context,
                                             writer_options=MCAPWriteOptions(
-                                                profile="robot-fil", compression_threads=0,
+                                                profile="robot-fil", compression_threads=1,
                                                 compression_level=1))
             except OSError as e:
                 raise OSError(f"cannot write the recording {self.mcap_path}: {e}") from None
@@ -112,10 +127,14 @@ class Recorder:
     def port(self) -> int | None:
         return None if self.server is None else int(self.server.port)
 
+    @property
+    def counts(self) -> dict[str, int]:
+        """Messages logged per topic."""
+        return {topic: log.count for topic, log in self.topics.items()}
+
     def _add(self, topic: str, channel: Any) -> None:
         self.channels[topic] = channel
-        self.counts[topic] = 0
-        self._writers[topic] = channel.base.log
+        self.topics[topic] = TopicLog(channel.base.log)
 
     def foxglove_channel(self, topic: str, message_cls: Any) -> None:
         """A channel of one of Foxglove's schemas (a ``foxglove.messages`` class)."""
@@ -128,9 +147,9 @@ class Recorder:
         if topic not in self.channels:
             self._add(topic, self._fg.Channel(topic, schema=schema, context=self.context))
 
-    def writer(self, topic: str) -> Callable[[bytes, int], None]:
-        """The channel's raw logger: ``(encoded message, t_ns)``; the caller adds to ``counts``."""
-        return self._writers[topic]
+    def topic(self, topic: str) -> TopicLog:
+        """The channel's ``TopicLog`` (a channel declared before)."""
+        return self.topics[topic]
 
     def encode(self, msg: Any) -> bytes:
         """A dict as JSON, a foxglove message as protobuf, bytes as they are."""
@@ -142,13 +161,11 @@ class Recorder:
 
     def log(self, topic: str, msg: Any, t_ns: int) -> None:
         """``msg``: a foxglove message for a Foxglove channel, a dict for a JSON one."""
-        self._writers[topic](self.encode(msg), t_ns)
-        self.counts[topic] += 1
+        self.topics[topic].log(self.encode(msg), t_ns)
 
     def log_bytes(self, topic: str, data: bytes, t_ns: int) -> None:
         """``log`` of a message encoded already."""
-        self._writers[topic](data, t_ns)
-        self.counts[topic] += 1
+        self.topics[topic].log(data, t_ns)
 
     def close(self) -> None:
         if self._writer is not None:

@@ -1,5 +1,7 @@
 """One Emulator recorded: bus frames, truths and the fault log, through one ``Feed``.
 
+``BusFrames`` is the bus observer that hands the host bus's messages to the feed.
+
 ``sync(t_ns)`` runs before anything is logged at time ``t_ns``: it logs what
 happened since (fault-log entries, and whatever the host layer adds to
 ``syncs``), so every topic's times stay in order and equal the emulator's.
@@ -12,14 +14,17 @@ The feed's writer runs in this process, or in a worker process
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, Final
 
+import protocol
+from emulator.bus import BusObserver, I2CBus, MessageRecord
+from emulator.chips.as1540 import AS1540
 from emulator.clock import seconds_to_ns
 from emulator.recording import schemas
 from emulator.recording.feed import Feed, Sink
-from emulator.recording.frames import BusFrames
+from emulator.recording.frames import frames_config
 from emulator.recording.recorder import Recorder
 from emulator.recording.truth import DEFAULT_RATE_HZ, TruthSampler
 
@@ -45,6 +50,40 @@ def open_sink(mcap_path: str | Path | None, foxglove_port: int | None, *,
     return WorkerSink(mcap_path, foxglove_port=foxglove_port)
 
 
+class BusFrames(BusObserver):
+    """Feeds the host bus's messages to ``feed``; ``before_log(t_ns)`` runs before each
+    transaction is kept (the host's counters change between transactions, never inside one).
+
+    A bus observer gets each transaction once, after it ended and after every tap
+    (faults included), and leaves the bus its fast path; the messages are decoded in
+    the writer (``emulator.recording.frames.FrameDecoder``)."""
+
+    def __init__(self, feed: Feed, *, as1540: AS1540 | None = None,
+                 before_log: Callable[[int], None] | None = None,
+                 framings: Mapping[int, protocol.Framing] | None = None) -> None:
+        """``framings``: each module's framing by address (version 1 where not given)."""
+        self.feed = feed
+        self.before_log = before_log
+        self._bus: I2CBus | None = None
+        feed.frames_config(frames_config(framings, as1540))
+
+    def attach(self, bus: I2CBus) -> BusFrames:
+        bus.add_observer(self)
+        self._bus = bus
+        return self
+
+    def close(self) -> None:
+        if self._bus is not None:
+            self._bus.remove_observer(self)
+            self._bus = None
+
+    def on_transaction(self, bus: I2CBus, records: list[MessageRecord]) -> None:
+        # the hot path (every host transfer): packed, decoded in the writer
+        if self.before_log is not None:
+            self.before_log(records[0].end_ns)
+        self.feed.transaction(records)
+
+
 class EmulatorRecording:
     """Records ``emu`` into an MCAP file and/or a live Foxglove server until ``close()``."""
 
@@ -54,7 +93,10 @@ class EmulatorRecording:
         """``recorder``: write into this one, in this process; ``worker``: write in a
         worker process (None: as ``ROBOT_FIL_RECORD_WORKER`` says; default not)."""
         self.emu = emu
-        self.syncs: list[Callable[[int], None]] = [self._faults]
+        # what else to log before each message, after the fault log (the host layer's link
+        # events); the fault log is checked first and inline, before every bus transaction
+        self.syncs: list[Callable[[int], None]] = []
+        self._fault_log: list[Any] = emu.faults.log  # appended to, never replaced
         self._fault_index = 0
         self._syncing = False
         self.feed = Feed(open_sink(mcap_path, foxglove_port, worker=worker, recorder=recorder))
@@ -87,6 +129,8 @@ class EmulatorRecording:
             return
         self._syncing = True
         try:
+            if self._fault_index < len(self._fault_log):
+                self._faults(t_ns)
             for fn in self.syncs:
                 fn(t_ns)
         finally:
@@ -98,7 +142,7 @@ class EmulatorRecording:
         self.feed.line(LOG_TOPIC, t_ns, name, message, warning)
 
     def _faults(self, t_ns: int) -> None:
-        log = self.emu.faults.log
+        log = self._fault_log
         while self._fault_index < len(log):
             r = log[self._fault_index]
             self._fault_index += 1

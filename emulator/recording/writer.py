@@ -1,31 +1,35 @@
 """The writer's side of a recording: a feed's entries encoded and logged to a ``Recorder``.
 
 It runs wherever the recording's sinks are: in the robot's own process
-(``InlineSink``, the default) or in a worker process (``emulator.recording.worker``). Either way the same ``Writer.apply`` turns the entries into
-foxglove messages, JSON and decoded bus frames, so a recording is the same
-wherever it was written.
+(``InlineSink``, the default, where the feed calls the writer's methods as the
+run goes) or in a worker process (``emulator.recording.worker``, batches through
+``Writer.apply``). Either way the same methods turn the entries into foxglove
+messages, JSON and decoded bus frames, so a recording is the same wherever it
+was written.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
-from emulator.recording import feed as kinds
-from emulator.recording.feed import Transform
+from emulator.recording import entries as kinds
+from emulator.recording.entries import Transform, WireRecord
 from emulator.recording.frames import FrameDecoder
 from emulator.recording.recorder import Recorder, messages, timestamp
 
 
 def quaternion_z(yaw_rad: float) -> Any:
+    # the messages' fields default to 0.0: each keyword given costs the SDK's parsing
     half = yaw_rad / 2.0
-    return messages().Quaternion(x=0.0, y=0.0, z=math.sin(half), w=math.cos(half))
+    return messages().Quaternion(z=math.sin(half), w=math.cos(half))
 
 
 def pose_msg(t_ns: int, frame: str, x_m: float, y_m: float, yaw_rad: float) -> Any:
     m = messages()
     return m.PoseInFrame(timestamp=timestamp(t_ns), frame_id=frame,
-                         pose=m.Pose(position=m.Vector3(x=x_m, y=y_m, z=0.0),
+                         pose=m.Pose(position=m.Vector3(x=x_m, y=y_m),
                                      orientation=quaternion_z(yaw_rad)))
 
 
@@ -33,7 +37,7 @@ def transform_msg(t_ns: int, tf: Transform) -> Any:
     parent, child, x_m, y_m, yaw_rad = tf
     m = messages()
     return m.FrameTransform(timestamp=timestamp(t_ns), parent_frame_id=parent, child_frame_id=child,
-                            translation=m.Vector3(x=x_m, y=y_m, z=0.0), rotation=quaternion_z(yaw_rad))
+                            translation=m.Vector3(x=x_m, y=y_m), rotation=quaternion_z(yaw_rad))
 
 
 def log_msg(t_ns: int, name: str, message: str, warning: bool) -> Any:
@@ -43,48 +47,77 @@ def log_msg(t_ns: int, name: str, message: str, warning: bool) -> Any:
 
 
 class Writer:
-    """Applies a feed's batches, in order, to ``rec``."""
+    """Writes a recording's entries to ``rec``: one method per kind of entry, called
+    directly by a feed in this process, or through ``apply`` for a batch from a worker's
+    pipe. Either way the same methods write, so the file is the same."""
 
     def __init__(self, rec: Recorder) -> None:
         self.rec = rec
-        self.frames: FrameDecoder | None = None
+        self.decoder: FrameDecoder | None = None
+
+    def json_channel(self, topic: str, schema: dict[str, Any]) -> None:
+        self.rec.json_channel(topic, schema)
+
+    def foxglove_channel(self, topic: str, message: str) -> None:
+        self.rec.foxglove_channel(topic, getattr(messages(), message))
+
+    def frames_config(self, config: dict[str, Any]) -> None:
+        self.decoder = FrameDecoder(self.rec, config)
+
+    def json(self, topic: str, data: bytes, t_ns: int) -> None:
+        self.rec.log_bytes(topic, data, t_ns)
+
+    def pose(self, topic: str, t_ns: int, frame: str, x_m: float, y_m: float,
+             yaw_rad: float) -> None:
+        self.rec.log(topic, pose_msg(t_ns, frame, x_m, y_m, yaw_rad), t_ns)
+
+    def transforms(self, topic: str, t_ns: int, transforms: list[Transform]) -> None:
+        self.rec.log(topic, messages().FrameTransforms(
+            transforms=[transform_msg(t_ns, tf) for tf in transforms]), t_ns)
+
+    def line(self, topic: str, t_ns: int, name: str, message: str, warning: bool) -> None:
+        self.rec.log(topic, log_msg(t_ns, name, message, warning), t_ns)
+
+    def frames(self, records: Sequence[WireRecord]) -> None:
+        """Bus messages, in bus order."""
+        if self.decoder is None:
+            raise ValueError("bus messages fed before the frames' configuration")
+        self.decoder.decode(records)
 
     def apply(self, batch: list[Any]) -> None:
-        rec = self.rec
+        """A batch of entries (``emulator.recording.entries``), in order."""
         for entry in batch:
             kind, topic, t, payload = entry
             if kind == kinds.FRAMES:
-                if self.frames is None:
-                    raise ValueError("bus messages fed before the frames' configuration")
-                self.frames.decode(kinds.unpack_wire(payload))
+                self.frames(kinds.unpack_wire(payload))
             elif kind == kinds.JSON:
-                rec.log_bytes(topic, payload, t)
+                self.json(topic, payload, t)
             elif kind == kinds.POSE:
                 frame, x, y, yaw = payload
-                rec.log(topic, pose_msg(t, frame, x, y, yaw), t)
+                self.pose(topic, t, frame, x, y, yaw)
             elif kind == kinds.TRANSFORMS:
-                rec.log(topic, messages().FrameTransforms(
-                    transforms=[transform_msg(t, tf) for tf in payload]), t)
+                self.transforms(topic, t, payload)
             elif kind == kinds.LOG_LINE:
                 name, message, warning = payload
-                rec.log(topic, log_msg(t, name, message, warning), t)
+                self.line(topic, t, name, message, warning)
             elif kind == kinds.JSON_CHANNEL:
-                rec.json_channel(topic, payload)
+                self.json_channel(topic, payload)
             elif kind == kinds.FOXGLOVE_CHANNEL:
-                rec.foxglove_channel(topic, getattr(messages(), payload))
+                self.foxglove_channel(topic, payload)
             elif kind == kinds.FRAMES_CONFIG:
-                self.frames = FrameDecoder(rec, payload)
+                self.frames_config(payload)
             else:
                 raise ValueError(f"unknown recording entry kind {kind!r} (topic {topic!r})")
 
     def close(self) -> dict[str, int]:
         """Closes the sinks; the messages written per topic."""
         self.rec.close()
-        return dict(self.rec.counts)
+        return self.rec.counts
 
 
 class InlineSink:
-    """A feed's sink that writes in this process (the default; docs/recordings.md)."""
+    """A feed's sink that writes in this process (the default; docs/recordings.md). A
+    ``Feed`` calls its ``writer`` directly, entry by entry; ``send`` takes batches too."""
 
     def __init__(self, rec: Recorder) -> None:
         self.writer = Writer(rec)

@@ -82,3 +82,19 @@ def test_a_full_batch_goes_out_by_itself():
     for _ in range(3):  # bus messages count by their bytes
         feed.transaction(RECORDS[1:2])
     assert len(sink.batches) == 2 and sink.batches[1][-1][0] == kinds.FRAMES
+
+
+def test_a_feed_in_this_process_writes_each_entry_at_once(tmp_path):
+    """With the writer in this process nothing waits for a batch: a message is in the
+    recording as soon as it was fed."""
+    from emulator.recording.recorder import Recorder
+    from emulator.recording.writer import InlineSink
+
+    rec = Recorder(tmp_path / "a.mcap")
+    feed = Feed(InlineSink(rec))
+    feed.json_channel("/a", {"type": "object"})
+    feed.foxglove_channel("/p", "PoseInFrame")
+    feed.log("/a", {"x": 1}, 50)
+    feed.pose("/p", 60, "world", 1.0, 2.0, 0.5)
+    assert rec.counts == {"/a": 1, "/p": 1} and feed.last_ns == 60
+    assert feed.close() == {"/a": 1, "/p": 1}

@@ -97,12 +97,14 @@ def test_a_taken_port_is_a_clear_error():
             Recorder(foxglove_port=first.port)
 
 
-def test_frames_held_in_batches_keep_bus_order_and_times(tmp_path):
-    """The feed hands entries over in batches: batch edges and flushes lose nothing."""
+@pytest.mark.parametrize("worker", [False, True], ids=["in-process", "worker"])
+def test_frames_keep_bus_order_and_times(tmp_path, worker):
+    """In this process each message is written as it comes; to a worker the feed hands
+    entries over in batches, and batch edges and flushes lose nothing."""
     emu = Emulator(seed=2)
     path, pcap = tmp_path / "emu.mcap", tmp_path / "emu.pcap"
     cap = PcapCapture(pcap).attach(emu.i2c)
-    with EmulatorRecording(emu, path, truth_rate_hz=200) as session:
+    with EmulatorRecording(emu, path, truth_rate_hz=200, worker=worker) as session:
         session.feed.flush_every = 3
         _probe_and_read(emu)
     cap.close()
@@ -114,6 +116,38 @@ def test_frames_held_in_batches_keep_bus_order_and_times(tmp_path):
     assert r.times["/bus/frames"][-1] <= emu.clock.now_ns()
     assert [e["module"] for e in r.json["/host/motor/identify"]] == [ord("M")]
     assert len(r.json["/host/battery"]) == 1
+
+
+def test_every_frame_record_has_the_schemas_keys_in_order(tmp_path):
+    """Successful responses are set into a template, the other messages built as dicts:
+    both give the schema's record, and a response's fields are its command topic's."""
+    import protocol
+    from emulator.recording import schemas
+
+    emu = Emulator(seed=2)
+    path = tmp_path / "emu.mcap"
+    with EmulatorRecording(emu, path):
+        _probe_and_read(emu)
+        bad = bytearray(protocol.request("GET_SPEED"))
+        bad[-1] ^= 0xFF
+        emu.i2c.write(0x10, bytes(bad))  # answered with BAD_CHECKSUM
+        emu.run_for(0.001)
+        emu.i2c.read(0x10, 32)
+        with pytest.raises(OSError):
+            emu.i2c.write(0x13, b"\x00")  # nobody there: a NACK
+    r = read_recording(path)
+    frames_ = r.json["/bus/frames"]
+    keys = list(schemas.FRAME["properties"])
+    assert all(list(f) == keys for f in frames_)
+    assert {f["kind"] for f in frames_} == {"request", "response", "error", "adc_command",
+                                             "adc_result", "probe"}
+    assert [f["error"] for f in frames_ if f["kind"] == "error"] == ["BAD_CHECKSUM"]
+    ok = [f for f in frames_ if f["kind"] == "response" and f["address"] == 0x10]
+    for f, speed in zip([f for f in ok if f["command"] == "GET_SPEED"],
+                        r.json["/host/motor/get_speed"], strict=True):
+        assert f["fields"] == speed and f["check_ok"] is True and f["error"] is None
+    wire_us = [f["wire_time_us"] for f in ok]
+    assert all(isinstance(w, float) and 0 < w < 5000 for w in wire_us)
 
 
 def test_live_server_streams_bus_frames_while_the_robot_runs():
