@@ -1,27 +1,23 @@
-"""A recording's entries as plain data: what its producers hand its writer.
+"""A recording's entries as plain data: what its producers hand a writer in a worker.
 
 An entry is a tuple ``(kind, topic, t_ns, payload)``; the kinds are this
-module's constants. The bus messages, hundreds a simulated second, travel to a
-worker packed into one byte string per batch instead (``pack_wire`` /
-``unpack_wire``): a tuple per message cost more to pickle than all the other
-entries together.
+module's constants. A batch of entries travels to the worker as one ``marshal``
+string (``encode_batch`` / ``decode_batch``): every payload is built of plain
+builtins (ints, floats, strings, bytes, tuples, lists, dicts), which marshal
+writes three times faster than pickle does, and the worker is the same
+interpreter, so the format is the same at both ends.
 """
 
 from __future__ import annotations
 
-import struct
-from typing import Final
+import marshal
+from typing import Any, Final
 
 from emulator.bus import MessageRecord
 
 # an I2C message as it was on the wire: emulator.bus.MessageRecord's fields, as a tuple
 # (start_ns, end_ns, addr, read, data, acked, repeated_start)
 WireRecord = tuple[int, int, int, bool, bytes, bool, bool]
-# a packed message: start_ns, end_ns, address, flags, length of the data; then the data
-_WIRE_HEAD: Final = struct.Struct("<qqBBH")
-_READ: Final = 1
-_ACKED: Final = 2
-_REPEATED_START: Final = 4
 # (parent frame, child frame, x m, y m, yaw rad) of one transform
 Transform = tuple[str, str, float, float, float]
 
@@ -32,28 +28,34 @@ POSE: Final = 3  # payload: (frame, x m, y m, yaw rad), a foxglove.PoseInFrame
 TRANSFORMS: Final = 4  # payload: a list of Transform, a foxglove.FrameTransforms
 LOG_LINE: Final = 5  # payload: (name, message, warning), a foxglove.Log
 FRAMES_CONFIG: Final = 6  # payload: frames.frames_config()'s, before any transaction
-FRAMES: Final = 7  # payload: bus messages packed by pack_wire, in bus order
+FRAMES: Final = 7  # payload: a list of WireRecord, in bus order
 
 
-def pack_wire(out: bytearray, r: MessageRecord) -> None:
-    """Appends one bus message to ``out``."""
-    data = r.data
-    flags = (_READ if r.read else 0) | (_ACKED if r.acked else 0) | (
-        _REPEATED_START if r.repeated_start else 0)
-    out += _WIRE_HEAD.pack(r.start_ns, r.end_ns, r.addr, flags, len(data))
-    out += data
+def wire_record(r: MessageRecord) -> WireRecord:
+    """A bus message as a plain tuple (marshal writes no named tuple)."""
+    return (r.start_ns, r.end_ns, r.addr, r.read, r.data, r.acked, r.repeated_start)
 
 
-def unpack_wire(packed: bytes) -> list[WireRecord]:
-    """The messages ``pack_wire`` packed, in order."""
-    out: list[WireRecord] = []
-    at, end, head = 0, len(packed), _WIRE_HEAD.size
-    while at < end:
-        start_ns, end_ns, addr, flags, n = _WIRE_HEAD.unpack_from(packed, at)
-        at += head
-        out.append((start_ns, end_ns, addr, bool(flags & _READ), packed[at:at + n],
-                    bool(flags & _ACKED), bool(flags & _REPEATED_START)))
-        at += n
-    if at != end:
-        raise ValueError(f"bus messages packed wrongly: {at - end} bytes past the end")
-    return out
+def encode_batch(batch: list[Any]) -> bytes:
+    """A batch of entries as bytes; ``ValueError`` names an entry that is not plain data."""
+    try:
+        return marshal.dumps(batch)
+    except ValueError:
+        for entry in batch:
+            try:
+                marshal.dumps(entry)
+            except ValueError:
+                raise ValueError(f"a recording entry of kind {entry[0]!r} (topic "
+                                 f"{entry[1]!r}) is not plain data: {entry[3]!r}") from None
+        raise
+
+
+def decode_batch(data: bytes) -> list[Any]:
+    """``encode_batch``'s batch; ``ValueError`` for bytes that are not one."""
+    try:
+        batch = marshal.loads(data)
+    except (EOFError, ValueError, TypeError) as e:
+        raise ValueError(f"a recording batch that cannot be read ({len(data)} bytes): {e}") from None
+    if not isinstance(batch, list):
+        raise ValueError(f"a recording batch is a list of entries, not {type(batch).__name__}")
+    return batch

@@ -5,8 +5,7 @@ layer) run in the robot's process, on the run's own path. With the writer in
 this process (the default, ``writer.InlineSink``) the feed calls the writer's
 methods at once: nothing is held, nothing is copied. With the writer in a worker
 process (``emulator.recording.worker``) the feed collects plain entries
-(``emulator.recording.entries``) and sends them in batches, the bus messages
-packed into bytes. Either way the writer gets the entries in the order they
+(``emulator.recording.entries``) and sends them in batches. Either way the writer gets the entries in the order they
 were fed.
 """
 
@@ -26,20 +25,17 @@ from emulator.recording.entries import (
     TRANSFORMS,
     Transform,
     WireRecord,
-    pack_wire,
-    unpack_wire,
+    wire_record,
 )
 from emulator.recording.writer import InlineSink, Writer
 
 __all__ = ["FLUSH_EVERY", "FOXGLOVE_CHANNEL", "FRAMES", "FRAMES_CONFIG", "Feed", "JSON",
-           "JSON_CHANNEL", "LOG_LINE", "POSE", "Sink", "TRANSFORMS", "Transform", "WireRecord",
-           "pack_wire", "unpack_wire"]
+           "JSON_CHANNEL", "LOG_LINE", "POSE", "Sink", "TRANSFORMS", "Transform", "WireRecord"]
 
-# entries held before they go to a worker in one batch (bus messages count by their
-# bytes: ~40 each); with a live server the truth sampler flushes 25 times a simulated
-# second, so a live viewer sees everything within 40 ms
+# entries (bus messages included) held before they go to a worker in one batch; with a
+# live server the truth sampler flushes 25 times a simulated second, so a live viewer
+# sees everything within 40 ms
 FLUSH_EVERY: Final = 2048
-_WIRE_BYTES_PER_ENTRY: Final = 40
 
 
 class Sink(Protocol):
@@ -69,9 +65,8 @@ class Feed:
         self.last_ns = 0
         self.counts: dict[str, int] = {}  # messages written per topic, after close()
         self._batch: list[Any] = []
-        self._wire = bytearray()  # the batch's bus messages, packed
+        self._wire: list[WireRecord] = []  # the batch's bus messages
         self._flush_every = flush_every
-        self._wire_max = flush_every * _WIRE_BYTES_PER_ENTRY
         self._topics: set[str] = set()
         self._closed = False
 
@@ -86,12 +81,11 @@ class Feed:
     @flush_every.setter
     def flush_every(self, n: int) -> None:
         self._flush_every = n
-        self._wire_max = n * _WIRE_BYTES_PER_ENTRY
 
     def _put(self, entry: Any) -> None:
         batch = self._batch
         batch.append(entry)
-        if len(batch) >= self._flush_every:
+        if len(batch) + len(self._wire) >= self._flush_every:
             self.flush()
 
     def json_channel(self, topic: str, schema: dict[str, Any]) -> None:
@@ -124,7 +118,7 @@ class Feed:
     def log(self, topic: str, payload: dict[str, Any], t_ns: int) -> None:
         """A message of a JSON topic. Encoded now: a dict held until the batch goes out
         survived the garbage collector's young generation, whose collections then cost more
-        than the encoding; bytes are not tracked, and pickle copies them as they are."""
+        than the encoding; bytes are not tracked, and marshal copies them as they are."""
         data = self._dumps(payload, option=self._json_options)
         if self._writer is not None:
             self._writer.json(topic, data, t_ns)
@@ -132,19 +126,22 @@ class Feed:
             self._put((JSON, topic, t_ns, data))
         self._at(t_ns)
 
+    # to a worker: float() makes a numpy scalar (a float subclass) a plain float for marshal
+
     def pose(self, topic: str, t_ns: int, frame: str, x_m: float, y_m: float,
              yaw_rad: float) -> None:
         if self._writer is not None:
             self._writer.pose(topic, t_ns, frame, x_m, y_m, yaw_rad)
         else:
-            self._put((POSE, topic, t_ns, (frame, x_m, y_m, yaw_rad)))
+            self._put((POSE, topic, t_ns, (frame, float(x_m), float(y_m), float(yaw_rad))))
         self._at(t_ns)
 
     def transforms(self, topic: str, t_ns: int, transforms: list[Transform]) -> None:
         if self._writer is not None:
             self._writer.transforms(topic, t_ns, transforms)
         else:
-            self._put((TRANSFORMS, topic, t_ns, transforms))
+            self._put((TRANSFORMS, topic, t_ns, [(p, c, float(x), float(y), float(yaw))
+                                                 for p, c, x, y, yaw in transforms]))
         self._at(t_ns)
 
     def line(self, topic: str, t_ns: int, name: str, message: str, warning: bool) -> None:
@@ -165,15 +162,15 @@ class Feed:
             return
         wire = self._wire
         for r in records:
-            pack_wire(wire, r)
-        if len(wire) >= self._wire_max:
+            wire.append(wire_record(r))
+        if len(wire) + len(self._batch) >= self._flush_every:
             self.flush()
 
     def flush(self) -> None:
         """Hand what was fed so far to the writer (in this process: written already)."""
         if self._wire:
-            self._batch.append((FRAMES, "", 0, bytes(self._wire)))
-            self._wire = bytearray()
+            self._batch.append((FRAMES, "", 0, self._wire))
+            self._wire = []
         if self._batch:
             batch, self._batch = self._batch, []
             self.sink.send(batch)

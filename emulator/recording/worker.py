@@ -1,8 +1,8 @@
 """The recording's writer in a worker process, so the run's own core does not pay for it.
 
 ``WorkerSink`` (the robot's process) starts a Python running ``worker.main``
-and streams a feed's batches to its stdin, each a length-prefixed pickle of plain
-tuples; the worker applies them with ``Writer`` (foxglove-sdk: the MCAP file and
+and streams a feed's batches to its stdin, each length-prefixed and marshalled
+(``entries.encode_batch``); the worker applies them with ``Writer`` (foxglove-sdk: the MCAP file and
 the live server live there). Its stdout carries one JSON line when its sinks are
 open (``{"ready": true, "port": ...}`` or ``{"error": ...}``) and one at the end
 (``{"counts": {...}}`` or ``{"error": ...}``); its stderr is the caller's.
@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import json
 import os
-import pickle
 import select
 import signal
 import struct
@@ -29,6 +28,8 @@ from pathlib import Path
 from typing import IO, Any, Final
 
 from mypy_extensions import mypyc_attr
+
+from emulator.recording.entries import decode_batch, encode_batch
 
 _HEADER: Final = struct.Struct("<Q")  # a batch's length in bytes
 LOOPBACK: Final = ("127.0.0.1", "localhost", "::1")
@@ -120,7 +121,7 @@ class WorkerSink:
     def send(self, batch: list[Any]) -> None:
         if self._broken:  # the writer is gone; close() says why
             return
-        data = pickle.dumps(batch, protocol=pickle.HIGHEST_PROTOCOL)
+        data = encode_batch(batch)
         view = memoryview(_HEADER.pack(len(data)) + data)
         try:
             while view:  # a signal can cut a write to a pipe short
@@ -197,7 +198,7 @@ def _serve(config: dict[str, Any], answers: IO[str]) -> int:
             data = feed.read(n)
             if len(data) < n:
                 raise EOFError(f"the feed ended inside a batch ({len(data)} of {n} bytes)")
-            writer.apply(pickle.loads(data))
+            writer.apply(decode_batch(data))
     except Exception as e:  # what was written so far stays readable
         try:
             writer.close()

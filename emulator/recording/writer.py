@@ -89,7 +89,7 @@ class Writer:
         for entry in batch:
             kind, topic, t, payload = entry
             if kind == kinds.FRAMES:
-                self.frames(kinds.unpack_wire(payload))
+                self.frames(payload)
             elif kind == kinds.JSON:
                 self.json(topic, payload, t)
             elif kind == kinds.POSE:

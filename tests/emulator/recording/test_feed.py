@@ -5,8 +5,9 @@ from __future__ import annotations
 import pytest
 
 from emulator.bus import MessageRecord
-from emulator.recording import feed as kinds
-from emulator.recording.feed import Feed, pack_wire, unpack_wire
+from emulator.recording import entries as kinds
+from emulator.recording.entries import decode_batch, encode_batch, wire_record
+from emulator.recording.feed import Feed
 
 RECORDS = [
     MessageRecord(0, 400_000, 0x10, False, b"\x21\x21", True, False),
@@ -15,29 +16,47 @@ RECORDS = [
     MessageRecord(7, 8, 0x7F, True, b"\xff", False, True),
 ]
 
-
-def _roundtrip(records: list[MessageRecord]) -> list[MessageRecord]:
-    out = bytearray()
-    for r in records:
-        pack_wire(out, r)
-    return [MessageRecord(*t) for t in unpack_wire(bytes(out))]
-
-
-@pytest.mark.parametrize("record", RECORDS)
-def test_a_bus_message_packs_and_unpacks_as_it_was(record):
-    assert _roundtrip([record]) == [record]
-
-
-def test_messages_keep_their_order():
-    assert _roundtrip(RECORDS) == RECORDS
+# one of each kind of entry, as the producers make them
+BATCH = [
+    (kinds.JSON_CHANNEL, "/a", 0, {"type": "object", "properties": {"x": {"type": "number"}}}),
+    (kinds.FOXGLOVE_CHANNEL, "/p", 0, "PoseInFrame"),
+    (kinds.FRAMES_CONFIG, "", 0, {"versions": {0x10: 2}, "as1540": (0x48, 2.5)}),
+    (kinds.JSON, "/a", 5, b'{"x":1.5}'),
+    (kinds.POSE, "/p", 6, ("world", 0.5, -1.25, 3.0)),
+    (kinds.TRANSFORMS, "/tf", 7, [("world", "robot", 0.5, -1.25, 3.0)]),
+    (kinds.LOG_LINE, "/log", 8, ("faults", "corrupt motor", True)),
+    (kinds.FRAMES, "", 0, [wire_record(r) for r in RECORDS]),
+]
 
 
-@pytest.mark.parametrize("cut", [1, 19, 21])
-def test_a_cut_stream_is_an_error(cut):
-    out = bytearray()
-    pack_wire(out, RECORDS[1])
-    with pytest.raises(ValueError, match="packed wrongly"):
-        unpack_wire(bytes(out[:-cut] if cut < 21 else out[:cut]))
+def _roundtrip(batch: list) -> list:
+    return decode_batch(encode_batch(batch))
+
+
+@pytest.mark.parametrize("entry", BATCH, ids=lambda e: str(e[0]))
+def test_an_entry_reaches_the_worker_as_it_was_fed(entry):
+    assert _roundtrip([entry]) == [entry]
+
+
+def test_a_batch_keeps_its_entries_and_bus_messages_in_order():
+    out = _roundtrip(BATCH)
+    assert out == BATCH
+    assert [MessageRecord(*t) for t in out[-1][3]] == RECORDS
+
+
+def test_an_entry_that_is_not_plain_data_is_named():
+    class Reading:
+        pass
+
+    with pytest.raises(ValueError, match=r"kind 2 \(topic '/a'\) is not plain data"):
+        encode_batch([BATCH[3], (kinds.JSON, "/a", 9, Reading())])
+
+
+@pytest.mark.parametrize("data", [b"", b"\x00\x01", encode_batch(BATCH)[:-3],
+                                  encode_batch(BATCH[0])], ids=["empty", "garbage", "cut", "not a list"])
+def test_bytes_that_are_no_batch_are_an_error(data):
+    with pytest.raises(ValueError, match="recording batch"):
+        decode_batch(data)
 
 
 class _Keep:
@@ -67,7 +86,7 @@ def test_a_batch_holds_the_entries_in_order_then_the_bus_messages():
     feed.flush()
     (batch,) = sink.batches
     assert [e[0] for e in batch] == [kinds.JSON_CHANNEL, kinds.JSON, kinds.LOG_LINE, kinds.FRAMES]
-    assert [MessageRecord(*t) for t in unpack_wire(batch[-1][3])] == RECORDS[:2]
+    assert [MessageRecord(*t) for t in batch[-1][3]] == RECORDS[:2]
     assert feed.close() == {"/a": 1} and feed.close() == {"/a": 1}
     assert len(sink.batches) == 1  # nothing more to send
 
@@ -79,9 +98,22 @@ def test_a_full_batch_goes_out_by_itself():
     assert not sink.batches
     feed.log("/a", {}, 2)
     assert len(sink.batches) == 1
-    for _ in range(3):  # bus messages count by their bytes
-        feed.transaction(RECORDS[1:2])
-    assert len(sink.batches) == 2 and sink.batches[1][-1][0] == kinds.FRAMES
+    feed.transaction(RECORDS[1:2])  # bus messages count as entries
+    assert len(sink.batches) == 1
+    feed.transaction(RECORDS[2:3])
+    assert len(sink.batches) == 2 and sink.batches[1] == [
+        (kinds.FRAMES, "", 0, [wire_record(r) for r in RECORDS[1:3]])]
+
+
+def test_numpy_values_go_to_a_worker_as_plain_floats():
+    import numpy as np
+
+    sink = _Keep()
+    feed = Feed(sink)
+    feed.pose("/p", 1, "world", np.float64(0.5), 1.0, np.float64(2.0))
+    feed.transforms("/tf", 2, [("world", "robot", np.float64(0.5), 0.0, np.float64(1.0))])
+    feed.flush()
+    assert _roundtrip(sink.batches[0]) == sink.batches[0]
 
 
 def test_a_feed_in_this_process_writes_each_entry_at_once(tmp_path):
