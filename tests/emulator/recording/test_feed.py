@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import marshal
+
 import pytest
 
 from emulator.bus import MessageRecord
@@ -53,7 +55,7 @@ def test_an_entry_that_is_not_plain_data_is_named():
 
 
 @pytest.mark.parametrize("data", [b"", b"\x00\x01", encode_batch(BATCH)[:-3],
-                                  encode_batch(BATCH[0])], ids=["empty", "garbage", "cut", "not a list"])
+                                  marshal.dumps(BATCH[0])], ids=["empty", "garbage", "cut", "not a list"])
 def test_bytes_that_are_no_batch_are_an_error(data):
     with pytest.raises(ValueError, match="recording batch"):
         decode_batch(data)
