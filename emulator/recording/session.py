@@ -33,16 +33,31 @@ FAULTS_TOPIC: Final = "/faults"
 WORKER_ENV: Final = "ROBOT_FIL_RECORD_WORKER"
 
 
+def default_worker(environ: Mapping[str, str] | None = None) -> bool:
+    """Whether a recording writes in a worker process when not told: as
+    ``ROBOT_FIL_RECORD_WORKER`` says (``1`` or ``0``), else when this process may run on
+    two CPUs or more, so the writer has a core of its own (docs/recordings.md)."""
+    env = os.environ if environ is None else environ
+    value = env.get(WORKER_ENV, "").strip()
+    if value:
+        if value not in ("0", "1"):
+            raise ValueError(f"{WORKER_ENV} must be 0 (write in this process) or 1 (in a "
+                             f"worker process), not {value!r}")
+        return value == "1"
+    return len(os.sched_getaffinity(0)) >= 2 if hasattr(os, "sched_getaffinity") else (
+        (os.cpu_count() or 1) >= 2)
+
+
 def open_sink(mcap_path: str | Path | None, foxglove_port: int | None, *,
               worker: bool | None = None, recorder: Recorder | None = None) -> Sink:
-    """The writer of a recording: this process, or a worker (``worker``; None: as the
-    environment's ``ROBOT_FIL_RECORD_WORKER`` says)."""
+    """The writer of a recording: this process, or a worker (``worker``; None:
+    ``default_worker()``)."""
     from emulator.recording.writer import InlineSink
 
     if recorder is not None:
         return InlineSink(recorder)
     if worker is None:
-        worker = os.environ.get(WORKER_ENV, "") not in ("", "0")
+        worker = default_worker()
     if not worker:
         return InlineSink(Recorder(mcap_path, foxglove_port=foxglove_port))
     from emulator.recording.worker import WorkerSink
