@@ -185,7 +185,7 @@ class ProximitySweep:
             self._corrupt = False
             # with every switch open nobody may answer at 0x13
             self.switches.deselect()
-            if master.write(vcnl.ADDRESS, b"", count_error=False):
+            if master.probe(vcnl.ADDRESS, count_error=False):
                 self._corrupt = True
                 self.stuck_detected += 1
                 master.errors += 1

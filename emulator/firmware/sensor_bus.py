@@ -42,6 +42,28 @@ class InternalBus(I2CBus):
         self.transactions += 1
         return self._transfer_untapped(msgs)
 
+    def quick_write(self, addr: int) -> bool:
+        """``transfer`` of one address-only write to ``addr`` (an SMBus quick write, the probe
+        of an address), False where that raises the NACK: the same device calls, wire time
+        and counts, without building and catching an exception (the proximity sweep probes
+        an address nobody may answer at the start of every sweep)."""
+        if self.taps or self.observers or self.advance_clock:
+            try:
+                self.transfer([I2CMessage(addr, False, b"", 0)])
+            except OSError:
+                return False
+            return True
+        self.transactions += 1
+        try:
+            dev = self.device(addr)
+            if dev is None or not dev.i2c_address(False):
+                return False
+            dev.i2c_stop()
+            return True
+        finally:
+            # START + address + ACK bit, then STOP, acknowledged or not (``_transfer_untapped``)
+            self.wire_time_ns += (BITS_START + BITS_BYTE + BITS_STOP) * self.bit_time_ns
+
     def wire_time_of(self, msgs: list[I2CMessage]) -> int:
         """The wire time ``transfer`` accounts for ``msgs`` when every address is acknowledged
         (a write of one byte followed by a read is a repeated START, no STOP between)."""
@@ -100,3 +122,13 @@ class BusMaster:
 
     def write(self, addr: int, data: bytes, count_error: bool = True) -> bool:
         return self.transfer([I2CMessage(addr, False, data, len(data))], count_error) is not None
+
+    def probe(self, addr: int, count_error: bool = True) -> bool:
+        """``write(addr, b"", count_error)``: whether anybody acknowledges ``addr``."""
+        bus = self.bus
+        w0 = bus.wire_time_ns
+        acked = bus.quick_write(addr)
+        if not acked and count_error:
+            self.errors += 1
+        self.free_ns = max(self.free_ns, self.clock.now_ns()) + bus.wire_time_ns - w0
+        return acked

@@ -13,7 +13,8 @@ auxiliary line, powered whenever the pack is connected, so it answers during a c
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
+from types import MappingProxyType
 from typing import Protocol
 
 from emulator.power.battery import Battery
@@ -51,12 +52,17 @@ class Power:
         self.battery = battery
         self.cutoff = cutoff
         self.gpio = gpio
-        self.logic_base_current_a = logic_base_current_a
-        self.module_current_a = dict(MODULE_CURRENT_A if module_current_a is None else module_current_a)
-        self.aux_current_a = aux_current_a
         self._modules: dict[str, list[PoweredModule]] = {n: [] for n in SWITCH_NAMES}
         self._listeners: dict[str, list[Callable[[bool], None]]] = {n: [] for n in SWITCH_NAMES}
         self.rail_on: dict[str, bool] = dict.fromkeys(SWITCH_NAMES, False)
+        self._motor_on = False  # rail_on["motor_power"], read every physics step
+        # the steady load while the cutoff is on (aux + logic + the rails' modules, summed in
+        # that order): it changes only with the rails and the currents, not per step
+        self._steady_on_a = 0.0
+        self._logic_base_current_a = logic_base_current_a
+        self._module_current_a = dict(MODULE_CURRENT_A if module_current_a is None else module_current_a)
+        self._aux_current_a = aux_current_a
+        self._update_steady_load()
         self.motor_line_v = 0.0
         self.motor_current_a = 0.0
         cutoff.update(battery.terminal_v)
@@ -103,18 +109,49 @@ class Power:
         cell = v / self.battery.cells
         return (cell, 2.0 * cell, v, self.logic_line_v)
 
+    # -- steady currents (kept summed: the load is asked for every physics step) -----
+    @property
+    def logic_base_current_a(self) -> float:
+        return self._logic_base_current_a
+
+    @logic_base_current_a.setter
+    def logic_base_current_a(self, value: float) -> None:
+        self._logic_base_current_a = value
+        self._update_steady_load()
+
+    @property
+    def aux_current_a(self) -> float:
+        return self._aux_current_a
+
+    @aux_current_a.setter
+    def aux_current_a(self, value: float) -> None:
+        self._aux_current_a = value
+        self._update_steady_load()
+
+    @property
+    def module_current_a(self) -> Mapping[str, float]:
+        """Each rail's module current (read-only: set one with ``set_module_current``)."""
+        return MappingProxyType(self._module_current_a)
+
+    def set_module_current(self, rail: str, current_a: float) -> None:
+        self._module_current_a[rail] = current_a
+        self._update_steady_load()
+
+    def _update_steady_load(self) -> None:
+        i = self._aux_current_a + self._logic_base_current_a
+        for rail, on in self.rail_on.items():
+            if on:
+                i += self._module_current_a.get(rail, 0.0)
+        self._steady_on_a = i
+        self._motor_on = self.rail_on["motor_power"]
+
     # -- simulation ----------------------------------------------------------------
     def load_current_a(self) -> float:
-        i = self.aux_current_a
-        if self.cutoff.on:
-            i += self.logic_base_current_a
-            for rail, on in self.rail_on.items():
-                if on:
-                    i += self.module_current_a.get(rail, 0.0)
+        i = self._steady_on_a if self.cutoff.on else self._aux_current_a
         return i + self.motor_current_a
 
     def step(self, motor_current_a: float, dt_s: float) -> None:
-        self.motor_current_a = motor_current_a if self.rail_on["motor_power"] else 0.0
+        self.motor_current_a = motor_current_a if self._motor_on else 0.0
         self.battery.step(self.load_current_a(), dt_s)
         self._evaluate()
 
@@ -125,7 +162,7 @@ class Power:
                 # the load is gone at once: the terminal recovers before anything else reads it
                 self.battery.step(self.load_current_a(), 0.0)
             self._update_rails(from_cutoff=True)
-        self.motor_line_v = self.battery.terminal_v if self.rail_on["motor_power"] else 0.0
+        self.motor_line_v = self.battery.terminal_v if self._motor_on else 0.0
 
     def _update_rails(self, *, from_cutoff: bool) -> None:
         cut_on = self.cutoff.on
@@ -134,6 +171,7 @@ class Power:
             if on == self.rail_on[rail]:
                 continue
             self.rail_on[rail] = on
+            self._update_steady_load()
             cause = ResetCause.UNDERVOLTAGE if from_cutoff else ResetCause.POWER_ON
             for m in self._modules[rail]:
                 if on:
@@ -142,4 +180,4 @@ class Power:
                     m.power_off()
             for fn in self._listeners[rail]:
                 fn(on)
-        self.motor_line_v = self.battery.terminal_v if self.rail_on["motor_power"] else 0.0
+        self.motor_line_v = self.battery.terminal_v if self._motor_on else 0.0

@@ -27,7 +27,7 @@ import numpy as np
 from emulator.sensors.noise import NormalPool
 from emulator.sensors.params import InertialParams
 
-_MAX_PENDING = 1024  # deferred samples kept before they are caught up anyway
+_MAX_PENDING = 1024  # runs of deferred samples kept before they are caught up anyway
 
 
 class InertialModel:
@@ -65,8 +65,15 @@ class InertialModel:
         self._gm2 = p.bias_instability * g[17]
         self._t_last_ns = 0  # the latest sample's instant, once _has_t_last
         self._has_t_last = False
-        # demand-driven sampling: deferred samples not yet computed (``defer``)
-        self._pending_t: list[int] = []
+        # demand-driven sampling: the deferred samples not yet computed (``defer``), as runs
+        # of equal intervals (the samples come at the output rate): the first one's instant,
+        # then (interval, count) pairs - a chip nobody reads keeps a few numbers, draws nothing
+        self._pend_n = 0        # pending samples
+        self._pend_t0 = 0       # the first one's instant
+        self._pend_last = 0     # the latest one's instant
+        self._run_dt = 0        # the current run: its interval and count (typed fields)
+        self._run_n = 0
+        self._pend_runs: list[int] = []  # the closed runs, flat: interval ns, count, ...
         # the latest deferred sample's inputs (x, y, z, temp_c, t_ns), none while _pin_t_ns < 0
         # (instants are >= 0): typed fields, not a tuple (boxed floats per sample when compiled)
         self._pin_x = 0.0
@@ -113,7 +120,7 @@ class InertialModel:
         self._frozen_value = None
 
     def measure(self, x: float, y: float, z: float, temp_c: float, t_ns: int) -> tuple[float, float, float]:
-        if self._pending_t or self._pin_t_ns >= 0:
+        if self._pend_n or self._pin_t_ns >= 0:
             self.settle()
         if self._frozen:
             if self._frozen_value is None:
@@ -135,9 +142,7 @@ class InertialModel:
             self._latest = self.measure(x, y, z, temp_c, t_ns)
             return
         if self._pin_t_ns >= 0:
-            self._pending_t.append(self._pin_t_ns)
-            if len(self._pending_t) >= self.max_pending:
-                self._catch_up()  # bounded memory; the same work as measuring them
+            self._add_pending(self._pin_t_ns)
         self._pin_x = x
         self._pin_y = y
         self._pin_z = z
@@ -146,7 +151,7 @@ class InertialModel:
 
     def settle(self) -> tuple[float, float, float]:
         """The value of the latest sample (``measure``d or ``defer``red), every sample computed."""
-        if self._pending_t:
+        if self._pend_n:
             self._catch_up()
         t_ns = self._pin_t_ns
         if t_ns >= 0:
@@ -154,12 +159,49 @@ class InertialModel:
             self._latest = self._measure(self._pin_x, self._pin_y, self._pin_z, self._pin_temp_c, t_ns)
         return self._latest
 
+    def _add_pending(self, t_ns: int) -> None:
+        """Queue the sample at ``t_ns`` (an earlier deferred one nobody asked for)."""
+        if self._pend_n == 0:
+            self._pend_t0 = t_ns
+        else:
+            dt = t_ns - self._pend_last
+            if dt == self._run_dt and self._run_n:
+                self._run_n += 1
+            else:
+                if self._run_n:
+                    self._pend_runs.append(self._run_dt)
+                    self._pend_runs.append(self._run_n)
+                self._run_dt = dt
+                self._run_n = 1
+        self._pend_last = t_ns
+        self._pend_n += 1
+        if len(self._pend_runs) >= 2 * self.max_pending:
+            self._catch_up()  # bounded memory; the same work as measuring them
+
     def _catch_up(self) -> None:
-        for t_ns in self._pending_t:
-            self._step_bias(t_ns)
-            if self.noise_sigma > 0.0:
-                self._pool.skip(3)  # the white noise of a sample nobody read
-        self._pending_t.clear()
+        """Every pending sample's bias step and draws, in order, as ``measure`` would take them."""
+        if not self._pend_n:
+            return
+        t_ns = self._pend_t0
+        self._skip_sample(t_ns)
+        runs = self._pend_runs
+        for j in range(0, len(runs), 2):
+            dt = runs[j]
+            for _ in range(runs[j + 1]):
+                t_ns += dt
+                self._skip_sample(t_ns)
+        dt = self._run_dt
+        for _ in range(self._run_n):
+            t_ns += dt
+            self._skip_sample(t_ns)
+        runs.clear()
+        self._run_n = 0
+        self._pend_n = 0
+
+    def _skip_sample(self, t_ns: int) -> None:
+        self._step_bias(t_ns)
+        if self.noise_sigma > 0.0:
+            self._pool.skip(3)  # the white noise of a sample nobody read
 
     def _step_bias(self, t_ns: int) -> None:
         """One sample's step of the Gauss-Markov bias (its draws first, as in ``_measure``)."""

@@ -6,9 +6,9 @@ from typing import Any
 
 import pytest
 
-from emulator.bus import I2CBus, I2CDevice, I2CMessage
+from emulator.bus import BusTap, I2CBus, I2CDevice, I2CMessage
 from emulator.clock import VirtualClock
-from emulator.firmware.sensor_bus import InternalBus
+from emulator.firmware.sensor_bus import BusMaster, InternalBus
 
 
 class _Recorder(I2CDevice):
@@ -97,3 +97,49 @@ def test_wire_time_of_is_what_a_transfer_accounts(msgs: list[I2CMessage], bitrat
     assert bus.wire_time_ns == expected > 0
     bus.account_transaction(expected)
     assert (bus.wire_time_ns, bus.transactions) == (2 * expected, 2)
+
+
+class _Refuser(_Recorder):
+    def i2c_address(self, read: bool) -> bool:
+        super().i2c_address(read)
+        return False
+
+
+@pytest.mark.parametrize("tapped", [False, True])
+@pytest.mark.parametrize("addr", [0x20, 0x21, 0x22])  # acknowledged, refused, nobody there
+def test_quick_write_is_a_transfer_without_the_exception(addr: int, tapped: bool) -> None:
+    outcomes = []
+    for quick in (False, True):
+        log: list[tuple[Any, ...]] = []
+        bus = InternalBus(VirtualClock(), 100_000, advance_clock=False)
+        bus.attach(0x20, _Recorder(log, "a"))
+        bus.attach(0x21, _Refuser(log, "b"))
+        if tapped:
+            bus.add_tap(BusTap())
+        if quick:
+            acked = bus.quick_write(addr)
+        else:
+            try:
+                bus.transfer([I2CMessage.write_msg(addr, b"")])
+                acked = True
+            except OSError:
+                acked = False
+        outcomes.append((acked, bus.wire_time_ns, bus.transactions, log))
+    assert outcomes[0] == outcomes[1]
+    assert outcomes[0][0] == (addr == 0x20)
+
+
+@pytest.mark.parametrize("count_error", [False, True])
+def test_master_probe_counts_like_an_empty_write(count_error: bool) -> None:
+    outcomes = []
+    for probe in (False, True):
+        clock = VirtualClock()
+        bus = InternalBus(clock, 100_000, advance_clock=False)
+        bus.attach(0x20, _Recorder([], "a"))
+        master = BusMaster(bus, clock)
+        clock.advance_ns(1_000_000)
+        got = [(master.probe(a, count_error) if probe else master.write(a, b"", count_error))
+               for a in (0x20, 0x22, 0x20)]
+        outcomes.append((got, master.errors, master.free_ns, bus.wire_time_ns))
+    assert outcomes[0] == outcomes[1]
+    assert outcomes[0][0] == [True, False, True]

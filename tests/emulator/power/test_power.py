@@ -118,6 +118,23 @@ def test_motor_switch_cuts_the_motor_line() -> None:
     assert p.motor_supply_v() > 11.0
 
 
+def test_load_current_follows_the_rails_and_the_currents() -> None:
+    _, p, _ = make_power()
+    on = p.aux_current_a + p.logic_base_current_a + p.module_current_a["sensor_power"]
+    on += p.module_current_a["motor_logic_power"]
+    assert p.load_current_a() == on
+    p.gpio.set("sensor_power", False)
+    assert p.load_current_a() == pytest.approx(on - p.module_current_a["sensor_power"])
+    p.aux_current_a = 0.5
+    p.set_module_current("motor_logic_power", 0.25)
+    assert p.load_current_a() == pytest.approx(0.5 + p.logic_base_current_a + 0.25)
+    with pytest.raises(TypeError):
+        p.module_current_a["sensor_power"] = 1.0  # type: ignore[index]
+    p.set_battery_voltage(9.0)  # cut off: only the auxiliary line draws
+    assert not p.cutoff.on
+    assert p.load_current_a() == 0.5
+
+
 def test_cutoff_and_recovery_give_cause_2() -> None:
     _, p, mods = make_power()
     p.set_battery_voltage(9.2)

@@ -57,3 +57,20 @@ def test_deferred_samples_equal_eager_ones(params: InertialParams, seed: int) ->
     assert len(seen_l) > 40
     assert seen_l == seen_e
     assert lazy.gm == eager.gm
+
+
+@pytest.mark.parametrize("params", [LIS3DHParams(), L3GD20Params()], ids=["lis3dh", "l3gd20"])
+def test_a_long_unread_stretch_replays_exactly(params: InertialParams) -> None:
+    """Thousands of samples nobody reads, at the output rate with the odd late one, then a read:
+    the value is the one ``measure`` gives after measuring every sample."""
+    eager = InertialModel(params, np.random.default_rng(5))
+    lazy = InertialModel(params, np.random.default_rng(5))
+    t_ns = 0
+    for n in range(3000):
+        t_ns += 20_000_000 if n % 19 == 0 else 10_000_000
+        eager.measure(0.1, -0.2, 1.0, 30.0, t_ns)
+        lazy.defer(0.1, -0.2, 1.0, 30.0, t_ns)
+    last = eager.measure(0.3, 0.2, 0.9, 31.0, t_ns + 10_000_000)
+    lazy.defer(0.3, 0.2, 0.9, 31.0, t_ns + 10_000_000)
+    assert lazy.settle() == last
+    assert lazy.gm == eager.gm
