@@ -12,6 +12,7 @@ has been read.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Final
 
 import numpy as np
 
@@ -39,11 +40,11 @@ REGMAP = RegMap([
 ])
 
 OUTPUT_RATE_HZ = (0.75, 1.5, 3.0, 7.5, 15.0, 30.0, 75.0, 75.0)  # DO[4:2]; 7 reserved
-GAIN_LSB_PER_GAUSS = (1370, 1090, 820, 660, 440, 390, 330, 230)  # GN[7:5]
+GAIN_LSB_PER_GAUSS: Final[tuple[int, ...]] = (1370, 1090, 820, 660, 440, 390, 330, 230)  # GN[7:5]
 SINGLE_MEASUREMENT_S = 0.006  # (D) 6 ms until data is ready in single mode
 SELF_TEST_GAUSS = (1.16, 1.16, 1.08)  # (D) positive-bias self-test field on x, y, z
 RATE_CODE = {r: i for i, r in enumerate(OUTPUT_RATE_HZ[:7])}
-_ORDER = (0, 2, 1)  # register pair k holds axis _ORDER[k]: X, Z, Y
+_ORDER: Final = (0, 2, 1)  # register pair k holds axis _ORDER[k]: X, Z, Y
 
 
 class HMC5883L(MeasuringChip):
@@ -98,7 +99,8 @@ class HMC5883L(MeasuringChip):
 
     @property
     def gain_lsb_per_gauss(self) -> int:
-        return GAIN_LSB_PER_GAUSS[self.regs[0x01] >> 5]
+        crb: int = self.regs[0x01]  # an int, not a bytearray item object: native operations
+        return GAIN_LSB_PER_GAUSS[crb >> 5]
 
     @property
     def output_rate_hz(self) -> float:
@@ -123,7 +125,8 @@ class HMC5883L(MeasuringChip):
     def _latch_sample(self) -> None:
         self.samples += 1
         bx, by, bz = self.truth.magnetic_field_gauss()
-        ms = self.regs[0x00] & 3
+        cra: int = self.regs[0x00]
+        ms = cra & 3
         if ms == 1:
             bx, by, bz = bx + SELF_TEST_GAUSS[0], by + SELF_TEST_GAUSS[1], bz + SELF_TEST_GAUSS[2]
         elif ms == 2:
@@ -131,8 +134,9 @@ class HMC5883L(MeasuringChip):
         m = self.model.measure(bx, by, bz, self.truth.temperature_c(), self.clock.now_ns())
         gain = float(self.gain_lsb_per_gauss)
         regs = self.regs
-        for k, axis in enumerate(_ORDER):
-            n = quantise(m[axis], 1.0 / gain, -4096, 4096)
+        for k in range(3):  # range(), constant indexes: native when compiled
+            v = m[0] if k == 0 else m[2] if k == 1 else m[1]  # _ORDER: X, Z, Y
+            n = quantise(v, 1.0 / gain, -4096, 4096)
             if n < -2048 or n > 2047:
                 n = -4096  # ADC overflow of this channel
             raw = n & 0xFFFF

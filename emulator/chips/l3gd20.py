@@ -13,7 +13,7 @@ from typing import Final
 
 import numpy as np
 
-from emulator.chips.measuring import TRUTH_RATE, MeasuringChip
+from emulator.chips.measuring import TRUTH_RATE, MeasuringChip, s16_word, store_words
 from emulator.chips.regmap import Reg, RegMap
 from emulator.clock import VirtualClock, round_half_even
 from emulator.interfaces import Truth
@@ -50,10 +50,9 @@ ODR_HZ = (95.0, 190.0, 380.0, 760.0)                       # DR[7:6]
 BW_HZ = ((12.5, 25.0, 25.0, 25.0), (12.5, 25.0, 50.0, 70.0),
          (20.0, 25.0, 50.0, 100.0), (30.0, 35.0, 50.0, 100.0))  # [DR][BW]
 FULL_SCALE_DPS = (250, 500, 2000, 2000)                    # FS[5:4]
-SENSITIVITY_MDPS: Final = (8.75, 17.5, 70.0, 70.0)
+SENSITIVITY_MDPS: Final[tuple[float, ...]] = (8.75, 17.5, 70.0, 70.0)
 FS_CODE = {250: 0, 500: 1, 2000: 2}
 # Final: C constants when compiled, not module dict lookups on the sample path
-_ENABLE_BIT: Final = (0x02, 0x01, 0x04)  # x, y, z in CTRL_REG1
 _OUT: Final = 0x28
 _STATUS: Final = 0x27
 
@@ -78,6 +77,8 @@ class L3GD20(MeasuringChip):
         self._unread = 0
         self._overrun = 0
         self._lowpass = RateLowPass()  # the chip's digital low-pass (BW), docs/sensors.md
+        self._lsb_fs = -1  # the full-scale code _lsb (dps per LSB) is for
+        self._lsb = 0.0
 
     def reset(self) -> None:
         super().reset()
@@ -145,23 +146,29 @@ class L3GD20(MeasuringChip):
         regs = self.regs
         ctrl4: int = regs[0x23]  # ints, not bytearray item objects: native bit operations
         ctrl1: int = regs[0x20]
-        lsb = SENSITIVITY_MDPS[(ctrl4 >> 4) & 3] * 1e-3
+        fs = (ctrl4 >> 4) & 3
+        if fs != self._lsb_fs:  # kept per full scale: a variable index boxes a Final tuple
+            self._lsb = SENSITIVITY_MDPS[fs] * 1e-3
+            self._lsb_fs = fs
+        lsb = self._lsb
         ble = ctrl4 & 0x40
-        # range(), math.floor by name, one store per statement: native when compiled
-        for i in range(3):
-            if not ctrl1 & _ENABLE_BIT[i]:
-                continue
-            # quantise() inlined (same arithmetic): it runs for every axis of every sample
-            v = m[0] if i == 0 else m[1] if i == 1 else m[2]  # a constant index: no boxed tuple
-            n = math.floor(v / lsb + 0.5)
-            raw = (-32768 if n < -32768 else 32767 if n > 32767 else n) & 0xFFFF
-            a = _OUT + 2 * i
-            if ble:
-                regs[a] = raw >> 8
-                regs[a + 1] = raw & 0xFF
-            else:
-                regs[a] = raw & 0xFF
-                regs[a + 1] = raw >> 8
+        if ctrl1 & 0x07 == 0x07:  # every axis on (the firmware's setting): one store
+            store_words(regs, _OUT, ble != 0, s16_word(m[0], lsb), s16_word(m[1], lsb),
+                        s16_word(m[2], lsb))
+        else:
+            # range(), one store per statement: native when compiled
+            for i in range(3):
+                if not ctrl1 & (0x02 if i == 0 else 0x01 if i == 1 else 0x04):  # X b1, Y b0, Z b2
+                    continue
+                v = m[0] if i == 0 else m[1] if i == 1 else m[2]  # a constant index: no boxed tuple
+                raw = s16_word(v, lsb)
+                a = _OUT + 2 * i
+                if ble:
+                    regs[a] = raw >> 8
+                    regs[a + 1] = raw & 0xFF
+                else:
+                    regs[a] = raw & 0xFF
+                    regs[a + 1] = raw >> 8
         regs[0x26] = round_half_even(self.model.params.t_ref_c - temp_c) & 0xFF
 
     def status_burst(self) -> int:

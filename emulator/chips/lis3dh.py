@@ -14,7 +14,7 @@ from typing import Final
 
 import numpy as np
 
-from emulator.chips.measuring import TRUTH_FORCE, MeasuringChip
+from emulator.chips.measuring import TRUTH_FORCE, MeasuringChip, store_words
 from emulator.chips.regmap import Reg, RegMap
 from emulator.clock import VirtualClock
 from emulator.interfaces import Truth
@@ -66,6 +66,14 @@ SENSITIVITY_MG = {
 }
 _OUT: Final = 0x28  # Final: a C constant when compiled, not a module dict lookup
 _STATUS: Final = 0x27
+
+
+def _word(v: float, lsb: float, fs: float, lo: int, hi: int, shift: int) -> int:
+    """One axis' register word: clamped to the sensing range, quantised (``quantise``'s
+    arithmetic), saturated to the resolution's code range and left-justified."""
+    v = -fs if v < -fs else fs if v > fs else v
+    n = math.floor(v / lsb + 0.5)
+    return ((lo if n < lo else hi if n > hi else n) << shift) & 0xFFFF
 
 
 class LIS3DH(MeasuringChip):
@@ -164,17 +172,17 @@ class LIS3DH(MeasuringChip):
     def write_out(self, m: tuple[float, float, float], temp_c: float) -> None:
         lsb, fs, lo, hi, shift, enabled, ble = self._output_format()
         regs = self.regs
-        # range(), math.floor by name, one store per statement: native loops and calls
-        # when compiled (a tuple iterated, a local alias of floor, a tuple assignment are
-        # generic Python operations there)
+        if enabled == 7:  # every axis on (the firmware's setting): one store
+            store_words(regs, _OUT, ble, _word(m[0], lsb, fs, lo, hi, shift),
+                        _word(m[1], lsb, fs, lo, hi, shift), _word(m[2], lsb, fs, lo, hi, shift))
+            return
+        # range(), one store per statement: native loops when compiled (a tuple iterated,
+        # a tuple assignment are generic Python operations there)
         for i in range(3):
             if not enabled & (1 << i):
                 continue  # a disabled axis keeps its last value
             v = m[0] if i == 0 else m[1] if i == 1 else m[2]  # a constant index: no boxed tuple
-            v = -fs if v < -fs else fs if v > fs else v
-            # quantise() inlined (same arithmetic): 100 samples/s x 3 axes x 2 chips
-            n = math.floor(v / lsb + 0.5)
-            raw = ((lo if n < lo else hi if n > hi else n) << shift) & 0xFFFF
+            raw = _word(v, lsb, fs, lo, hi, shift)
             a = _OUT + 2 * i
             if ble:
                 regs[a] = raw >> 8

@@ -20,7 +20,7 @@ from typing import Final
 
 import numpy as np
 
-from emulator.chips.measuring import TRUTH_RATE, MeasuringChip
+from emulator.chips.measuring import TRUTH_RATE, MeasuringChip, s16_word, store_words
 from emulator.chips.regmap import Reg, RegMap
 from emulator.clock import VirtualClock, round_half_even
 from emulator.interfaces import Truth
@@ -51,7 +51,7 @@ REGMAP = RegMap([
 ])
 
 FULL_SCALE_DPS = (2000, 1000, 500, 250)     # FS[7:6]
-LSB_PER_DPS: Final = (15.0, 30.0, 60.0, 120.0)
+LSB_PER_DPS: Final[tuple[float, ...]] = (15.0, 30.0, 60.0, 120.0)
 FS_CODE = {dps: i for i, dps in enumerate(FULL_SCALE_DPS)}
 PW_NORMAL = 0b001
 
@@ -71,6 +71,8 @@ class MAX21000(MeasuringChip):
         super().__init__(clock, truth, params, rng, unit_rng)
         self._unread = False
         self._overrun = False
+        self._lsb_fs = -1  # the full-scale code _lsb (dps per LSB) is for
+        self._lsb = 0.0
 
     def reset(self) -> None:
         super().reset()
@@ -138,18 +140,23 @@ class MAX21000(MeasuringChip):
 
     def write_out(self, m: tuple[float, float, float], temp_c: float) -> None:
         cfg0: int = self.regs[0x00]  # an int, not a bytearray item object: native bit operations
-        lsb = 1.0 / LSB_PER_DPS[cfg0 >> 6]
+        fs = cfg0 >> 6
+        if fs != self._lsb_fs:  # kept per full scale: a variable index boxes a Final tuple
+            self._lsb = 1.0 / LSB_PER_DPS[fs]
+            self._lsb_fs = fs
+        lsb = self._lsb
         regs = self.regs
-        # range(), math.floor by name, one store per statement: native when compiled
-        for i in range(3):
-            if not cfg0 & (1 << i):
-                continue
-            # quantise() inlined (same arithmetic): it runs for every axis of every sample
-            v = m[0] if i == 0 else m[1] if i == 1 else m[2]  # a constant index: no boxed tuple
-            n = math.floor(v / lsb + 0.5)
-            raw = (-32768 if n < -32768 else 32767 if n > 32767 else n) & 0xFFFF
-            regs[0x23 + 2 * i] = raw >> 8
-            regs[0x24 + 2 * i] = raw & 0xFF
+        if cfg0 & 7 == 7:  # every axis on (the firmware's setting): one store
+            store_words(regs, 0x23, True, s16_word(m[0], lsb), s16_word(m[1], lsb), s16_word(m[2], lsb))
+        else:
+            # range(), one store per statement: native when compiled
+            for i in range(3):
+                if not cfg0 & (1 << i):
+                    continue
+                v = m[0] if i == 0 else m[1] if i == 1 else m[2]  # a constant index: no boxed tuple
+                raw = s16_word(v, lsb)
+                regs[0x23 + 2 * i] = raw >> 8
+                regs[0x24 + 2 * i] = raw & 0xFF
         t = round_half_even(temp_c * 256) & 0xFFFF
         regs[0x29] = t >> 8
         regs[0x2A] = t & 0xFF

@@ -12,6 +12,8 @@ is computed then is bit for bit what latching it eagerly would have written.
 
 from __future__ import annotations
 
+import math
+import struct
 from typing import ClassVar, Final
 
 import numpy as np
@@ -26,6 +28,21 @@ from emulator.world.truth import WorldTruth
 
 TRUTH_FORCE: Final = 0  # truth_now's quantities: specific force (m/s^2), the accelerometers'
 TRUTH_RATE: Final = 1   # angular rate (rad/s), the gyros'
+# three 16-bit data registers in one store: the sample path writes six bytes per sample
+_WORDS_LE = struct.Struct("<3H")
+_WORDS_BE = struct.Struct(">3H")
+
+
+def s16_word(value: float, lsb: float) -> int:
+    """``value`` rounded to the nearest ``lsb`` and saturated to int16, as a register word
+    (two's complement, 0..0xFFFF): ``quantise(value, lsb, -32768, 32767) & 0xFFFF``."""
+    n = math.floor(value / lsb + 0.5)
+    return (-32768 if n < -32768 else 32767 if n > 32767 else n) & 0xFFFF
+
+
+def store_words(regs: bytearray, addr: int, big_endian: bool, x: int, y: int, z: int) -> None:
+    """Registers ``addr`` .. ``addr + 5`` = the words x, y, z (low byte first unless big-endian)."""
+    (_WORDS_BE if big_endian else _WORDS_LE).pack_into(regs, addr, x, y, z)
 
 
 @mypyc_attr(allow_interpreted_subclasses=True)  # a user's own sensor chip in Python

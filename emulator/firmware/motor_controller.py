@@ -57,6 +57,11 @@ _MOTOR_SUPPLY_LOW: Final = int(MotorFault.MOTOR_SUPPLY_LOW)
 # module dict lookup and an attribute read of the enum class there)
 _SPEED: Final = DriveMode.SPEED
 _DUTY: Final = DriveMode.DUTY
+_COAST: Final = DriveMode.COAST
+# the bridge inputs likewise (every tick in SPEED mode writes one per wheel)
+_OFF: Final = BridgeMode.OFF
+_FORWARD: Final = BridgeMode.FORWARD
+_REVERSE: Final = BridgeMode.REVERSE
 
 
 def _wrap_i32(x: int) -> int:
@@ -127,9 +132,9 @@ class MotorControllerFirmware(FirmwareModel):
         self._pids = [Pid(p.kp, p.ki, p.kd, self.period_us) for _ in range(N_WHEELS)]
         self._setpoints = [0] * N_WHEELS
         self._duty = [0] * N_WHEELS  # applied, signed per mille
-        # the inputs last written to each bridge pair (mode -1: none yet), as two typed
-        # lists: a list of (mode, duty) tuples is a generic tuple compare per write when compiled
-        self._bridge_mode: list[int] = [-1] * N_WHEELS
+        # the inputs last written to each bridge pair (mode None: none yet), as two lists: a
+        # list of (mode, duty) tuples is a generic tuple compare per write when compiled
+        self._bridge_mode: list[BridgeMode | None] = [None] * N_WHEELS
         self._bridge_duty: list[int] = [0] * N_WHEELS
         self._enc_base = [0] * N_WHEELS
         self._counts = [0] * N_WHEELS
@@ -183,7 +188,8 @@ class MotorControllerFirmware(FirmwareModel):
     # -- bridges ------------------------------------------------------------------------
     def _write(self, i: int, mode: BridgeMode, duty: int) -> None:
         # Only touch the bridge when its inputs change (a register write on the MCU).
-        if self._bridge_mode[i] != mode or self._bridge_duty[i] != duty:
+        # ``is not``: the members are singletons, and ``!=`` on an IntEnum is a generic compare
+        if self._bridge_mode[i] is not mode or self._bridge_duty[i] != duty:
             self._bridge_mode[i] = mode
             self._bridge_duty[i] = duty
             w = self.wheels[i]
@@ -201,13 +207,13 @@ class MotorControllerFirmware(FirmwareModel):
         """Signed duty per mille to wheel i's bridge pair."""
         self._duty[i] = duty
         if duty >= 0:
-            self._write(i, BridgeMode.FORWARD, duty)
+            self._write(i, _FORWARD, duty)
         else:
-            self._write(i, BridgeMode.REVERSE, -duty)
+            self._write(i, _REVERSE, -duty)
 
     def _coast(self) -> None:
-        self.mode = DriveMode.COAST
-        self._write_all(BridgeMode.OFF, 0)
+        self.mode = _COAST
+        self._write_all(_OFF, 0)
         for pid in self._pids:
             pid.reset()
         self._setpoints = [0] * N_WHEELS
@@ -304,7 +310,7 @@ class MotorControllerFirmware(FirmwareModel):
     def _arm_watchdog(self) -> None:
         """Make sure a check is scheduled for the current deadline (if the watchdog matters)."""
         self._cancel_watchdog()
-        if self.watchdog_ms and self.mode in (DriveMode.SPEED, DriveMode.DUTY):
+        if self.watchdog_ms and (self.mode is _SPEED or self.mode is _DUTY):
             due = self._last_rx_ns + self.watchdog_ms * 1_000_000
             self._wd_event = self.clock.schedule_at_ns(
                 max(due, self.clock.now_ns()), self._watchdog_check, priority=PRIORITY_FIRMWARE
@@ -312,7 +318,7 @@ class MotorControllerFirmware(FirmwareModel):
 
     def _watchdog_check(self) -> None:
         self._wd_event = None
-        if not self.running or not self.watchdog_ms or self.mode not in (DriveMode.SPEED, DriveMode.DUTY):
+        if not self.running or not self.watchdog_ms or not (self.mode is _SPEED or self.mode is _DUTY):
             return
         due = self._last_rx_ns + self.watchdog_ms * 1_000_000
         if self.clock.now_ns() >= due:
@@ -328,7 +334,7 @@ class MotorControllerFirmware(FirmwareModel):
     def cmd_set_speed(self, speeds_mm_s: list[int]) -> ErrorCode | None:
         if self._faults & _BRIDGE_ALERT:
             return ErrorCode.NOT_ALLOWED
-        if self.mode is not DriveMode.SPEED:
+        if self.mode is not _SPEED:
             # entering closed loop: fresh integrators, derivative history primed on
             # the first tick, so no bump from a previous mode
             for pid in self._pids:

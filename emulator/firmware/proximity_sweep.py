@@ -125,6 +125,8 @@ class ProximitySweep:
         self.params = params
         self._after = after  # the firmware's one-shot scheduler (cancelled at reset)
         self._led = led_code(params)
+        self._rate_code = params.vcnl_prox_rate & 7  # what every read is checked against
+        self._present = 0  # the presence bits, read at the start of each sweep
         # published: the latest complete sweep
         self.valid = 0
         self.prox_counts = [0] * N_PROXIMITY
@@ -176,10 +178,11 @@ class ProximitySweep:
             clock.requeue_at_ns(ev, now + seconds_to_ns(delay / 1e9))
 
     def _step(self) -> None:
-        present = self.switches.present()
         master = self.master
         i = self._pos
         if i == 0:
+            # found at boot, before the first sweep: once per sweep, not a call per step
+            self._present = self.switches.present()
             self._started_ns = max(self.clock.now_ns(), master.free_ns)
             self._valid = 0
             self._corrupt = False
@@ -189,7 +192,7 @@ class ProximitySweep:
                 self._corrupt = True
                 self.stuck_detected += 1
                 master.errors += 1
-        if present & _SENSOR_PRESENT[i] and (self.eager or not self._read_deferred(i)):
+        if self._present & _SENSOR_PRESENT[i] and (self.eager or not self._read_deferred(i)):
             self._read(i)
         i += 1
         if i < N_PROXIMITY:
@@ -293,9 +296,8 @@ class ProximitySweep:
     def _check(self, i: int, d: bytes, chip: VCNL4020 | None) -> None:
         """Sensor ``i``'s burst read ``d``, checked against the configuration; ``chip``: the
         read was deferred (its PROX_RESULT bytes may stand for a pending measurement)."""
-        p = self.params
         if (d[0] & 0x9F != 0x80 | VCNL_COMMAND or d[1] != vcnl.PRODUCT_ID
-                or d[2] != p.vcnl_prox_rate & 7 or d[3] & 0x3F != self._led
+                or d[2] != self._rate_code or d[3] & 0x3F != self._led
                 or d[9] != 0x00 or d[10] != prox_tag(i)):
             # wired-AND garbage or a chip that lost its configuration
             self.corrupt_reads += 1

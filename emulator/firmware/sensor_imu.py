@@ -36,9 +36,9 @@ _READ_LEN: Final = 7
 ACCEL: Final = 0  # the kinds of sample: LIS3DH, L3GD20, MAX21000
 GYRO: Final = 1
 AUX: Final = 2
-_NEW_DATA: Final = (0x08, 0x08, 0x01)  # per kind: the status bit of a new sample (ZYXDA, new data)
-_FORMAT: Final = (_XYZ_S16LE, _XYZ_S16LE, _XYZ_S16BE)
-_DATA_ADDR: Final = (0x28, 0x28, 0x23)  # the output registers after the status byte
+_NEW_DATA: Final[tuple[int, ...]] = (0x08, 0x08, 0x01)  # per kind: the status bit of a new sample (ZYXDA, new data)
+_FORMAT: Final[tuple[struct.Struct, ...]] = (_XYZ_S16LE, _XYZ_S16LE, _XYZ_S16BE)
+_DATA_ADDR: Final[tuple[int, ...]] = (0x28, 0x28, 0x23)  # the output registers after the status byte
 
 PlanEntry = tuple[int, int, int, int]  # (kind, unit, address, sub-address byte)
 
@@ -103,7 +103,8 @@ class ImuReads:
         c = src[unit]
         if c is not None:
             src[unit] = None
-            self.samples[kind][unit] = list(_FORMAT[kind].unpack(c.data_bytes(_DATA_ADDR[kind], 6)))
+            c.materialize()  # ``data_bytes`` decoded in place: no copy of the six bytes
+            self.samples[kind][unit] = list(_FORMAT[kind].unpack_from(c.regs, _DATA_ADDR[kind]))
 
     def _read(self, got: list[list[bool]]) -> None:
         """The reads over the internal bus, every byte decoded."""

@@ -67,7 +67,7 @@ def cell_soc(ocv_v: float) -> float:
 
 class Battery:
     __slots__ = ("cells", "capacity_as", "resistance_ohm", "soc", "_ocv_offset_v",
-                 "current_a", "terminal_v", "_ocv_v", "_segment")
+                 "current_a", "terminal_v", "_ocv_v", "_segment", "_s0", "_s1", "_v0", "_v1")
 
     def __init__(
         self,
@@ -87,6 +87,10 @@ class Battery:
         self._ocv_offset_v = 0.0
         self.current_a = 0.0
         self._segment = 1  # where step() starts looking up the OCV curve
+        # that segment's ends (SoC, cell OCV) as typed fields: step() stays in it for
+        # thousands of steps, and the tables' items are boxed floats when compiled
+        self._s0 = self._s1 = self._v0 = self._v1 = 0.0
+        self._set_segment(1)
         self._ocv_v = self.cells * cell_ocv_v(soc)
         self.terminal_v = self._ocv_v
 
@@ -102,6 +106,11 @@ class Battery:
         self._ocv_v = voltage_v
         self.terminal_v = voltage_v - self.current_a * self.resistance_ohm
 
+    def _set_segment(self, i: int) -> None:
+        self._segment = i
+        self._s0, self._s1 = _SOC[i - 1], _SOC[i]
+        self._v0, self._v1 = _OCV[i - 1], _OCV[i]
+
     def step(self, current_a: float, dt_s: float) -> float:
         """Draw ``current_a`` for ``dt_s``; returns the terminal voltage."""
         self.current_a = current_a
@@ -110,9 +119,12 @@ class Battery:
             soc = 0.0 if soc < 0.0 else (1.0 if soc > 1.0 else soc)
             self.soc = soc
             if 0.0 < soc < 1.0:  # cell_ocv_v(soc), from the last segment on
-                i = _segment(soc, self._segment)
-                self._segment = i
-                cell_v = _ocv_in_segment(soc, i)
+                if not self._s0 <= soc < self._s1:  # where _segment() would move on
+                    self._set_segment(_segment(soc, self._segment))
+                # _ocv_in_segment(soc, self._segment), the same arithmetic
+                v0 = self._v0
+                s0 = self._s0
+                cell_v = v0 + (self._v1 - v0) * (soc - s0) / (self._s1 - s0)
             else:
                 cell_v = cell_ocv_v(soc)
             self._ocv_v = self.cells * cell_v + self._ocv_offset_v

@@ -81,7 +81,11 @@ class InertialModel:
         self._pin_z = 0.0
         self._pin_temp_c = 0.0
         self._pin_t_ns = -1
-        self._latest: tuple[float, float, float] = (0.0, 0.0, 0.0)
+        # the latest sample's value, as typed fields (a tuple attribute is a tuple and three
+        # floats allocated per sample when compiled)
+        self._lx = 0.0
+        self._ly = 0.0
+        self._lz = 0.0
         self.max_pending = _MAX_PENDING
         # the Gauss-Markov step's decay and drive for the last (interval, tau, sigma)
         self._gm_dt_ns = -1  # no interval yet
@@ -123,10 +127,11 @@ class InertialModel:
         if self._pend_n or self._pin_t_ns >= 0:
             self.settle()
         if self._frozen:
-            if self._frozen_value is None:
-                self._frozen_value = self._measure(x, y, z, temp_c, t_ns)
-            self._latest = self._frozen_value
-            return self._latest
+            fv = self._frozen_value
+            if fv is None:
+                fv = self._frozen_value = self._measure(x, y, z, temp_c, t_ns)
+            self._lx, self._ly, self._lz = fv
+            return fv
         return self._measure(x, y, z, temp_c, t_ns)
 
     # -- demand-driven sampling (docs/sensors.md) -------------------------------------
@@ -139,7 +144,7 @@ class InertialModel:
         called sample by sample, bit for bit.
         """
         if self._frozen:  # a frozen chip's value is fixed at its first sample: take it now
-            self._latest = self.measure(x, y, z, temp_c, t_ns)
+            self.measure(x, y, z, temp_c, t_ns)
             return
         if self._pin_t_ns >= 0:
             self._add_pending(self._pin_t_ns)
@@ -156,8 +161,8 @@ class InertialModel:
         t_ns = self._pin_t_ns
         if t_ns >= 0:
             self._pin_t_ns = -1
-            self._latest = self._measure(self._pin_x, self._pin_y, self._pin_z, self._pin_temp_c, t_ns)
-        return self._latest
+            self._measure(self._pin_x, self._pin_y, self._pin_z, self._pin_temp_c, t_ns)
+        return self._lx, self._ly, self._lz
 
     def _add_pending(self, t_ns: int) -> None:
         """Queue the sample at ``t_ns`` (an earlier deferred one nobody asked for)."""
@@ -247,7 +252,9 @@ class InertialModel:
             ox += ns * n0
             oy += ns * n1
             oz += ns * n2
-        self._latest = (ox, oy, oz)
+        self._lx = ox
+        self._ly = oy
+        self._lz = oz
         return ox, oy, oz
 
 
