@@ -6,9 +6,10 @@
 happened since (fault-log entries, and whatever the host layer adds to
 ``syncs``), so every topic's times stay in order and equal the emulator's.
 
-The feed's writer runs in this process, or in a worker process
-(``emulator.recording.worker``) with ``worker=True`` or the environment's
-``ROBOT_FIL_RECORD_WORKER=1`` (docs/recordings.md says when that pays).
+The feed's writer runs in a worker process (``emulator.recording.worker``) when
+this process may use two CPUs or more, else in this process; ``worker=`` or the
+environment's ``ROBOT_FIL_RECORD_WORKER`` (1 or 0) decide otherwise
+(``default_worker``; docs/recordings.md says what each costs).
 """
 
 from __future__ import annotations
@@ -106,7 +107,7 @@ class EmulatorRecording:
                  foxglove_port: int | None = None, truth_rate_hz: float = DEFAULT_RATE_HZ,
                  recorder: Recorder | None = None, worker: bool | None = None) -> None:
         """``recorder``: write into this one, in this process; ``worker``: write in a
-        worker process (None: as ``ROBOT_FIL_RECORD_WORKER`` says; default not)."""
+        worker process or not (None: ``default_worker()``)."""
         self.emu = emu
         # what else to log before each message, after the fault log (the host layer's link
         # events); the fault log is checked first and inline, before every bus transaction

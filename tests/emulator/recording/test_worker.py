@@ -76,10 +76,11 @@ def test_a_writer_that_fails_says_why_and_keeps_what_it_wrote(tmp_path):
 def test_the_environment_chooses_the_worker(tmp_path, monkeypatch):
     from emulator.recording.session import WORKER_ENV
 
-    for value, expected in (("1", WorkerSink), ("0", None), ("", None)):
+    monkeypatch.setattr("os.sched_getaffinity", lambda pid: {0})  # one CPU: in this process
+    for value, in_worker in (("1", True), ("0", False), ("", False)):
         monkeypatch.setenv(WORKER_ENV, value)
         with EmulatorRecording(Emulator(seed=1), tmp_path / "e.mcap") as session:
-            assert isinstance(session.feed.sink, WorkerSink) == (expected is WorkerSink)
+            assert isinstance(session.feed.sink, WorkerSink) == in_worker
 
 
 def test_closing_twice_is_harmless(tmp_path):
@@ -88,3 +89,25 @@ def test_closing_twice_is_harmless(tmp_path):
     feed.log("/a", {"x": 1}, 5)
     assert feed.close() == {"/a": 1}
     assert feed.close() == {"/a": 1}
+
+
+@pytest.mark.parametrize(("environ", "cpus", "worker"), [
+    ({}, {0, 1}, True),  # a core for the writer
+    ({}, {0}, False),  # one CPU: the worker would only take turns with the run
+    ({"ROBOT_FIL_RECORD_WORKER": "0"}, {0, 1}, False),
+    ({"ROBOT_FIL_RECORD_WORKER": "1"}, {0}, True),
+    ({"ROBOT_FIL_RECORD_WORKER": " "}, {0}, False),  # blank: as if not set
+])
+def test_the_writer_has_a_worker_when_a_core_is_free(monkeypatch, environ, cpus, worker):
+    from emulator.recording.session import default_worker
+
+    monkeypatch.setattr("os.sched_getaffinity", lambda pid: cpus)
+    assert default_worker(environ) is worker
+
+
+@pytest.mark.parametrize("value", ["yes", "2", "true"])
+def test_a_worker_setting_that_is_not_0_or_1_is_an_error(value):
+    from emulator.recording.session import default_worker
+
+    with pytest.raises(ValueError, match=f"ROBOT_FIL_RECORD_WORKER must be 0 .* not '{value}'"):
+        default_worker({"ROBOT_FIL_RECORD_WORKER": value})
