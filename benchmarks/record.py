@@ -10,10 +10,11 @@ robot's process (all threads), which a loaded machine disturbs less than wall
 time, the CPU time of the recording's worker process (the writer: encoding,
 foxglove-sdk, zstd), and the recording's size and message count.
 
-``--worker`` records with the writer in a worker process
-(``ROBOT_FIL_RECORD_WORKER=1``; docs/recordings.md).
+``--writer worker`` / ``--writer inline`` put the writer in a worker process or in
+the robot's process (``ROBOT_FIL_RECORD_WORKER=1`` / ``0``); by default it goes
+where a recording puts it on this machine (docs/recordings.md).
 
-Usage: python benchmarks/record.py [--repeat N] [--worker]
+Usage: python benchmarks/record.py [--repeat N] [--writer default|worker|inline]
 """
 
 from __future__ import annotations
@@ -58,12 +59,19 @@ def overhead(plain: list[float], recorded: list[float], pick: str) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3, help="runs of each kind (default 3)")
-    ap.add_argument("--worker", action="store_true",
-                    help="the writer in a worker process, not in the robot's")
+    ap.add_argument("--writer", choices=("default", "worker", "inline"), default="default",
+                    help="where the recording's writer runs (default: as a recording "
+                         "chooses on this machine)")
     args = ap.parse_args()
     if args.repeat < 1:
         ap.error(f"--repeat must be at least 1, got {args.repeat}")
-    os.environ["ROBOT_FIL_RECORD_WORKER"] = "1" if args.worker else "0"
+    if args.writer == "default":
+        os.environ.pop("ROBOT_FIL_RECORD_WORKER", None)
+    else:
+        os.environ["ROBOT_FIL_RECORD_WORKER"] = "1" if args.writer == "worker" else "0"
+    from emulator.recording.session import default_worker
+
+    in_worker = default_worker()
     worker_cpu: list[float] = []
     wall: dict[str, list[float]] = {"plain": [], "recorded": []}
     cpu: dict[str, list[float]] = {"plain": [], "recorded": []}
@@ -89,7 +97,7 @@ def main() -> None:
             summary = make_reader(f).get_summary()
         messages = summary.statistics.message_count if summary and summary.statistics else 0
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    where = "in a worker process" if args.worker else "in the robot's process"
+    where = "in a worker process" if in_worker else "in the robot's process"
     print(f"default robot-emu run (900 mm square), {protocol._native.BUILD} build, "
           f"{args.repeat} interleaved runs each, the writer {where}, load average {load:.1f}")
     print("real-time factor (simulated s per wall s):")
@@ -98,7 +106,7 @@ def main() -> None:
     for name, d in (("wall", wall), ("the robot's process's CPU", cpu)):
         print(f"recording costs {overhead(d['plain'], d['recorded'], 'best'):+.1f} % {name} time "
               f"(best runs), {overhead(d['plain'], d['recorded'], 'median'):+.1f} % (medians)")
-    if args.worker:
+    if in_worker:
         print(f"the writer's process: {statistics.median(worker_cpu):.3f} s CPU per recorded run "
               f"(median; {statistics.median(cpu['plain']):.3f} s for a plain run)")
     print(f"recording: {size_mb:.1f} MB, {messages} messages")
