@@ -241,13 +241,20 @@ class I2CBus:
         ``OSError(EREMOTEIO)``, as i2c-bcm2835 does; messages before it have
         already reached their devices.
         """
-        n = len(msgs)
+        return self.transfer_list(msgs if isinstance(msgs, list) else list(msgs))
+
+    def transfer_list(self, msgs: list[I2CMessage]) -> list[bytes]:
+        """``transfer`` of a list (the facade's and the firmware's form): typed, so the
+        compiled paths index it directly instead of through the generic sequence calls."""
+        lst = msgs
+        n = len(lst)
         if n == 0:
             return []
         if n > I2C_RDWR_IOCTL_MAX_MSGS:
             raise OSError(errno.EINVAL, f"{n} messages in one transaction (at most 42)")
         counted = False
-        for m in msgs:
+        for i in range(n):
+            m = lst[i]
             if not 0 <= m.addr <= 0x7F:
                 _check_addr(m.addr)
             if m.length > I2C_MSG_MAX_LEN:
@@ -255,10 +262,10 @@ class I2CBus:
             counted = counted or m.recv_len
         self.transactions += 1
         if self.taps or counted:
-            return self._transfer_general(msgs)
-        return self._transfer_untapped(msgs)
+            return self._transfer_general(lst)
+        return self._transfer_untapped(lst)
 
-    def _transfer_untapped(self, msgs: Sequence[I2CMessage]) -> list[bytes]:
+    def _transfer_untapped(self, msgs: list[I2CMessage]) -> list[bytes]:
         """``_transfer_general`` without taps and SMBus block reads: the hot path.
 
         Every host request and every sensor-module chip read runs through here
@@ -310,16 +317,18 @@ class I2CBus:
                 active = dev
                 if read:
                     data = dev.i2c_read(m.length) if m.length else b""
-                    if data:
-                        dt = byte_ns * len(data)
+                    nbytes = len(data)  # (a length test: a truth test of bytes is a generic call)
+                    if nbytes:
+                        dt = byte_ns * nbytes
                         wire += dt
                         if clock is not None:
                             clock.advance_ns(dt)
                     results.append(data)
                 else:
                     data = m.data
-                    if data:  # a quick write (address probe) has no data phase
-                        dt = byte_ns * len(data)
+                    nbytes = len(data)
+                    if nbytes:  # a quick write (address probe) has no data phase
+                        dt = byte_ns * nbytes
                         wire += dt
                         if clock is not None:
                             clock.advance_ns(dt)
@@ -337,7 +346,7 @@ class I2CBus:
             self._observe(msgs, results, t0_ns, n)
         return results
 
-    def _transfer_general(self, msgs: Sequence[I2CMessage]) -> list[bytes]:
+    def _transfer_general(self, msgs: list[I2CMessage]) -> list[bytes]:
         """The transaction with taps (records, alterations) and SMBus block reads."""
         n = len(msgs)
         taps = self.taps
@@ -407,7 +416,7 @@ class I2CBus:
             self._notify(observed)
         return results
 
-    def _observe(self, msgs: Sequence[I2CMessage], results: list[bytes], t0_ns: int,
+    def _observe(self, msgs: list[I2CMessage], results: list[bytes], t0_ns: int,
                  nacked: int) -> None:
         """The fast path's transaction for the observers: the records ``_transfer_general``
         builds, from the same wire timing (message ``nacked``, if < len(msgs), got a NACK)."""

@@ -45,7 +45,9 @@ SMBUS_DATA_SIZE = I2C_SMBUS_BLOCK_MAX + 2  # union i2c_smbus_data: block[34]
 # flags, len, then the buffer pointer at 8; ``_MsgView`` reads it so, anything else the slow way
 _MSG_VIEWS: Final = (sys.byteorder == "little" and ctypes.sizeof(i2c_msg) == 16
               and i2c_msg.flags.offset == 2 and i2c_msg.len.offset == 4 and i2c_msg.buf.offset == 8)
-_MAX_VIEWS: Final = 64  # messages are reused (host.link.MessageCache): a few dozen at most
+# messages are reused (host.link.MessageCache keeps up to 64 writes and a few reads), but new
+# speed frames bring new ones: room for several caches' worth, so the views seldom churn
+_MAX_VIEWS: Final = 256
 
 
 def _byte(name: str, value: int) -> int:
@@ -239,8 +241,8 @@ class SMBus:
             return
         # every host request and response passes here: through views, not ctypes fields
         msgs: list[I2CMessage] = []
-        reads: list[_MsgView] = []
-        read_lens: list[int] = []
+        used: list[_MsgView] = []  # the view of each message, in order
+        n_reads = 0
         views = self._views
         for m in i2c_msgs:
             view = views.get(id(m))
@@ -259,22 +261,27 @@ class SMBus:
                 raise OSError(errno.EINVAL, "10-bit addresses are not supported")
             if flags & _I2C_M_RD:
                 msgs.append(I2CMessage(addr, True, b"", length))
-                reads.append(view)
-                read_lens.append(length)
+                n_reads += 1
             else:
                 data: bytes = view.buffer(length).raw if length else b""
                 msgs.append(I2CMessage(addr, False, data, length))
-        results = self.i2c_bus.transfer(msgs)
-        if len(results) != len(reads):
-            raise ValueError(f"{len(results)} results for {len(reads)} read messages")
-        for k in range(len(reads)):
-            length = read_lens[k]
+            used.append(view)
+        results = self.i2c_bus.transfer_list(msgs)
+        if len(results) != n_reads:
+            raise ValueError(f"{len(results)} results for {n_reads} read messages")
+        k = 0
+        for i in range(len(msgs)):
+            im = msgs[i]
+            if not im.read:
+                continue
+            data = results[k]
+            k += 1
+            length = im.length
             if length:
-                data = results[k]
                 if len(data) == length:
-                    reads[k].buffer(length).raw = data
+                    used[i].buffer(length).raw = data
                 else:  # a device that answered short: what memmove copies, as smbus2 would
-                    ctypes.memmove(reads[k].msg.buf, data, length)
+                    ctypes.memmove(used[i].msg.buf, data, length)
 
     def _i2c_rdwr_ctypes(self, i2c_msgs: Sequence[i2c_msg]) -> None:
         """``i2c_rdwr`` through the ctypes fields (a host whose struct layout is not known)."""

@@ -165,7 +165,7 @@ class LinkRules:
         self.stats = LinkStats()
         self._gen: Rules | None = None  # the drivers' running rules generator
         self._commands: dict[str, tuple[protocol.Command, int, bytes | None]] = {}
-        self._frames: dict[tuple[str, tuple[tuple[str, Any], ...]], bytes] = {}  # see _frame
+        self._frames: dict[tuple[object, ...], bytes] = {}  # see _frame
         self.framing: protocol.Framing | None = None
         self._confirm_len: dict[int, int] = {}  # CODE -> prefix a confirm read covers (v2 only)
         self.on_rejected: list[Callable[[str, dict[str, Any], bool], None]] = []
@@ -316,15 +316,24 @@ class LinkRules:
         if plain is not None and not fields:
             return cmd, read_len, plain
         # the same few integer fields again and again (GET_IMU unit 0, ~100 a second): the
-        # frame they gave before; lists (speeds) are built each time
-        key: tuple[str, tuple[tuple[str, Any], ...]] | None = None
-        if all(type(v) is int for v in fields.values()):
-            key = (name, tuple(fields.items()))
+        # frame they gave before; lists (speeds) are built each time. The key is flat
+        # (name, field, value, field, value...): a nested tuple costs more to build and hash
+        parts: list[object] = [name]
+        ints = True
+        for k, v in fields.items():
+            if type(v) is not int:
+                ints = False
+                break
+            parts.append(k)
+            parts.append(v)
+        key: tuple[object, ...] | None = None
+        if ints:
+            key = tuple(parts)
             frame = self._frames.get(key)
             if frame is not None:
                 return cmd, read_len, frame
         # a bad field raises here, before any I/O
-        frame = protocol.request(cmd, check=check, **fields)
+        frame = protocol.build_request(cmd, fields, check)
         if key is not None:
             if len(self._frames) >= 64:
                 self._frames.clear()
@@ -450,6 +459,17 @@ class ProtocolClient(LinkRules):
         self.clock = clock
         self._msgs = MessageCache(address)
 
+    @property
+    def bus(self) -> Bus:
+        return self._bus
+
+    @bus.setter
+    def bus(self, bus: Bus) -> None:
+        self._bus = bus
+        # the bound method, looked up once: two bus calls per command (a compiled call of
+        # a method of a protocol-typed object looks it up and binds it every time)
+        self._rdwr: Callable[..., None] = bus.i2c_rdwr
+
     def call(self, name: str, **fields: Any) -> dict[str, Any]:
         """Send one command and return its decoded response fields."""
         return self.call_fields(name, fields)
@@ -457,7 +477,7 @@ class ProtocolClient(LinkRules):
     def call_fields(self, name: str, fields: dict[str, Any]) -> dict[str, Any]:
         """``call`` with the request fields as a dict (the drivers' way: a compiled call
         with ``**fields`` goes through the generic Python call)."""
-        rdwr = self.bus.i2c_rdwr
+        rdwr = self._rdwr
         msgs = self._msgs
         request: tuple[Any, ...] = (name, fields)
         first = self.first_try(name, fields)

@@ -4,6 +4,7 @@ import protocol._native  # noqa: F401  (compiled or pure modules: chosen before 
 from protocol.codec import (
     NO_REQUEST_RESPONSE,
     Request,
+    build_request,
     decode_request,
     encode_response,
     error_response,
@@ -96,7 +97,7 @@ __all__ = [
     "FrameCheck", "FrameError", "Framing", "LengthMismatch", "Module", "ModuleId", "MotorFault", "Presence",
     "ProtocolError", "Request", "ResetCause", "SensorFault", "SensorState", "ShortFrame",
     "UnexpectedResponse", "Wheel",
-    "check_matches", "checksum", "command", "commands_of", "crc_check", "framing", "decode_frame", "decode_request",
+    "build_request", "check_matches", "checksum", "command", "commands_of", "crc_check", "framing", "decode_frame", "decode_request",
     "encode_frame", "encode_response", "error_response", "flag_names", "frame_struct",
     "module_at", "parse_response", "request", "response", "split_read", "validate_request",
     "value_enums", "value_name",

@@ -61,7 +61,13 @@ def request(
     ``validate=False`` builds out-of-range values too (for conformance tests of BAD_VALUE);
     ``check`` is the module's request check (``protocol.framing(version, address).request``).
     """
-    cmd = _cmd(key)
+    return build_request(_cmd(key), fields, check, validate)
+
+
+def build_request(cmd: Command, fields: dict[str, Any], check: FrameCheck = checksum,
+                  validate: bool = True) -> bytes:
+    """``request`` with the fields as a dict (the link's form: a compiled call with
+    ``**fields`` goes through the generic Python call)."""
     values = _values(cmd, fields, "request")
     if validate:
         bad = cmd.request_layout.first_out_of_range(values)

@@ -135,7 +135,8 @@ class Layout:
         for name, count, is_array in self._plan:
             v = values[name]
             if is_array:
-                seq = list(v)  # type: ignore[call-overload]
+                # the values as they are (a list or tuple: no copy); anything else once listed
+                seq = v if isinstance(v, (list, tuple)) else list(v)  # type: ignore[call-overload]
                 if len(seq) != count:
                     raise ValueError(f"field {name}: needs {count} values, got {len(seq)}")
                 flat.extend(seq)
@@ -157,7 +158,7 @@ class Layout:
         i = 0
         for name, count, is_array in self._plan:
             if is_array:
-                out[name] = list(flat[i : i + count])
+                out[name] = [flat[j] for j in range(i, i + count)]  # one list, no tuple slice
                 i += count
             else:
                 out[name] = flat[i]

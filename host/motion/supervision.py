@@ -146,8 +146,9 @@ class StallMonitor:
         moved = self._moved_mm
         for i in range(4):
             sign = 1.0 if speeds[i] >= 0 else -1.0
-            cmd_mm[i] += abs(speeds[i]) * dt_s
-            moved[i] += sign * moved_mm[i]
+            # not ``+=``: compiled, an augmented list item is a generic number add
+            cmd_mm[i] = cmd_mm[i] + abs(speeds[i]) * dt_s
+            moved[i] = moved[i] + sign * moved_mm[i]
         self._t += dt_s
         if self._t < c.stall_window_s:
             return None
@@ -155,7 +156,7 @@ class StallMonitor:
         for i in range(4):
             commanded = self._cmd_mm[i] >= c.stall_min_mm_s * self._t
             if commanded and self._moved_mm[i] < c.stall_fraction * self._cmd_mm[i]:
-                self._stuck[i] += 1
+                self._stuck[i] = self._stuck[i] + 1
             else:
                 self._stuck[i] = 0
             if self._stuck[i] >= c.stall_windows and reason is None:
