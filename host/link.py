@@ -243,6 +243,16 @@ class LinkRules:
         self.stats.ok += 1
         return result
 
+    def first_values(self, cmd: protocol.Command, raw: bytes) -> tuple[Any, ...] | None:
+        """``first_answer`` as the response's values in the packed order (``Layout.values``)."""
+        assert self.framing is not None
+        try:
+            result = protocol.parse_response_values(cmd, raw, self.framing.response)
+        except (protocol.FrameError, protocol.ProtocolError):
+            return None
+        self.stats.ok += 1
+        return result
+
     def bus_error(self, exc: OSError, cmd: protocol.Command, during: str) -> OSError | LinkError:
         """What a first try's bus error (``during`` the "request" or the "response") raises,
         as the rules would: ``NoAcknowledge`` (counted) for a NACK, else the error itself."""
@@ -477,26 +487,53 @@ class ProtocolClient(LinkRules):
     def call_fields(self, name: str, fields: dict[str, Any]) -> dict[str, Any]:
         """``call`` with the request fields as a dict (the drivers' way: a compiled call
         with ``**fields`` goes through the generic Python call)."""
+        first = self._first_read(name, fields)
+        if first is None:
+            return self._by_rules((name, fields))
+        cmd, raw = first
+        answer = self.first_answer(cmd, raw)
+        if answer is not None:
+            return answer
+        return self._by_rules((name, fields, raw))  # the rules take it from here
+
+    def call_values(self, name: str, fields: dict[str, Any]) -> tuple[Any, ...]:
+        """``call_fields`` with the response as its values in the packed order, arrays spread
+        out (``protocol.Layout.values``): no dict, for the reads of every tick."""
+        first = self._first_read(name, fields)
+        if first is not None:
+            values = self.first_values(first[0], first[1])
+            if values is not None:
+                return values
+            result = self._by_rules((name, fields, first[1]))
+        else:
+            result = self._by_rules((name, fields))
+        return tuple(protocol.command(name).response_layout.flatten(result))
+
+    def _first_read(self, name: str, fields: dict[str, Any]) -> tuple[protocol.Command, bytes] | None:
+        """The usual exchange's first try without the rules generator (``first_try``): the
+        command and what was read; None when the rules make the exchange from the start."""
+        first = self.first_try(name, fields)
+        if first is None:
+            return None
         rdwr = self._rdwr
         msgs = self._msgs
-        request: tuple[Any, ...] = (name, fields)
-        first = self.first_try(name, fields)
-        if first is not None:  # the usual exchange, without the rules generator
-            cmd, read_len, frame = first
-            try:
-                rdwr(msgs.write(frame))
-            except OSError as exc:
-                raise self.bus_error(exc, cmd, "request") from None
-            self.clock.sleep(cmd.ready_time_s)
-            try:
-                rdwr(msgs.read(read_len))
-            except OSError as exc:
-                raise self.bus_error(exc, cmd, "response") from None
-            raw = msgs.read_data(read_len)
-            answer = self.first_answer(cmd, raw)
-            if answer is not None:
-                return answer
-            request = (name, fields, raw)  # the rules take it from here
+        cmd, read_len, frame = first
+        try:
+            rdwr(msgs.write(frame))
+        except OSError as exc:
+            raise self.bus_error(exc, cmd, "request") from None
+        self.clock.sleep(cmd.ready_time_s)
+        try:
+            rdwr(msgs.read(read_len))
+        except OSError as exc:
+            raise self.bus_error(exc, cmd, "response") from None
+        return cmd, msgs.read_data(read_len)
+
+    def _by_rules(self, request: tuple[Any, ...]) -> dict[str, Any]:
+        """The exchange by the rules generator: ``(name, fields)``, or ``(name, fields, raw)``
+        to go on from a first try's answer."""
+        rdwr = self._rdwr
+        msgs = self._msgs
         gen = self._gen or self._restart()
         send = gen.send
         try:

@@ -9,6 +9,7 @@ from protocol.codec import (
     encode_response,
     error_response,
     parse_response,
+    parse_response_values,
     request,
     response,
     validate_request,
@@ -99,6 +100,6 @@ __all__ = [
     "UnexpectedResponse", "Wheel",
     "build_request", "check_matches", "checksum", "command", "commands_of", "crc_check", "framing", "decode_frame", "decode_request",
     "encode_frame", "encode_response", "error_response", "flag_names", "frame_struct",
-    "module_at", "parse_response", "request", "response", "split_read", "validate_request",
+    "module_at", "parse_response", "parse_response_values", "request", "response", "split_read", "validate_request",
     "value_enums", "value_name",
 ]

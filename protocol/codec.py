@@ -18,6 +18,7 @@ from protocol.frame import (
     NO_CODE,
     OVERHEAD,
     FrameCheck,
+    check_of,
     checksum,
     decode_frame,
     encode_frame,
@@ -137,7 +138,7 @@ def check_request(
     code = raw[0]
     if n != raw[1] + OVERHEAD:
         return code, ErrorCode.BAD_LENGTH, _NO_FIELDS
-    if check(raw[:-1]) != raw[-1]:
+    if check_of(check, raw, n - 1) != raw[-1]:
         return code, ErrorCode.BAD_CHECKSUM, _NO_FIELDS
     cmd = commands.get(code)
     if cmd is None:
@@ -173,6 +174,16 @@ def parse_response(
     ``FrameError`` subclass for anything malformed or for another command's answer.
     """
     cmd = _cmd(key)
+    return cmd.response_layout.unpack(response_data(cmd, raw, check))
+
+
+def parse_response_values(cmd: Command, raw: bytes, check: FrameCheck = checksum) -> tuple[Any, ...]:
+    """``parse_response`` as the values in the packed order (``Layout.values``), no dict."""
+    return cmd.response_layout.values(response_data(cmd, raw, check))
+
+
+def response_data(cmd: Command, raw: bytes, check: FrameCheck = checksum) -> bytes:
+    """The DATA of ``cmd``'s success answer in a read of it; raises as ``parse_response``."""
     code, data = decode_frame(split_read(raw), check)
     if code == (cmd.code | ERROR_FLAG) or (code == NO_CODE and len(data) == 1):
         if len(data) != 1:
@@ -184,4 +195,4 @@ def parse_response(
         raise LengthMismatch(
             f"{cmd.name} response has {cmd.response_size} data bytes, got {len(data)}"
         )
-    return cmd.response_layout.unpack(data)
+    return data

@@ -6,6 +6,7 @@ import struct
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from enum import IntEnum, IntFlag
+from typing import Any
 
 from construct import Array, Construct, Int8sb, Int8ub, Int16sb, Int16ub, Int32sb, Int32ub
 
@@ -131,7 +132,18 @@ class Layout:
                 return self._pack(*[values[name] for name in self._names])
             except struct.error as exc:
                 raise ValueError(f"cannot encode {values!r}: {exc}") from None
-        flat: list[int] = []
+        flat = self.flatten(values)
+        try:
+            return self._pack(*flat)
+        except struct.error as exc:
+            raise ValueError(f"cannot encode {values!r}: {exc}") from None
+
+    def flatten(self, values: Mapping[str, object]) -> list[object]:
+        """The values in the packed order, arrays spread out: what ``pack`` packs and
+        ``values`` gives back."""
+        if not self._arrays:
+            return [values[name] for name in self._names]
+        flat: list[object] = []
         for name, count, is_array in self._plan:
             v = values[name]
             if is_array:
@@ -141,14 +153,20 @@ class Layout:
                     raise ValueError(f"field {name}: needs {count} values, got {len(seq)}")
                 flat.extend(seq)
             else:
-                flat.append(v)  # type: ignore[arg-type]
-        try:
-            return self._pack(*flat)
-        except struct.error as exc:
-            raise ValueError(f"cannot encode {values!r}: {exc}") from None
+                flat.append(v)
+        return flat
+
+    def values(self, data: bytes) -> tuple[Any, ...]:
+        """The fields of ``data`` in the packed order, arrays spread out (``flatten``'s form):
+        no dict and no lists, for the host's reads of every tick."""
+        flat: tuple[Any, ...] = self._unpack(data)
+        return flat
 
     def unpack(self, data: bytes) -> dict[str, object]:
-        flat = self._unpack(data)
+        return self.from_values(self._unpack(data))
+
+    def from_values(self, flat: tuple[Any, ...]) -> dict[str, object]:
+        """The fields by name from their values in the packed order (``values``)."""
         out: dict[str, object] = {}
         if not self._arrays:
             names = self._names
@@ -158,7 +176,7 @@ class Layout:
         i = 0
         for name, count, is_array in self._plan:
             if is_array:
-                out[name] = [flat[j] for j in range(i, i + count)]  # one list, no tuple slice
+                out[name] = list(flat[i : i + count])
                 i += count
             else:
                 out[name] = flat[i]
@@ -168,7 +186,11 @@ class Layout:
     def first_out_of_range(self, values: dict[str, object]) -> tuple[Field, object] | None:
         for f in self._bounded:
             v = values[f.name]
-            items: Sequence[int] = v if f.is_array else (v,)  # type: ignore[assignment]
+            if not f.is_array:  # a scalar as it is (no one-item tuple to iterate)
+                if not f.in_range(v):  # type: ignore[arg-type]
+                    return f, v
+                continue
+            items: Sequence[int] = v  # type: ignore[assignment]
             for item in items:
                 if not f.in_range(item):
                     return f, item

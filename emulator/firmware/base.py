@@ -254,7 +254,8 @@ class FirmwareModel:
     def _on_read(self, length: int) -> bytes:
         resp = self._current_response()
         pos = self._read_pos
-        out = resp[pos : pos + length]
+        # the usual read: the whole answer at once, which is the answer itself (no copy)
+        out = resp if pos == 0 and length == len(resp) else resp[pos : pos + length]
         self._read_pos = pos + length
         if len(out) < length:
             out += b"\xff" * (length - len(out))

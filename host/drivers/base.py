@@ -109,10 +109,26 @@ class ModuleDriver:
         except NoAcknowledge:
             self._suspect = True
             raise
+        self._answered(name)
+        return r
+
+    def call_values(self, name: str, **fields: Any) -> tuple[Any, ...]:
+        """``call`` with the response as its values in the packed order, arrays spread out
+        (``ProtocolClient.call_values``): the reads of every tick build no dict."""
+        try:
+            r = self.client.call_values(name, fields)
+        except NoAcknowledge:
+            self._suspect = True
+            raise
+        self._answered(name)
+        return r
+
+    def _answered(self, name: str) -> None:
+        """After a NACK or a RESET the module may have rebooted: the next answer other
+        than GET_STATUS's (the check itself) has it checked."""
         if self._suspect and name != "GET_STATUS":
             self._suspect = False
             self.check_reboot()
-        return r
 
     # -- commands of both modules ---------------------------------------------------
     def identify(self) -> Identity:

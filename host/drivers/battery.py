@@ -11,9 +11,8 @@ from __future__ import annotations
 import errno
 from dataclasses import dataclass
 
-from smbus2 import i2c_msg
-
 from host.link import Bus, NoAcknowledge
+from host.messages import MessageCache
 from host.robot_constants import (
     AS1540_CHANNEL_CODE,
     AS1540_DIVIDERS,
@@ -70,18 +69,21 @@ class BatteryMonitor:
         self.bus = bus
         self.address = address
         self.vref_v = vref_v
+        # reused messages, as the link's: one write per channel's command byte, one read
+        self._msgs = MessageCache(address)
 
     def read_code(self, channel: int) -> int:
-        w = i2c_msg.write(self.address, [command_byte(channel)])
-        r = i2c_msg.read(self.address, 2)
+        msgs = self._msgs
+        w = msgs.write(bytes((command_byte(channel),)))
+        r = msgs.read(2)
         try:
             self.bus.i2c_rdwr(w, r)
         except OSError as exc:
             if exc.errno in (errno.EREMOTEIO, errno.ENXIO):
                 raise NoAcknowledge(self.address, f"AS1540 CH{channel}", "conversion") from None
             raise
-        hi, lo = bytes(r)
-        return code_from_bytes(hi, lo)
+        data = msgs.read_data(2)
+        return code_from_bytes(data[0], data[1])
 
     def channel_v(self, channel: int) -> float:
         """Voltage at the divider's input (the tap), not at the ADC pin."""

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from enum import IntFlag
-from typing import ClassVar
+from typing import ClassVar, Final
 
 from host.drivers.base import ModuleDriver
 from host.errors import RetriesExhausted
@@ -23,8 +23,11 @@ from protocol import (
     DriveMode,
     ModuleId,
     MotorFault,
+    command,
     value_name,
 )
+
+_ENCODERS: Final = command("GET_ENCODERS")
 
 # DEFAULT_WATCHDOG_MS is the spec's boot default; the host sets it explicitly so a
 # reboot cannot change it.
@@ -116,15 +119,16 @@ class MotorController(ModuleDriver):
         read again, up to ``IMPLAUSIBLE_RETRIES`` times, then ``RetriesExhausted``."""
         for _ in range(IMPLAUSIBLE_RETRIES + 1):
             t0 = self.clock.now()
-            r = self.call("GET_ENCODERS")
-            s = EncoderSample(self.epoch, r["timestamp_ms"], tuple(r["counts"]), t0, self.clock.now())
+            # timestamp_ms, counts 0..3: the response's values in order (no dict per tick)
+            v = self.call_values("GET_ENCODERS")
+            s = EncoderSample(self.epoch, v[0], (v[1], v[2], v[3], v[4]), t0, self.clock.now())
             verdict = self.encoder_check.judge(s)
             if verdict == WENT_BACK:  # a reboot restarts timestamp and counts; else it was hit
                 verdict = PLAUSIBLE if self.check_reboot() else verdict
             if verdict == PLAUSIBLE:
                 break
             self.implausible += 1  # a corruption the frame check missed: ask again
-            self.client.note_rejected("GET_ENCODERS", r)
+            self.client.note_rejected("GET_ENCODERS", _ENCODERS.response_layout.from_values(v))
         else:
             raise RetriesExhausted(self.client.address, "GET_ENCODERS",
                                    f"{IMPLAUSIBLE_RETRIES + 1} readings no wheel could produce")

@@ -71,11 +71,12 @@ class SensorModule(ModuleDriver):
     def imu_sample(self, unit: int = 0) -> tuple[int, tuple[int, int, int], tuple[int, int, int]]:
         """``imu_raw`` as a tuple (seq, accel, gyro): the motion loop and the calibration
         read it ~100 times a second, and a compiled dataclass is built by interpreted code."""
-        r = self.call("GET_IMU", unit=unit)
-        a, g = r["accel"], r["gyro"]
-        if self.seq_watch.restarted(unit, r["seq"], self.clock.now(), self.imu_config.odr_hz):
+        # seq, accel x y z, gyro x y z: the response's values in order (no dict per sample)
+        v = self.call_values("GET_IMU", unit=unit)
+        seq: int = v[0]
+        if self.seq_watch.restarted(unit, seq, self.clock.now(), self.imu_config.odr_hz):
             self.check_reboot()
-        return r["seq"], (a[0], a[1], a[2]), (g[0], g[1], g[2])
+        return seq, (v[1], v[2], v[3]), (v[4], v[5], v[6])
 
     def gyro_aux_raw(self, unit: int = 0) -> tuple[int, tuple[int, int, int]]:
         r = self.call("GET_GYRO_AUX", unit=unit)
