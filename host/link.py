@@ -235,13 +235,8 @@ class LinkRules:
         """The decoded answer of a first try (``first_try``) that the rules take as it is;
         None: the rules go on from there - send ``(name, fields, raw)`` to the rules
         generator, which re-reads, retries or resends exactly as if it had made the try."""
-        assert self.framing is not None
-        try:
-            result = protocol.parse_response(cmd, raw, self.framing.response)
-        except (protocol.FrameError, protocol.ProtocolError):
-            return None
-        self.stats.ok += 1
-        return result
+        values = self.first_values(cmd, raw)
+        return None if values is None else cmd.response_layout.from_values(values)
 
     def first_values(self, cmd: protocol.Command, raw: bytes) -> tuple[Any, ...] | None:
         """``first_answer`` as the response's values in the packed order (``Layout.values``)."""
@@ -468,17 +463,17 @@ class ProtocolClient(LinkRules):
         self.bus = bus
         self.clock = clock
         self._msgs = MessageCache(address)
-
-    @property
-    def bus(self) -> Bus:
-        return self._bus
-
-    @bus.setter
-    def bus(self, bus: Bus) -> None:
-        self._bus = bus
         # the bound method, looked up once: two bus calls per command (a compiled call of
         # a method of a protocol-typed object looks it up and binds it every time)
-        self._rdwr: Callable[..., None] = bus.i2c_rdwr
+        self._rdwr_bus = bus
+        self._rdwr_fn: Callable[..., None] = bus.i2c_rdwr
+
+    def _rdwr(self) -> Callable[..., None]:
+        """``self.bus.i2c_rdwr``, bound again only when ``bus`` was replaced."""
+        if self.bus is not self._rdwr_bus:
+            self._rdwr_bus = self.bus
+            self._rdwr_fn = self.bus.i2c_rdwr
+        return self._rdwr_fn
 
     def call(self, name: str, **fields: Any) -> dict[str, Any]:
         """Send one command and return its decoded response fields."""
@@ -515,7 +510,7 @@ class ProtocolClient(LinkRules):
         first = self.first_try(name, fields)
         if first is None:
             return None
-        rdwr = self._rdwr
+        rdwr = self._rdwr()
         msgs = self._msgs
         cmd, read_len, frame = first
         try:
@@ -532,7 +527,7 @@ class ProtocolClient(LinkRules):
     def _by_rules(self, request: tuple[Any, ...]) -> dict[str, Any]:
         """The exchange by the rules generator: ``(name, fields)``, or ``(name, fields, raw)``
         to go on from a first try's answer."""
-        rdwr = self._rdwr
+        rdwr = self._rdwr()
         msgs = self._msgs
         gen = self._gen or self._restart()
         send = gen.send

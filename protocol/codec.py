@@ -18,7 +18,6 @@ from protocol.frame import (
     NO_CODE,
     OVERHEAD,
     FrameCheck,
-    check_of,
     checksum,
     decode_frame,
     encode_frame,
@@ -138,7 +137,7 @@ def check_request(
     code = raw[0]
     if n != raw[1] + OVERHEAD:
         return code, ErrorCode.BAD_LENGTH, _NO_FIELDS
-    if check_of(check, raw, n - 1) != raw[-1]:
+    if check(raw[:-1]) != raw[-1]:
         return code, ErrorCode.BAD_CHECKSUM, _NO_FIELDS
     cmd = commands.get(code)
     if cmd is None:

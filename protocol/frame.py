@@ -38,28 +38,16 @@ FrameCheck = Callable[[bytes], int]
 def checksum(data: bytes) -> int:
     """Version 1's check: the number of 1 bits in ``data`` (at most 31 x 8 = 248, never wraps)."""
     if _COMPILED:  # in C a loop over a table is 4x faster than a big int; interpreted, 4x slower
-        return _popcount(data, len(data))
+        n = 0
+        for i in range(len(data)):
+            n += _POPCOUNT[data[i]]
+        return n
     return int.from_bytes(data, "big").bit_count()
-
-
-def _popcount(data: bytes, end: int) -> int:
-    n = 0
-    for i in range(end):
-        n += _POPCOUNT[data[i]]
-    return n
-
-
-def check_of(check: FrameCheck, data: bytes, end: int) -> int:
-    """``check(data[:end])``. Compiled, version 1's popcount is counted in place: every frame
-    is checked here, and the slice and the generic call of ``check`` cost more than the count."""
-    if _COMPILED and check is checksum:
-        return _popcount(data, end)
-    return check(data[:end])
 
 
 def check_matches(raw: bytes, check: FrameCheck = checksum) -> bool:
     """Whether the last byte of ``raw`` is the check of the bytes before it."""
-    return check_of(check, raw, len(raw) - 1) == raw[-1]
+    return check(raw[:-1]) == raw[-1]
 
 
 _BODY = Struct(
@@ -89,7 +77,7 @@ def encode_frame(code: int, data: bytes = b"", check: FrameCheck = checksum) -> 
         data = bytes(data)
     # every frame of the link is built here: one-byte pieces from a table, not bytes((...))
     head = _BYTE[code] + _BYTE[n] + data
-    chk = check_of(check, head, len(head))
+    chk = check(head)
     return head + (_BYTE[chk] if 0 <= chk <= 0xFF else bytes((chk,)))
 
 
@@ -103,7 +91,7 @@ def decode_frame(raw: bytes, check: FrameCheck = checksum) -> tuple[int, bytes]:
         raise LengthMismatch(f"LEN = {length}; at most {MAX_DATA}")
     if n != length + OVERHEAD:
         raise LengthMismatch(f"LEN = {length} needs {length + OVERHEAD} bytes, got {n}")
-    expected = check_of(check, raw, n - 1)
+    expected = check(raw[:-1])
     if raw[-1] != expected:
         raise BadChecksum(
             f"CHK = {raw[-1]} but the check of the frame is {expected}", expected, raw[-1]

@@ -104,31 +104,28 @@ class ModuleDriver:
         return self.client.clock
 
     def call(self, name: str, **fields: Any) -> dict[str, Any]:
-        try:
-            r = self.client.call_fields(name, fields)
-        except NoAcknowledge:
-            self._suspect = True
-            raise
-        self._answered(name)
+        r: dict[str, Any] = self._call(name, fields, False)
         return r
 
     def call_values(self, name: str, **fields: Any) -> tuple[Any, ...]:
         """``call`` with the response as its values in the packed order, arrays spread out
         (``ProtocolClient.call_values``): the reads of every tick build no dict."""
+        r: tuple[Any, ...] = self._call(name, fields, True)
+        return r
+
+    def _call(self, name: str, fields: dict[str, Any], values: bool) -> Any:
         try:
-            r = self.client.call_values(name, fields)
+            client = self.client
+            r = client.call_values(name, fields) if values else client.call_fields(name, fields)
         except NoAcknowledge:
             self._suspect = True
             raise
-        self._answered(name)
-        return r
-
-    def _answered(self, name: str) -> None:
-        """After a NACK or a RESET the module may have rebooted: the next answer other
-        than GET_STATUS's (the check itself) has it checked."""
+        # after a NACK or a RESET the module may have rebooted: the next answer other than
+        # GET_STATUS's (the check itself) has it checked
         if self._suspect and name != "GET_STATUS":
             self._suspect = False
             self.check_reboot()
+        return r
 
     # -- commands of both modules ---------------------------------------------------
     def identify(self) -> Identity:
