@@ -230,3 +230,16 @@ def test_clock_fast_advance_keeps_event_order():
         clock.advance_ns(10_000)  # mostly nothing due: the fast path
     assert clock.now_ns() == 3_000_000
     assert seen == [("p", 1_000_000), ("p", 2_000_000), ("o", 2_000_000), ("p", 3_000_000)]
+
+
+@pytest.mark.parametrize("form", [tuple, list])
+def test_a_transaction_of_any_sequence_is_the_same(form):
+    """``transfer`` takes any sequence (a tuple too) and runs it as ``transfer_list`` does."""
+    outcomes = []
+    for use_list_api in (False, True):
+        clock, bus, dev = make_bus()
+        msgs = form([I2CMessage.write_msg(0x10, b"\x07"), I2CMessage.read_msg(0x10, 2)])
+        result = bus.transfer_list(list(msgs)) if use_list_api else bus.transfer(msgs)
+        outcomes.append((result, dev.events, bus.wire_time_ns, clock.now_ns(), bus.transactions))
+    assert outcomes[0] == outcomes[1]
+    assert outcomes[0][0] == [b"\x00\x01"]

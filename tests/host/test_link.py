@@ -110,6 +110,31 @@ def test_corrupted_responses_are_reread_not_resent(rig: Rig, rate: float) -> Non
     assert rig.rx_frames() - before == 2 * n + 1
 
 
+@pytest.mark.parametrize("rate", [0.0, 0.6])
+def test_call_values_are_the_answer_call_gives(rig: Rig, rate: float) -> None:
+    """The dict-free call (every tick's reads) answers what ``call`` does, also when the
+    first read was corrupted and the rules re-read it."""
+    rig.motor.start()
+    rig.faults.corrupt(ADDR, direction="response", rate=rate, bits=1)
+    client = ProtocolClient(rig.bus, ADDR, rig.clock, version=1, max_rereads=20)
+    layout = protocol.command("GET_PID").response_layout
+    for i in range(12):
+        client.call("SET_PID", wheel=i % 4, kp=256 + i, ki=i, kd=0)
+        assert client.call_values("GET_PID", {"wheel": i % 4}) == (256 + i, i, 0)
+        assert layout.from_values(client.call_values("GET_PID", {"wheel": i % 4})) == client.call(
+            "GET_PID", wheel=i % 4)
+    assert (client.stats.rereads > 0) == (rate > 0)
+
+
+def test_the_link_follows_a_replaced_bus(rig: Rig) -> None:
+    rig.motor.start()
+    client = ProtocolClient(SMBus(I2CBus(rig.clock)), ADDR, rig.clock, version=1)  # nobody there
+    with pytest.raises(NoAcknowledge):
+        client.call("GET_STATUS")
+    client.bus = rig.bus
+    assert client.call("GET_STATUS")["uptime_ms"] > 0
+
+
 def test_corrupted_requests_are_resent(rig: Rig) -> None:
     rig.motor.start()
     rig.faults.corrupt(ADDR, direction="request", rate=0.3, bits=1)

@@ -59,6 +59,30 @@ def test_round_trip_of_every_command(cmd, pick):
     roundtrip_command(cmd, pick)
 
 
+@pytest.mark.parametrize("pick", ["lo", "hi"])
+@pytest.mark.parametrize("cmd", protocol.COMMANDS, ids=lambda c: c.name)
+def test_response_values_are_the_fields_in_packed_order(cmd, pick):
+    """The host's dict-free reads: the same answer as parse_response, flattened in field order."""
+    from tests.helpers import example_fields
+
+    fields = example_fields(cmd.response, pick)
+    raw = protocol.response(cmd.name, **fields) + b"\xff" * 3
+    values = protocol.parse_response_values(cmd, raw)
+    expected: list[int] = []
+    for f in cmd.response:
+        expected.extend(fields[f.name] if f.is_array else [fields[f.name]])
+    assert list(values) == expected == cmd.response_layout.flatten(fields)
+    assert cmd.response_layout.from_values(values) == protocol.parse_response(cmd, raw)
+
+
+def test_response_values_raise_as_parse_response_does():
+    cmd = protocol.command("GET_ENCODERS")
+    with pytest.raises(ProtocolError):
+        protocol.parse_response_values(cmd, protocol.error_response(cmd.code, ErrorCode.BUSY))
+    with pytest.raises(UnexpectedResponse):
+        protocol.parse_response_values(cmd, protocol.response("GET_SPEED", speeds_mm_s=[0, 0, 0, 0]))
+
+
 def test_ready_times():
     assert protocol.command("SET_IMU_CONFIG").ready_time_s == pytest.approx(5e-3)
     others = {c.ready_time_s for c in protocol.COMMANDS if c.name != "SET_IMU_CONFIG"}
