@@ -165,7 +165,7 @@ class LinkRules:
         self.stats = LinkStats()
         self._gen: Rules | None = None  # the drivers' running rules generator
         self._commands: dict[str, tuple[protocol.Command, int, bytes | None]] = {}
-        self._frames: dict[tuple[str, tuple[tuple[str, Any], ...]], bytes] = {}  # see _frame
+        self._frames: dict[tuple[object, ...], bytes] = {}  # see _frame
         self.framing: protocol.Framing | None = None
         self._confirm_len: dict[int, int] = {}  # CODE -> prefix a confirm read covers (v2 only)
         self.on_rejected: list[Callable[[str, dict[str, Any], bool], None]] = []
@@ -235,9 +235,14 @@ class LinkRules:
         """The decoded answer of a first try (``first_try``) that the rules take as it is;
         None: the rules go on from there - send ``(name, fields, raw)`` to the rules
         generator, which re-reads, retries or resends exactly as if it had made the try."""
+        values = self.first_values(cmd, raw)
+        return None if values is None else cmd.response_layout.from_values(values)
+
+    def first_values(self, cmd: protocol.Command, raw: bytes) -> tuple[Any, ...] | None:
+        """``first_answer`` as the response's values in the packed order (``Layout.values``)."""
         assert self.framing is not None
         try:
-            result = protocol.parse_response(cmd, raw, self.framing.response)
+            result = protocol.parse_response_values(cmd, raw, self.framing.response)
         except (protocol.FrameError, protocol.ProtocolError):
             return None
         self.stats.ok += 1
@@ -316,15 +321,24 @@ class LinkRules:
         if plain is not None and not fields:
             return cmd, read_len, plain
         # the same few integer fields again and again (GET_IMU unit 0, ~100 a second): the
-        # frame they gave before; lists (speeds) are built each time
-        key: tuple[str, tuple[tuple[str, Any], ...]] | None = None
-        if all(type(v) is int for v in fields.values()):
-            key = (name, tuple(fields.items()))
+        # frame they gave before; lists (speeds) are built each time. The key is flat
+        # (name, field, value, field, value...): a nested tuple costs more to build and hash
+        parts: list[object] = [name]
+        ints = True
+        for k, v in fields.items():
+            if type(v) is not int:
+                ints = False
+                break
+            parts.append(k)
+            parts.append(v)
+        key: tuple[object, ...] | None = None
+        if ints:
+            key = tuple(parts)
             frame = self._frames.get(key)
             if frame is not None:
                 return cmd, read_len, frame
         # a bad field raises here, before any I/O
-        frame = protocol.request(cmd, check=check, **fields)
+        frame = protocol.build_request(cmd, fields, check)
         if key is not None:
             if len(self._frames) >= 64:
                 self._frames.clear()
@@ -449,6 +463,17 @@ class ProtocolClient(LinkRules):
         self.bus = bus
         self.clock = clock
         self._msgs = MessageCache(address)
+        # the bound method, looked up once: two bus calls per command (a compiled call of
+        # a method of a protocol-typed object looks it up and binds it every time)
+        self._rdwr_bus = bus
+        self._rdwr_fn: Callable[..., None] = bus.i2c_rdwr
+
+    def _rdwr(self) -> Callable[..., None]:
+        """``self.bus.i2c_rdwr``, bound again only when ``bus`` was replaced."""
+        if self.bus is not self._rdwr_bus:
+            self._rdwr_bus = self.bus
+            self._rdwr_fn = self.bus.i2c_rdwr
+        return self._rdwr_fn
 
     def call(self, name: str, **fields: Any) -> dict[str, Any]:
         """Send one command and return its decoded response fields."""
@@ -457,26 +482,53 @@ class ProtocolClient(LinkRules):
     def call_fields(self, name: str, fields: dict[str, Any]) -> dict[str, Any]:
         """``call`` with the request fields as a dict (the drivers' way: a compiled call
         with ``**fields`` goes through the generic Python call)."""
-        rdwr = self.bus.i2c_rdwr
-        msgs = self._msgs
-        request: tuple[Any, ...] = (name, fields)
+        first = self._first_read(name, fields)
+        if first is None:
+            return self._by_rules((name, fields))
+        cmd, raw = first
+        answer = self.first_answer(cmd, raw)
+        if answer is not None:
+            return answer
+        return self._by_rules((name, fields, raw))  # the rules take it from here
+
+    def call_values(self, name: str, fields: dict[str, Any]) -> tuple[Any, ...]:
+        """``call_fields`` with the response as its values in the packed order, arrays spread
+        out (``protocol.Layout.values``): no dict, for the reads of every tick."""
+        first = self._first_read(name, fields)
+        if first is not None:
+            values = self.first_values(first[0], first[1])
+            if values is not None:
+                return values
+            result = self._by_rules((name, fields, first[1]))
+        else:
+            result = self._by_rules((name, fields))
+        return tuple(protocol.command(name).response_layout.flatten(result))
+
+    def _first_read(self, name: str, fields: dict[str, Any]) -> tuple[protocol.Command, bytes] | None:
+        """The usual exchange's first try without the rules generator (``first_try``): the
+        command and what was read; None when the rules make the exchange from the start."""
         first = self.first_try(name, fields)
-        if first is not None:  # the usual exchange, without the rules generator
-            cmd, read_len, frame = first
-            try:
-                rdwr(msgs.write(frame))
-            except OSError as exc:
-                raise self.bus_error(exc, cmd, "request") from None
-            self.clock.sleep(cmd.ready_time_s)
-            try:
-                rdwr(msgs.read(read_len))
-            except OSError as exc:
-                raise self.bus_error(exc, cmd, "response") from None
-            raw = msgs.read_data(read_len)
-            answer = self.first_answer(cmd, raw)
-            if answer is not None:
-                return answer
-            request = (name, fields, raw)  # the rules take it from here
+        if first is None:
+            return None
+        rdwr = self._rdwr()
+        msgs = self._msgs
+        cmd, read_len, frame = first
+        try:
+            rdwr(msgs.write(frame))
+        except OSError as exc:
+            raise self.bus_error(exc, cmd, "request") from None
+        self.clock.sleep(cmd.ready_time_s)
+        try:
+            rdwr(msgs.read(read_len))
+        except OSError as exc:
+            raise self.bus_error(exc, cmd, "response") from None
+        return cmd, msgs.read_data(read_len)
+
+    def _by_rules(self, request: tuple[Any, ...]) -> dict[str, Any]:
+        """The exchange by the rules generator: ``(name, fields)``, or ``(name, fields, raw)``
+        to go on from a first try's answer."""
+        rdwr = self._rdwr()
+        msgs = self._msgs
         gen = self._gen or self._restart()
         send = gen.send
         try:

@@ -61,7 +61,13 @@ def request(
     ``validate=False`` builds out-of-range values too (for conformance tests of BAD_VALUE);
     ``check`` is the module's request check (``protocol.framing(version, address).request``).
     """
-    cmd = _cmd(key)
+    return build_request(_cmd(key), fields, check, validate)
+
+
+def build_request(cmd: Command, fields: dict[str, Any], check: FrameCheck = checksum,
+                  validate: bool = True) -> bytes:
+    """``request`` with the fields as a dict (the link's form: a compiled call with
+    ``**fields`` goes through the generic Python call)."""
     values = _values(cmd, fields, "request")
     if validate:
         bad = cmd.request_layout.first_out_of_range(values)
@@ -167,6 +173,16 @@ def parse_response(
     ``FrameError`` subclass for anything malformed or for another command's answer.
     """
     cmd = _cmd(key)
+    return cmd.response_layout.unpack(response_data(cmd, raw, check))
+
+
+def parse_response_values(cmd: Command, raw: bytes, check: FrameCheck = checksum) -> tuple[Any, ...]:
+    """``parse_response`` as the values in the packed order (``Layout.values``), no dict."""
+    return cmd.response_layout.values(response_data(cmd, raw, check))
+
+
+def response_data(cmd: Command, raw: bytes, check: FrameCheck = checksum) -> bytes:
+    """The DATA of ``cmd``'s success answer in a read of it; raises as ``parse_response``."""
     code, data = decode_frame(split_read(raw), check)
     if code == (cmd.code | ERROR_FLAG) or (code == NO_CODE and len(data) == 1):
         if len(data) != 1:
@@ -178,4 +194,4 @@ def parse_response(
         raise LengthMismatch(
             f"{cmd.name} response has {cmd.response_size} data bytes, got {len(data)}"
         )
-    return cmd.response_layout.unpack(data)
+    return data

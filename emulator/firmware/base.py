@@ -247,14 +247,15 @@ class FirmwareModel:
         return True
 
     def _on_write(self, data: bytes) -> None:
-        if data:
+        if len(data):  # (compiled, a truth test of bytes is a generic call)
             self._pending = data
             self._pending_end_ns = self.clock.now_ns()
 
     def _on_read(self, length: int) -> bytes:
         resp = self._current_response()
         pos = self._read_pos
-        out = resp[pos : pos + length]
+        # the usual read: the whole answer at once, which is the answer itself (no copy)
+        out = resp if pos == 0 and length == len(resp) else resp[pos : pos + length]
         self._read_pos = pos + length
         if len(out) < length:
             out += b"\xff" * (length - len(out))
