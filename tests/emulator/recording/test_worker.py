@@ -83,6 +83,38 @@ def test_the_environment_chooses_the_worker(tmp_path, monkeypatch):
             assert isinstance(session.feed.sink, WorkerSink) == in_worker
 
 
+_FORKED_RUN = """
+import sys
+from emulator.emulator import Emulator
+from emulator.recording import EmulatorRecording
+from tests.emulator.recording.test_recording import _probe_and_read
+emu = Emulator(seed=5)
+emu.faults.apply("corrupt", {"address": 0x10, "direction": "response", "rate": 0.5, "start_s": 0.0})
+with EmulatorRecording(emu, sys.argv[1], worker=True) as session:
+    assert session.feed.sink.child.proc is None, "a fresh process forks its worker"
+    _probe_and_read(emu)
+"""
+
+
+def test_a_worker_forked_from_a_fresh_process_writes_the_same_messages(tmp_path):
+    """In a process that has not imported foxglove-sdk (the command line's) the worker is
+    a fork; a test process has, so it runs the fork in a fresh interpreter."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[3]
+    forked, inline = tmp_path / "forked.mcap", tmp_path / "inline.mcap"
+    subprocess.run([sys.executable, "-c", _FORKED_RUN, str(forked)], cwd=root, check=True,
+                   timeout=120)
+    emu = Emulator(seed=5)
+    emu.faults.apply("corrupt", {"address": 0x10, "direction": "response", "rate": 0.5,
+                                 "start_s": 0.0})
+    with EmulatorRecording(emu, inline, worker=False):
+        _probe_and_read(emu)
+    assert _payloads(forked) == _payloads(inline)
+
+
 def test_closing_twice_is_harmless(tmp_path):
     feed = Feed(WorkerSink(tmp_path / "x.mcap"))
     feed.json_channel("/a", {"type": "object"})
