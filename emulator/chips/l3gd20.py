@@ -13,7 +13,7 @@ from typing import Final
 
 import numpy as np
 
-from emulator.chips.measuring import TRUTH_RATE, MeasuringChip, s16_word, store_words
+from emulator.chips.measuring import TRUTH_RATE, MeasuringChip, s16_word, store_word, store_words
 from emulator.chips.regmap import Reg, RegMap
 from emulator.clock import VirtualClock, round_half_even
 from emulator.interfaces import Truth
@@ -151,9 +151,9 @@ class L3GD20(MeasuringChip):
             self._lsb = SENSITIVITY_MDPS[fs] * 1e-3
             self._lsb_fs = fs
         lsb = self._lsb
-        ble = ctrl4 & 0x40
+        ble = ctrl4 & 0x40 != 0
         if ctrl1 & 0x07 == 0x07:  # every axis on (the firmware's setting): one store
-            store_words(regs, _OUT, ble != 0, s16_word(m[0], lsb), s16_word(m[1], lsb),
+            store_words(regs, _OUT, ble, s16_word(m[0], lsb), s16_word(m[1], lsb),
                         s16_word(m[2], lsb))
         else:
             # range(), one store per statement: native when compiled
@@ -161,14 +161,7 @@ class L3GD20(MeasuringChip):
                 if not ctrl1 & (0x02 if i == 0 else 0x01 if i == 1 else 0x04):  # X b1, Y b0, Z b2
                     continue
                 v = m[0] if i == 0 else m[1] if i == 1 else m[2]  # a constant index: no boxed tuple
-                raw = s16_word(v, lsb)
-                a = _OUT + 2 * i
-                if ble:
-                    regs[a] = raw >> 8
-                    regs[a + 1] = raw & 0xFF
-                else:
-                    regs[a] = raw & 0xFF
-                    regs[a + 1] = raw >> 8
+                store_word(regs, _OUT + 2 * i, ble, s16_word(v, lsb))
         regs[0x26] = round_half_even(self.model.params.t_ref_c - temp_c) & 0xFF
 
     def status_burst(self) -> int:

@@ -14,7 +14,7 @@ from typing import Final
 
 import numpy as np
 
-from emulator.chips.measuring import TRUTH_FORCE, MeasuringChip, store_words
+from emulator.chips.measuring import TRUTH_FORCE, MeasuringChip, store_word, store_words
 from emulator.chips.regmap import Reg, RegMap
 from emulator.clock import VirtualClock
 from emulator.interfaces import Truth
@@ -182,14 +182,7 @@ class LIS3DH(MeasuringChip):
             if not enabled & (1 << i):
                 continue  # a disabled axis keeps its last value
             v = m[0] if i == 0 else m[1] if i == 1 else m[2]  # a constant index: no boxed tuple
-            raw = _word(v, lsb, fs, lo, hi, shift)
-            a = _OUT + 2 * i
-            if ble:
-                regs[a] = raw >> 8
-                regs[a + 1] = raw & 0xFF
-            else:
-                regs[a] = raw & 0xFF
-                regs[a + 1] = raw >> 8
+            store_word(regs, _OUT + 2 * i, ble, _word(v, lsb, fs, lo, hi, shift))
 
     def status_burst(self) -> int:
         # STATUS_REG .. OUT_Z_H: reading every high byte consumes every new-data and overrun flag

@@ -40,6 +40,16 @@ def s16_word(value: float, lsb: float) -> int:
     return (-32768 if n < -32768 else 32767 if n > 32767 else n) & 0xFFFF
 
 
+def store_word(regs: bytearray, addr: int, big_endian: bool, word: int) -> None:
+    """Registers ``addr``, ``addr + 1`` = one word (low byte first unless big-endian)."""
+    if big_endian:
+        regs[addr] = word >> 8
+        regs[addr + 1] = word & 0xFF
+    else:
+        regs[addr] = word & 0xFF
+        regs[addr + 1] = word >> 8
+
+
 def store_words(regs: bytearray, addr: int, big_endian: bool, x: int, y: int, z: int) -> None:
     """Registers ``addr`` .. ``addr + 5`` = the words x, y, z (low byte first unless big-endian)."""
     (_WORDS_BE if big_endian else _WORDS_LE).pack_into(regs, addr, x, y, z)

@@ -88,8 +88,7 @@ class Recorder:
         from foxglove.mcap import MCAPWriteOptions
 
         self._fg = fg
-        self._dumps = orjson.dumps
-        self.dumps: Callable[[Any], bytes] = orjson.dumps  # any value as JSON
+        self.dumps: Callable[..., bytes] = orjson.dumps  # any value as JSON
         self._numpy = orjson.OPT_SERIALIZE_NUMPY
         # JSON encoded already, to put inside another message as it is (the bus frames)
         self.fragment: Callable[[bytes], Any] = orjson.Fragment
@@ -102,8 +101,8 @@ class Recorder:
         if self.mcap_path is not None:
             # zstd level 1 in one thread of its own: the SDK's default (level 3, a pool of
             # threads) costs a third more CPU for a file no smaller, and compressing in
-            # the logging thread costs the run 5 k instructions a message, where handing
-            # the data to the compression thread costs 2.6 k (docs/recordings.md)
+            # the logging thread costs the run 4.9 k instructions a message, where handing
+            # the data to the compression thread costs 2.3 k (docs/recordings.md)
             try:
                 self._writer = fg.open_mcap(self.mcap_path, allow_overwrite=True,
                                             context=self.context,
@@ -154,7 +153,7 @@ class Recorder:
     def encode(self, msg: Any) -> bytes:
         """A dict as JSON, a foxglove message as protobuf, bytes as they are."""
         if isinstance(msg, dict):
-            return self._dumps(msg, option=self._numpy)
+            return self.dumps(msg, option=self._numpy)
         if isinstance(msg, bytes):
             return msg
         return msg.encode()

@@ -107,12 +107,11 @@ class WorkerSink:
             fd = self._out.fileno()
             line = b""
             while not line.endswith(b"\n"):
-                ready, _, _ = select.select([fd], [], [], READY_TIMEOUT_S)
-                if not ready:
+                byte = _read(fd, 1, READY_TIMEOUT_S)
+                if byte is None:
                     self._end()
                     raise RecordingFailed(f"the recording's writer did not start within "
                                           f"{READY_TIMEOUT_S:.0f} s")
-                byte = os.read(fd, 1)
                 if not byte:
                     break
                 line += byte
@@ -140,13 +139,12 @@ class WorkerSink:
         out = b""
         fd = self._out.fileno()
         while True:
-            ready, _, _ = select.select([fd], [], [], max(0.0, deadline - time.monotonic()))
-            if not ready:
+            chunk = _read(fd, 65536, deadline - time.monotonic())
+            if chunk is None:
                 self.child.kill()
                 self._out.close()
                 raise RecordingFailed(f"the recording's writer did not finish within "
                                       f"{CLOSE_TIMEOUT_S:.0f} s; {self.mcap_path} is incomplete")
-            chunk = os.read(fd, 65536)
             if not chunk:
                 break
             out += chunk
@@ -173,6 +171,12 @@ class WorkerSink:
             raise RecordingFailed(f"{end['error']}; {self.mcap_path} may be incomplete")
         self.counts = {str(k): int(v) for k, v in end["counts"].items()}
         return self.counts
+
+
+def _read(fd: int, n: int, timeout_s: float) -> bytes | None:
+    """Up to ``n`` bytes of ``fd`` (b"" at its end), or None when none came in time."""
+    ready, _, _ = select.select([fd], [], [], max(0.0, timeout_s))
+    return os.read(fd, n) if ready else None
 
 
 class _Child:
