@@ -21,8 +21,8 @@ from __future__ import annotations
 
 import errno
 import os
-from collections.abc import Sequence
-from typing import Final, NamedTuple
+from collections.abc import Callable, Sequence
+from typing import Any, Final, NamedTuple
 
 from mypy_extensions import mypyc_attr
 
@@ -107,9 +107,9 @@ class I2CMessage:
 class MessageRecord(NamedTuple):
     """What happened on the wire for one message, as a tap, an observer or a capture sees it.
 
-    A named tuple: immutable like the frozen dataclass it was, and built ten times cheaper
-    in the compiled build (mypyc runs a dataclass's generated ``__init__`` interpreted),
-    which matters on a recorded bus (one per message)."""
+    A named tuple: immutable like the frozen dataclass it was, and cheaper to build, which
+    matters on a recorded bus (one per message). The bus builds them with
+    ``message_record``."""
 
     start_ns: int
     end_ns: int
@@ -118,6 +118,19 @@ class MessageRecord(NamedTuple):
     data: bytes  # bytes written by the master, or read by it
     acked: bool
     repeated_start: bool
+
+
+# the named tuple's own __new__ is Python code (collections' generated lambda), run even
+# in the compiled build: twice as long as the C of tuple.__new__, once per observed message
+_tuple_new: Final[Callable[..., Any]] = tuple.__new__
+
+
+def message_record(start_ns: int, end_ns: int, addr: int, read: bool, data: bytes, acked: bool,
+                   repeated_start: bool) -> MessageRecord:
+    """``MessageRecord(...)``, built in C."""
+    rec: MessageRecord = _tuple_new(MessageRecord, (start_ns, end_ns, addr, read, data, acked,
+                                                    repeated_start))
+    return rec
 
 
 @mypyc_attr(allow_interpreted_subclasses=True)  # captures, recordings and users tap the bus
@@ -372,7 +385,7 @@ class I2CBus:
                     active.i2c_stop()
                 self._spend(BITS_STOP)
                 if taps or observed is not None:
-                    rec = MessageRecord(start_ns, self._now_ns(), m.addr, m.read, b"", False, rep_start)
+                    rec = message_record(start_ns, self._now_ns(), m.addr, m.read, b"", False, rep_start)
                     for tap in taps:
                         tap.on_message(self, rec)
                     if observed is not None:
@@ -407,7 +420,7 @@ class I2CBus:
                 dev.i2c_stop()
                 active = None
             if taps or observed is not None:
-                rec = MessageRecord(start_ns, self._now_ns(), m.addr, m.read, data, True, rep_start)
+                rec = message_record(start_ns, self._now_ns(), m.addr, m.read, data, True, rep_start)
                 for tap in taps:
                     tap.on_message(self, rec)
                 if observed is not None:
@@ -432,7 +445,7 @@ class I2CBus:
             m = msgs[i]
             if i == nacked:
                 end = t + (BITS_START + BITS_BYTE + BITS_STOP) * bit_ns if moves else t
-                records.append(MessageRecord(t, end, m.addr, m.read, b"", False, repeated))
+                records.append(message_record(t, end, m.addr, m.read, b"", False, repeated))
                 break
             if m.read:
                 data = results[k]
@@ -442,7 +455,7 @@ class I2CBus:
             rep_next = i != n - 1 and not m.read and m.length == 1 and msgs[i + 1].read
             bits = BITS_START + BITS_BYTE * (1 + len(data)) + (0 if rep_next else BITS_STOP)
             end = t + bits * bit_ns if moves else t
-            records.append(MessageRecord(t, end, m.addr, m.read, data, True, repeated))
+            records.append(message_record(t, end, m.addr, m.read, data, True, repeated))
             t, repeated = end, rep_next
         self._notify(records)
 

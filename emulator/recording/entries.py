@@ -11,9 +11,8 @@ interpreter, so the format is the same at both ends.
 from __future__ import annotations
 
 import marshal
+import operator
 from typing import Any, Final
-
-from emulator.bus import MessageRecord
 
 # an I2C message as it was on the wire: emulator.bus.MessageRecord's fields, as a tuple
 # (start_ns, end_ns, addr, read, data, acked, repeated_start)
@@ -29,21 +28,28 @@ TRANSFORMS: Final = 4  # payload: a list of Transform, a foxglove.FrameTransform
 LOG_LINE: Final = 5  # payload: (name, message, warning), a foxglove.Log
 FRAMES_CONFIG: Final = 6  # payload: frames.frames_config()'s, before any transaction
 FRAMES: Final = 7  # payload: a list of WireRecord, in bus order
+TRUTH: Final = 8  # payload: a samples.TruthSample
+ESTIMATE: Final = 9  # payload: a samples.EstimateSample
 
 
-def wire_record(r: MessageRecord) -> WireRecord:
-    """A bus message as a plain tuple (marshal writes no named tuple)."""
-    return (r.start_ns, r.end_ns, r.addr, r.read, r.data, r.acked, r.repeated_start)
+# marshal's version 2: the newer ones look every object up in a table of those already
+# written (to write a repeated one as a reference), 20 % of the encoding for no gain here
+_VERSION: Final = 2
+
+# a bus message as a plain tuple (marshal writes no named tuple): a whole slice of a tuple
+# subclass is a new plain tuple, copied in C, where reading seven fields by name is seven
+# attribute lookups
+PLAIN: Final = operator.itemgetter(slice(None))
 
 
 def encode_batch(batch: list[Any]) -> bytes:
     """A batch of entries as bytes; ``ValueError`` names an entry that is not plain data."""
     try:
-        return marshal.dumps(batch)
+        return marshal.dumps(batch, _VERSION)
     except ValueError:
         for entry in batch:
             try:
-                marshal.dumps(entry)
+                marshal.dumps(entry, _VERSION)
             except ValueError:
                 raise ValueError(f"a recording entry of kind {entry[0]!r} (topic "
                                  f"{entry[1]!r}) is not plain data: {entry[3]!r}") from None

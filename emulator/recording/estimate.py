@@ -5,26 +5,25 @@ The layer that drives the host (``emulator.experiments.record``) registers
 compiled core, because it runs on every tick of the host's motion loop (83 a
 simulated second), and it needs no host code: a tick record's ``line`` and
 ``speeds_mm_s`` and the estimate mapped into the world frame are plain values.
+It only feeds them, with the truth's pose at that instant; the writer builds the
+records (``samples.tick_record``).
 """
 
 from __future__ import annotations
 
-import math
-from typing import Any, Final
+from typing import Any
 
 from emulator.clock import VirtualClock
 from emulator.recording import schemas
+from emulator.recording.samples import HOST_POSE_TOPIC, HOST_TICK_TOPIC
 from emulator.recording.session import EmulatorRecording
-from emulator.recording.truth import WORLD_FRAME
-from emulator.world.angles import wrap_deg
 from emulator.world.truth import WorldTruth
 
-HOST_POSE_TOPIC: Final = "/host/pose"
-HOST_TICK_TOPIC: Final = "/host/tick"
+__all__ = ["HOST_POSE_TOPIC", "HOST_TICK_TOPIC", "EstimateTicks"]
 
 
 class EstimateTicks:
-    """Feeds ``session`` the host's estimate and its error from the truth, per tick."""
+    """Feeds ``session`` the host's estimate and the truth's pose, per tick."""
 
     def __init__(self, session: EmulatorRecording) -> None:
         self.session = session
@@ -41,12 +40,9 @@ class EstimateTicks:
         self.session.sync(t)
         x, y, h = world
         tx, ty, th = self.truth.pose
-        feed = self.feed
-        feed.pose(HOST_POSE_TOPIC, t, WORLD_FRAME, x, y, h)
-        feed.log(HOST_TICK_TOPIC, {
-            "line": tr.line, "x_m": x, "y_m": y, "heading_deg": wrap_deg(math.degrees(h)),
-            "commanded_speeds_mm_s": list(tr.speeds_mm_s),
-            "error_position_m": math.hypot(x - tx, y - ty),
-            "error_heading_deg": abs(wrap_deg(math.degrees(h - th))),
-        }, t)
+        line: int = tr.line
+        speeds: tuple[int, int, int, int] = tr.speeds_mm_s  # the host's ints
+        # float(): a pure build's numpy scalars as plain floats, for the worker's pipe (marshal)
+        self.feed.estimate(t, (line, float(x), float(y), float(h), float(tx), float(ty),
+                               float(th), speeds))
         self.ticks += 1

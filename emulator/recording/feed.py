@@ -15,22 +15,25 @@ from typing import Any, Final, Protocol
 
 from emulator.bus import MessageRecord
 from emulator.recording.entries import (
+    ESTIMATE,
     FOXGLOVE_CHANNEL,
     FRAMES,
     FRAMES_CONFIG,
     JSON,
     JSON_CHANNEL,
     LOG_LINE,
+    PLAIN,
     POSE,
     TRANSFORMS,
+    TRUTH,
     Transform,
     WireRecord,
-    wire_record,
 )
+from emulator.recording.samples import EstimateSample, TruthSample
 from emulator.recording.writer import InlineSink, Writer
 
 __all__ = ["FLUSH_EVERY", "FOXGLOVE_CHANNEL", "FRAMES", "FRAMES_CONFIG", "Feed", "JSON",
-           "JSON_CHANNEL", "LOG_LINE", "POSE", "Sink", "TRANSFORMS", "Transform", "WireRecord"]
+           "JSON_CHANNEL", "LOG_LINE", "POSE", "Sink", "TRANSFORMS", "Transform"]
 
 # entries (bus messages included) held before they go to a worker in one batch; with a
 # live server the truth sampler flushes 25 times a simulated second, so a live viewer
@@ -69,6 +72,9 @@ class Feed:
         self._flush_every = flush_every
         self._topics: set[str] = set()
         self._closed = False
+        # a live viewer, to hand everything to at once (the truth sampler, each sample);
+        # a sink knows its port when it opens
+        self.live = sink.port is not None
 
     @property
     def port(self) -> int | None:
@@ -144,6 +150,22 @@ class Feed:
                                                  for p, c, x, y, yaw in transforms]))
         self._at(t_ns)
 
+    def truth(self, t_ns: int, sample: TruthSample) -> None:
+        """What the emulator knows at ``t_ns`` (the truth topics, built by the writer)."""
+        if self._writer is not None:
+            self._writer.truth(t_ns, sample)
+        else:
+            self._put((TRUTH, "", t_ns, sample))
+        self._at(t_ns)
+
+    def estimate(self, t_ns: int, sample: EstimateSample) -> None:
+        """The host's estimate at one of its ticks (``/host/pose``, ``/host/tick``)."""
+        if self._writer is not None:
+            self._writer.estimate(t_ns, sample)
+        else:
+            self._put((ESTIMATE, "", t_ns, sample))
+        self._at(t_ns)
+
     def line(self, topic: str, t_ns: int, name: str, message: str, warning: bool) -> None:
         if self._writer is not None:
             self._writer.line(topic, t_ns, name, message, warning)
@@ -161,8 +183,10 @@ class Feed:
             self._writer.frames(records)
             return
         wire = self._wire
-        for r in records:
-            wire.append(wire_record(r))
+        # as plain tuples at once: a named tuple is never untracked by the garbage
+        # collector, and held until the batch goes out, it made its collections cost more
+        # than the copy
+        wire.extend(map(PLAIN, records))
         if len(wire) + len(self._batch) >= self._flush_every:
             self.flush()
 

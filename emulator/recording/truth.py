@@ -11,28 +11,31 @@ sample period behind.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
-from typing import Any, Final
+from typing import Final
 
 from emulator.emulator import Emulator
-from emulator.interfaces import BridgeMode
-from emulator.plant.drivetrain import WHEEL_NAMES, wheel_positions_m
+from emulator.plant.drivetrain import wheel_positions_m
 from emulator.recording import schemas
 from emulator.recording.feed import Feed, Transform
+from emulator.recording.samples import (
+    POWER_TOPIC,
+    ROBOT_FRAME,
+    TF_STATIC_TOPIC,
+    TF_TOPIC,
+    TRUTH_BODY_TOPIC,
+    TRUTH_POSE_TOPIC,
+    WHEELS_TOPIC,
+    WORLD_FRAME,
+    PowerSample,
+    WheelSample,
+)
 
-TRUTH_POSE_TOPIC: Final = "/truth/pose"
-TRUTH_BODY_TOPIC: Final = "/truth/body"
-TF_TOPIC: Final = "/tf"
-TF_STATIC_TOPIC: Final = "/tf_static"
-WHEELS_TOPIC: Final = "/truth/wheels"
-POWER_TOPIC: Final = "/truth/power"
-WORLD_FRAME: Final = "world"
-ROBOT_FRAME: Final = "robot"
+__all__ = ["DEFAULT_RATE_HZ", "POWER_TOPIC", "ROBOT_FRAME", "TF_STATIC_TOPIC", "TF_TOPIC",
+           "TRUTH_BODY_TOPIC", "TRUTH_POSE_TOPIC", "TruthSampler", "WHEELS_TOPIC", "WORLD_FRAME"]
+
 IMU_UNITS: Final = 2  # the sensor module's two IMU units; the model puts both at the body origin
 STATIC_EVERY_S: Final = 1.0
-# by value: an enum member's ``name`` runs Python code, four times a sample
-_MODE_NAMES: Final = {int(m): m.name for m in BridgeMode}
 DEFAULT_RATE_HZ: Final = 25.0  # truth for plots and the 3D view; the host estimate has every tick
 
 
@@ -65,21 +68,17 @@ class TruthSampler:
         t = emu.clock.now_ns()
         if self.before_log is not None:
             self.before_log(t)
-        x, y, h = (float(v) for v in emu.truth.pose)
-        feed.pose(TRUTH_POSE_TOPIC, t, WORLD_FRAME, x, y, h)
-        feed.transforms(TF_TOPIC, t, [(WORLD_FRAME, ROBOT_FRAME, x, y, h)])
         if t >= self._static_next_ns:
             feed.transforms(TF_STATIC_TOPIC, t, self._static())
             self._static_next_ns = t + round(STATIC_EVERY_S * 1e9)
+        x, y, h = emu.truth.pose
         body = emu.body
-        feed.log(TRUTH_BODY_TOPIC, {
-            "x_m": x, "y_m": y, "heading_deg": math.degrees(h),
-            "vx_m_s": body.vx_m_s, "vy_m_s": body.vy_m_s,
-            "yaw_rate_dps": math.degrees(body.yaw_rate_rad_s)}, t)
-        feed.log(WHEELS_TOPIC, self._wheels(), t)
-        feed.log(POWER_TOPIC, self._power(), t)
+        # float(): a pure build's numpy scalars as plain floats, for the worker's pipe
+        feed.truth(t, ((float(x), float(y), float(h)),
+                       (float(body.vx_m_s), float(body.vy_m_s), float(body.yaw_rate_rad_s)),
+                       self._wheels(), self._power()))
         self.samples += 1
-        if feed.port is not None:  # a live viewer: everything so far goes out now
+        if feed.live:  # a live viewer: everything so far goes out now
             feed.flush()
 
     def _static(self) -> list[Transform]:
@@ -91,28 +90,20 @@ class TruthSampler:
             out.append((ROBOT_FRAME, f"sharp{i}", m.x_m, m.y_m, m.axis_rad))
         return out
 
-    def _wheels(self) -> dict[str, Any]:
+    def _wheels(self) -> list[WheelSample]:
         body = self.emu.body
-        rim, ground, slip, cur, duty, mode, temp, alert = [], [], [], [], [], [], [], []
+        vx, yaw_rate = body.vx_m_s, body.yaw_rate_rad_s
+        out: list[WheelSample] = []
         for w, (_px, py) in zip(self.emu.wheels, self._positions, strict=True):
-            u = w.speed_mm_s
-            g = (body.vx_m_s - body.yaw_rate_rad_s * py) * 1000.0
-            rim.append(u)
-            ground.append(g)
-            slip.append(u - g)
-            cur.append(w.current_a)
-            duty.append(w.bridge.duty)
-            mode.append(_MODE_NAMES[int(w.bridge.mode)])
-            temp.append(w.bridge.tj_c)
-            alert.append(bool(w.alert))
-        return {"names": list(WHEEL_NAMES), "rim_speed_mm_s": rim, "ground_speed_mm_s": ground,
-                "slip_mm_s": slip, "current_a": cur, "duty": duty, "bridge_mode": mode,
-                "bridge_temperature_c": temp, "bridge_alert": alert}
+            bridge = w.bridge
+            out.append((float(w.speed_mm_s), float((vx - yaw_rate * py) * 1000.0),
+                        float(w.current_a), float(bridge.duty), int(bridge.mode),
+                        float(bridge.tj_c), bool(w.alert)))
+        return out
 
-    def _power(self) -> dict[str, Any]:
+    def _power(self) -> PowerSample:
         p = self.emu.power
         b = p.battery
-        return {"pack_v": b.terminal_v, "ocv_v": b.ocv_v, "soc": b.soc,
-                "battery_current_a": b.current_a, "motor_line_v": p.motor_line_v,
-                "logic_line_v": p.logic_line_v, "cutoff_on": bool(p.cutoff.on),
-                "cutoff_transitions": p.cutoff.transitions, "rails": dict(p.rail_on)}
+        return (float(b.terminal_v), float(b.ocv_v), float(b.soc), float(b.current_a),
+                float(p.motor_line_v), float(p.logic_line_v), bool(p.cutoff.on),
+                int(p.cutoff.transitions), dict(p.rail_on))

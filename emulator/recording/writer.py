@@ -15,9 +15,11 @@ from collections.abc import Sequence
 from typing import Any
 
 from emulator.recording import entries as kinds
+from emulator.recording import samples
 from emulator.recording.entries import Transform, WireRecord
 from emulator.recording.frames import FrameDecoder
 from emulator.recording.recorder import Recorder, messages, timestamp
+from emulator.recording.samples import EstimateSample, TruthSample
 
 
 def quaternion_z(yaw_rad: float) -> Any:
@@ -78,6 +80,25 @@ class Writer:
     def line(self, topic: str, t_ns: int, name: str, message: str, warning: bool) -> None:
         self.rec.log(topic, log_msg(t_ns, name, message, warning), t_ns)
 
+    def truth(self, t_ns: int, sample: TruthSample) -> None:
+        """The truth topics of one sample: pose, the world -> robot transform, body,
+        wheels, power."""
+        pose, body, wheels, power = sample
+        x, y, h = pose
+        rec = self.rec
+        self.pose(samples.TRUTH_POSE_TOPIC, t_ns, samples.WORLD_FRAME, x, y, h)
+        self.transforms(samples.TF_TOPIC, t_ns, [(samples.WORLD_FRAME, samples.ROBOT_FRAME,
+                                                  x, y, h)])
+        rec.log(samples.TRUTH_BODY_TOPIC, samples.body_record(pose, body), t_ns)
+        rec.log(samples.WHEELS_TOPIC, samples.wheels_record(wheels), t_ns)
+        rec.log(samples.POWER_TOPIC, samples.power_record(power), t_ns)
+
+    def estimate(self, t_ns: int, sample: EstimateSample) -> None:
+        """The host's estimate at one tick: its pose and its ``/host/tick`` record."""
+        _line, x, y, h, _tx, _ty, _th, _speeds = sample
+        self.pose(samples.HOST_POSE_TOPIC, t_ns, samples.WORLD_FRAME, x, y, h)
+        self.rec.log(samples.HOST_TICK_TOPIC, samples.tick_record(sample), t_ns)
+
     def frames(self, records: Sequence[WireRecord]) -> None:
         """Bus messages, in bus order."""
         if self.decoder is None:
@@ -92,6 +113,10 @@ class Writer:
                 self.frames(payload)
             elif kind == kinds.JSON:
                 self.json(topic, payload, t)
+            elif kind == kinds.ESTIMATE:
+                self.estimate(t, payload)
+            elif kind == kinds.TRUTH:
+                self.truth(t, payload)
             elif kind == kinds.POSE:
                 frame, x, y, yaw = payload
                 self.pose(topic, t, frame, x, y, yaw)

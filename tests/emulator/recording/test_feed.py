@@ -8,7 +8,7 @@ import pytest
 
 from emulator.bus import MessageRecord
 from emulator.recording import entries as kinds
-from emulator.recording.entries import decode_batch, encode_batch, wire_record
+from emulator.recording.entries import PLAIN, decode_batch, encode_batch
 from emulator.recording.feed import Feed
 
 RECORDS = [
@@ -27,7 +27,11 @@ BATCH = [
     (kinds.POSE, "/p", 6, ("world", 0.5, -1.25, 3.0)),
     (kinds.TRANSFORMS, "/tf", 7, [("world", "robot", 0.5, -1.25, 3.0)]),
     (kinds.LOG_LINE, "/log", 8, ("faults", "corrupt motor", True)),
-    (kinds.FRAMES, "", 0, [wire_record(r) for r in RECORDS]),
+    (kinds.FRAMES, "", 0, [PLAIN(r) for r in RECORDS]),
+    (kinds.TRUTH, "", 9, ((0.5, -1.25, 3.0), (0.2, 0.0, -0.1),
+                          [(101.0, 99.5, 0.4, 0.25, 1, 31.5, False)] * 4,
+                          (11.9, 12.1, 0.93, 1.7, 11.8, 11.9, False, 0, {"logic": True}))),
+    (kinds.ESTIMATE, "", 10, (3, 0.5, -1.2, 3.1, 0.5, -1.25, 3.0, (100, 100, 100, 100))),
 ]
 
 
@@ -43,7 +47,8 @@ def test_an_entry_reaches_the_worker_as_it_was_fed(entry):
 def test_a_batch_keeps_its_entries_and_bus_messages_in_order():
     out = _roundtrip(BATCH)
     assert out == BATCH
-    assert [MessageRecord(*t) for t in out[-1][3]] == RECORDS
+    (frames,) = [e for e in out if e[0] == kinds.FRAMES]
+    assert [MessageRecord(*t) for t in frames[3]] == RECORDS
 
 
 def test_an_entry_that_is_not_plain_data_is_named():
@@ -76,6 +81,20 @@ class _Keep:
         return {"/a": 1}
 
 
+def test_a_bus_builds_the_same_records_as_the_named_tuple():
+    from emulator.bus import message_record
+
+    for r in RECORDS:
+        built = message_record(*r)
+        assert built == r and type(built) is MessageRecord and built.data == r.data
+
+
+def test_a_feed_knows_a_live_viewer_from_its_sink():
+    live = _Keep()
+    live.port = 8765
+    assert Feed(live).live and not Feed(_Keep()).live
+
+
 def test_a_batch_holds_the_entries_in_order_then_the_bus_messages():
     sink = _Keep()
     feed = Feed(sink)
@@ -104,7 +123,7 @@ def test_a_full_batch_goes_out_by_itself():
     assert len(sink.batches) == 1
     feed.transaction(RECORDS[2:3])
     assert len(sink.batches) == 2 and sink.batches[1] == [
-        (kinds.FRAMES, "", 0, [wire_record(r) for r in RECORDS[1:3]])]
+        (kinds.FRAMES, "", 0, [PLAIN(r) for r in RECORDS[1:3]])]
 
 
 def test_numpy_values_go_to_a_worker_as_plain_floats():
