@@ -33,14 +33,14 @@ from __future__ import annotations
 
 from typing import ClassVar, Final
 
-from host.drivers.base import (
+from host.frozen import FrozenValue
+from host.robot_constants import MM_PER_COUNT
+from host.uptime import (
     UPTIME_RATE_TOLERANCE,
     UPTIME_SLACK_MS,
     UPTIME_WRAP_MS,
     uptime_went_back,
 )
-from host.frozen import FrozenValue
-from host.robot_constants import MM_PER_COUNT
 from protocol import MAX_SPEED_MM_S
 
 MAX_PLAUSIBLE_WHEEL_SPEED_MM_S: Final = 3 * MAX_SPEED_MM_S

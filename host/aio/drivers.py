@@ -21,7 +21,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from host.aio.link import AsyncProtocolClient
-from host.drivers.base import Identity, ModuleStatus, uptime_floor_ms, uptime_went_back
+from host.drivers.base import Identity, ModuleStatus
 from host.drivers.battery import BatteryMonitor, BatteryReading
 from host.drivers.imu_seq import SeqWatch
 from host.drivers.motor import DEFAULT_WATCHDOG_MS, DriveState, MotorController
@@ -31,6 +31,7 @@ from host.link import Bus, NoAcknowledge
 from host.motion.interfaces import EncoderReading
 from host.plausibility import IMPLAUSIBLE_RETRIES, PLAUSIBLE, WENT_BACK, EncoderCheck, EncoderSample
 from host.robot_constants import BATTERY_ADC_ADDRESS, DEFAULT_IMU_CONFIG
+from host.uptime import uptime_floor_ms, uptime_went_back
 
 
 class AsyncModuleDriver:

@@ -17,38 +17,17 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from enum import IntFlag
-from typing import Any, ClassVar, Final
+from typing import Any, ClassVar
 
 from host.clock import Clock
 from host.errors import WrongModule
 from host.link import NoAcknowledge, ProtocolClient
+from host.uptime import UPTIME_RATE_TOLERANCE as UPTIME_RATE_TOLERANCE
+from host.uptime import UPTIME_SLACK_MS as UPTIME_SLACK_MS
+from host.uptime import UPTIME_WRAP_MS as UPTIME_WRAP_MS
+from host.uptime import uptime_floor_ms as uptime_floor_ms
+from host.uptime import uptime_went_back as uptime_went_back
 from protocol import ModuleId, ResetCause, flag_names
-
-UPTIME_WRAP_MS: Final = 1 << 32
-_WRAP_WINDOW_MS: Final = 600_000  # a drop from the last 10 min of the range to its first 10 min is a wrap
-UPTIME_SLACK_MS: Final = 100
-"""Latching delay of a returned timestamp plus the bus time of the read (A)."""
-UPTIME_RATE_TOLERANCE: Final = 0.02
-"""Module clock (internal RC or crystal) against the host's, generous (A)."""
-
-
-def uptime_floor_ms(last_ms: int | None, last_t_s: float, now_s: float) -> int | None:
-    """The least uptime a module seen at ``last_ms`` (host time ``last_t_s``) can show at
-    ``now_s`` if it did not reboot; None before the first reading.
-
-    Up to ``UPTIME_SLACK_MS`` below ``last_ms`` soon after it: a latched timestamp (the
-    encoders') can be a few ms older than an uptime read just before (GET_STATUS's), and
-    taking that for a reboot cost a GET_STATUS on one host tick in twenty."""
-    if last_ms is None:
-        return None
-    floor = last_ms + int((now_s - last_t_s) * 1000.0 * (1.0 - UPTIME_RATE_TOLERANCE)) - UPTIME_SLACK_MS
-    return floor % UPTIME_WRAP_MS if floor >= 0 else 0
-
-
-def uptime_went_back(new_ms: int, last_ms: int) -> bool:
-    if new_ms >= last_ms:
-        return False
-    return not (last_ms > UPTIME_WRAP_MS - _WRAP_WINDOW_MS and new_ms < _WRAP_WINDOW_MS)
 
 
 @dataclass(frozen=True)

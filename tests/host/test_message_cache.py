@@ -9,7 +9,6 @@ import pickle
 import pytest
 from smbus2 import i2c_msg
 
-import host.drivers  # noqa: F401  (host.plausibility is loaded through the drivers: a cycle)
 from host.link import MessageCache
 from host.localization import OdometryStep, Pose
 from host.motion.interfaces import EncoderReading, ImuReading
