@@ -25,9 +25,9 @@ import protocol
 from host.errors import RetriesExhausted
 
 if TYPE_CHECKING:
-    from host.link import Exchange, LinkRules
+    from host.link_rules import Exchange, LinkRules
 
-READ = 1  # host.link.READ (not imported: link.py imports this module)
+READ = 1  # host.link_rules.READ (not imported: link_rules.py imports this module)
 
 
 def confirmed(

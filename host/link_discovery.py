@@ -1,4 +1,4 @@
-"""Version discovery (protocol-v2.md section 2), a part of the link's rules (``host.link``).
+"""Version discovery (protocol-v2.md section 2), a part of the link's rules (``host.link_rules``).
 
 A host that does not know a module's version sends it a version 1 IDENTIFY; the answer
 comes in version 1 even from a version 2 module, so only the popcount guards it, and the
@@ -15,7 +15,7 @@ import protocol
 from host.errors import RetriesExhausted
 
 if TYPE_CHECKING:
-    from host.link import Exchange, LinkRules
+    from host.link_rules import Exchange, LinkRules
 
 _IDENTIFY = protocol.command("IDENTIFY")
 

@@ -1,4 +1,4 @@
-"""The asyncio driver of the link rules (``host.link.LinkRules``)."""
+"""The asyncio driver of the link rules (``host.link_rules.LinkRules``)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,8 @@ import asyncio
 from collections.abc import Callable
 from typing import Any
 
-from host.link import DONE, SLEEP, WRITE, Bus, LinkRules, LinkStats, MessageCache, Rules
+from host.link_rules import DONE, SLEEP, WRITE, Bus, LinkRules, LinkStats, Rules
+from host.messages import MessageCache
 from protocol import Command
 
 
