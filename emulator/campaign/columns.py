@@ -59,6 +59,18 @@ def link_values(link: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
     return {f"link_{m}_{c}": link.get(m, {}).get(c) for m in LINK_MODULES for c in LINK_COUNTERS}
 
 
+def link_totals(links: Sequence[Mapping[str, Mapping[str, Any]]]) -> dict[str, dict[str, int]]:
+    """The link counters of several robots (``HostRig.link_counters()`` each) as one row's:
+    each counter summed over the robots, but ``version``, the highest any of them discovered
+    (every robot of a run has the same modules' builds; 0: none got that far)."""
+    out: dict[str, dict[str, int]] = {}
+    for m in LINK_MODULES:
+        counts = [link.get(m, {}) for link in links]
+        out[m] = {c: max((n.get(c, 0) for n in counts), default=0) if c == "version"
+                  else sum(n.get(c, 0) for n in counts) for c in LINK_COUNTERS}
+    return out
+
+
 # -- fault-log counters ------------------------------------------------------------------
 @dataclass(frozen=True)
 class FaultCounter:

@@ -8,12 +8,14 @@ limit).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import hashlib
 import os
 import tempfile
+import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -77,8 +79,8 @@ class Experiment:
     def samples(self, result: Any) -> list[list[Sample]]:
         if hasattr(result, "paths"):
             return [s for _, s in result.paths]
-        if hasattr(result, "runs"):  # rotation: one path per run
-            return [r.samples for r in result.runs if r.samples]
+        if hasattr(result, "runs"):  # rotation: one path per run; drift's robot stays put
+            return [r.samples for r in result.runs if getattr(r, "samples", None)]
         return [result.samples] if getattr(result, "samples", None) else []
 
 
@@ -153,13 +155,37 @@ def _run(job: RunJob) -> dict[str, Any]:
     }
 
 
+@contextlib.contextmanager
+def rigs_built() -> Iterator[list[Any]]:
+    """Every HostRig this thread builds inside the block, in order (``RIG_OBSERVERS``; a
+    worker of an existing Dask cluster may run other jobs in its other threads)."""
+    from emulator.experiments.rig import RIG_OBSERVERS
+
+    rigs: list[Any] = []
+    me = threading.get_ident()
+
+    def observe(rig: Any) -> None:
+        if threading.get_ident() == me:
+            rigs.append(rig)
+
+    RIG_OBSERVERS.append(observe)
+    try:
+        yield rigs
+    finally:
+        RIG_OBSERVERS.remove(observe)
+
+
 def _run_experiment(job: RunJob) -> dict[str, Any]:
     exp = EXPERIMENTS[str(job.experiment)]
     # the procedures build their own robots: the variant's faults go in as [[faults]] tables
     scenario = dataclasses.replace(job.scenario, faults=[*job.scenario.faults, *job.faults])
-    result = exp.run(seed=job.seed, scenario=scenario, **(exp.defaults | job.options))
+    with rigs_built() as rigs:
+        result = exp.run(seed=job.seed, scenario=scenario, **(exp.defaults | job.options))
     d = result.as_dict()
     row: dict[str, Any] = {"outcome": "completed", "reason": None}
+    # the counters of all its robots, summed (columns.link_totals)
+    row |= C.link_values(C.link_totals([rig.link_counters() for rig in rigs]))
+    row |= C.fault_values([r.as_dict() for rig in rigs for r in rig.emu.faults.log])
     row |= {key: float(d[key]) for key, _ in exp.figures}
     runs = exp.samples(result)
     if runs:

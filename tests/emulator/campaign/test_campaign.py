@@ -245,4 +245,5 @@ def test_experiment_row_has_its_figures_with_the_variants_faults(tmp_path: Path)
     ref = rotate(20.0, 1, seed=2, scenario=faulted)
     assert row["mean_final_error_deg"] == ref.runs[0].final_error_deg
     assert row["final_heading_error_deg"] is not None and row.get("ex_mm") is None
-    assert row.get("fault_corruptions") is None  # the procedure's robot is its own
+    # the procedure's robot counts as a script run's does (test_experiment_counters.py)
+    assert row["fault_corruptions"] > 0 and row["link_sensor_rereads"] > 0
