@@ -18,11 +18,24 @@ from host.messages import MessageCache
 class ProtocolClient(LinkRules):
     """The blocking driver of ``LinkRules``: an smbus2-compatible bus and a clock."""
 
-    def __init__(self, bus: Bus, address: int, clock: Clock, **limits: Any) -> None:
-        """``limits``: the rules' own keyword arguments (``LinkRules``: ``max_rereads``,
-        ``max_busy_retries``, ``busy_retry_s``, ``max_resends``, ``max_read_resends``,
-        ``version``), as ``host.aio.AsyncProtocolClient`` takes them."""
-        super().__init__(address, **limits)
+    def __init__(
+        self,
+        bus: Bus,
+        address: int,
+        clock: Clock,
+        *,
+        max_rereads: int = 3,
+        max_busy_retries: int = 20,
+        busy_retry_s: float = 100e-6,
+        max_resends: int = 2,
+        version: int | None = None,
+        max_read_resends: int = 5,
+    ) -> None:
+        # the rules' keywords spelled out again: mypyc passes ``super().__init__(address,
+        # **limits)`` wrongly (the dict as the first limit: "int object expected; got dict")
+        super().__init__(address, max_rereads=max_rereads, max_busy_retries=max_busy_retries,
+                         busy_retry_s=busy_retry_s, max_resends=max_resends, version=version,
+                         max_read_resends=max_read_resends)
         self.bus = bus
         self.clock = clock
         self._msgs = MessageCache(address)

@@ -260,3 +260,20 @@ def test_each_answer_is_the_modules_latest_one(rig: Rig) -> None:
     with pytest.raises(ModuleError):
         rig.client.call("GET_IMU", unit=0)  # not a motor command: an error frame in the buffer
     assert rig.motor.encoders()[1][0] > counts[-1]
+
+
+def test_the_links_names_are_imported_from_host_link_where_they_were() -> None:
+    # the rules (host.link_rules) and the blocking driver (host.link_client) have their own
+    # modules; users' imports from host.link stay as they were
+    import host.link as link
+    import host.link_client
+    import host.link_rules
+
+    assert link.ProtocolClient is host.link_client.ProtocolClient
+    assert issubclass(link.ProtocolClient, host.link_rules.LinkRules)
+    for name in ("LinkRules", "LinkStats", "Bus", "WRITE", "READ", "SLEEP", "DONE",
+                 "ERROR_RESPONSE_LEN", "Action", "Exchange", "Rules"):
+        assert getattr(link, name) is getattr(host.link_rules, name), name
+    for name in ("LinkError", "ModuleError", "NoAcknowledge", "RetriesExhausted",
+                 "UnsupportedVersion", "MessageCache"):
+        assert hasattr(link, name), name
