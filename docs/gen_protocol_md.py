@@ -185,7 +185,7 @@ def _popcount_blind_identify() -> tuple[int, int]:
 def v2_defence() -> str:
     """docs/protocol.md's v2 defence in depth part, from host.crc_blind and host.plausibility."""
     from host.crc_blind import CONFIRM, ORDER, STRUCTURE, confirm_prefix_len
-    from host.drivers.base import UPTIME_RATE_TOLERANCE, UPTIME_SLACK_MS
+    from host.uptime import UPTIME_RATE_TOLERANCE, UPTIME_SLACK_MS
     from host.plausibility import MAX_PLAUSIBLE_WHEEL_SPEED_MM_S
     from host.robot_constants import MM_PER_COUNT
 
@@ -232,11 +232,11 @@ def v2_defence() -> str:
         f"0-{ts_bit - 1} with counts[3] bits 1-{ts_bit} (<= {1 << (ts_bit - 1)} ms, "
         f"<= {1 << ts_bit} counts = {(1 << ts_bit) * MM_PER_COUNT:.1f} mm) look like true data, "
         "which is why the confirm read exists.",
-        "- **discovery** (`host/link.py`): the version 1 IDENTIFY answer is guarded by the popcount "
-        f"only, which passes {blind} of the {all_pairs} 2-bit errors of the motor controller's "
-        "answer with changed fields. The host takes it only when a second exchange returns the "
-        "same answer (two identical corruptions do not happen), and never one whose `protocol` "
-        "and CRC8 capability contradict each other.",
+        "- **discovery** (`host/link_discovery.py`): the version 1 IDENTIFY answer is guarded by "
+        f"the popcount only, which passes {blind} of the {all_pairs} 2-bit errors of the motor "
+        "controller's answer with changed fields. The host takes it only when a second exchange "
+        "returns the same answer (two identical corruptions do not happen), and never one whose "
+        "`protocol` and CRC8 capability contradict each other.",
         "",
         "A refused answer is read again, counted (`unconfirmed`, `implausible_rejected`) and "
         "reported to the link's `on_rejected` listeners; it is never used.", "", END]
