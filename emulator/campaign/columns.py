@@ -35,7 +35,8 @@ BASE = (
     Column("reason", pa.string(), "null, or one line: why the run was aborted, failed or cut"),
     Column("variant_digest", pa.string(), "hash of what the variant runs (all but the seed); "
            "a resumed campaign must match it"),
-    Column("sim_time_s", pa.float64(), "virtual time at the end of the run (script runs)"),
+    Column("sim_time_s", pa.float64(), "simulated time: a script run's robot's virtual time "
+           "at its end (boot and calibration included); an experiment's, summed over its robots"),
     Column("wall_time_s", pa.float64(), "wall-clock time of the run on its worker"),
     Column("final_position_error_m", pa.float64(), "host estimate vs truth at the end"),
     Column("final_heading_error_deg", pa.float64(), "host estimate vs truth at the end"),

@@ -183,7 +183,9 @@ def _run_experiment(job: RunJob) -> dict[str, Any]:
         result = exp.run(seed=job.seed, scenario=scenario, **(exp.defaults | job.options))
     d = result.as_dict()
     row: dict[str, Any] = {"outcome": "completed", "reason": None}
-    # the counters of all its robots, summed (columns.link_totals)
+    # the simulated time and the counters of all its robots, summed (columns.link_totals):
+    # each robot has its own clock, from its boot to the end of its last run
+    row["sim_time_s"] = round(sum(rig.emu.clock.now() for rig in rigs), 6)
     row |= C.link_values(C.link_totals([rig.link_counters() for rig in rigs]))
     row |= C.fault_values([r.as_dict() for rig in rigs for r in rig.emu.faults.log])
     row |= {key: float(d[key]) for key, _ in exp.figures}

@@ -1,4 +1,5 @@
-"""An experiment's row counts what the host links and the fault logs of all its robots counted."""
+"""An experiment's row counts what the host links and the fault logs of all its robots counted,
+and the simulated time they spent."""
 
 from __future__ import annotations
 
@@ -68,6 +69,9 @@ def test_a_faulted_experiment_row_sums_the_counters_of_its_robots(
     assert row["fault_reboots"] == logged("reset_module") == 2  # one in each robot
     # a sum over both robots, not the last one's
     assert row["link_sensor_rereads"] > link(rigs[-1], "sensor").rereads > 0
+    # the simulated time too: each robot's own clock, the same for the seed as by hand
+    assert row["sim_time_s"] == round(total(lambda rig: rig.emu.clock.now()), 6)
+    assert row["sim_time_s"] > rigs[-1].emu.clock.now() + DRIFT["t_s"]
     assert row["link_sensor_rereads"] == row["fault_corrupt_responses"]  # each corruption re-read
 
 
@@ -80,6 +84,9 @@ def test_an_experiment_row_without_faults_has_zero_fault_counters_not_nulls(tmp_
     assert all(row[c.name] is not None for c in LINK)
     assert row["link_sensor_calls"] > 0 and row["link_motor_calls"] > 0
     assert row["link_sensor_rereads"] == row["link_sensor_resends"] == 0
+    # two robots, each started, calibrated and then at rest for t_s
+    assert row["sim_time_s"] > DRIFT["n"] * DRIFT["t_s"]
+    assert jobs_mod.run_one(_jobs(tmp_path)["clean"])["sim_time_s"] == row["sim_time_s"]
 
 
 def test_an_experiment_counts_only_the_robots_its_own_thread_builds() -> None:
