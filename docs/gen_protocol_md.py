@@ -185,9 +185,9 @@ def _popcount_blind_identify() -> tuple[int, int]:
 def v2_defence() -> str:
     """docs/protocol.md's v2 defence in depth part, from host.crc_blind and host.plausibility."""
     from host.crc_blind import CONFIRM, ORDER, STRUCTURE, confirm_prefix_len
-    from host.uptime import UPTIME_RATE_TOLERANCE, UPTIME_SLACK_MS
     from host.plausibility import MAX_PLAUSIBLE_WHEEL_SPEED_MM_S
     from host.robot_constants import MM_PER_COUNT
+    from host.uptime import UPTIME_RATE_TOLERANCE, UPTIME_SLACK_MS
 
     longest_request = max(c.request_frame_size for c in protocol.COMMANDS)
     lines = [DEFENCE_BEGIN, "",
