@@ -35,7 +35,8 @@ BASE = (
     Column("reason", pa.string(), "null, or one line: why the run was aborted, failed or cut"),
     Column("variant_digest", pa.string(), "hash of what the variant runs (all but the seed); "
            "a resumed campaign must match it"),
-    Column("sim_time_s", pa.float64(), "virtual time at the end of the run (script runs)"),
+    Column("sim_time_s", pa.float64(), "simulated time: a script run's robot's virtual time "
+           "at its end (boot and calibration included); an experiment's, summed over its robots"),
     Column("wall_time_s", pa.float64(), "wall-clock time of the run on its worker"),
     Column("final_position_error_m", pa.float64(), "host estimate vs truth at the end"),
     Column("final_heading_error_deg", pa.float64(), "host estimate vs truth at the end"),
@@ -47,7 +48,7 @@ BASE = (
 )
 
 
-# -- host link counters: every integer counter of host.link.LinkStats, per module ----------
+# -- host link counters: every integer counter of host.link_rules.LinkStats, per module ----------
 LINK_MODULES = ("motor", "sensor")
 LINK_COUNTERS = tuple(f.name for f in dataclasses.fields(LinkStats)
                       if f.type in (int, "int")) + ("reboots_recovered",)
@@ -57,6 +58,18 @@ LINK = tuple(Column(f"link_{m}_{c}", pa.int64(), f"host link to the {m} module: 
 
 def link_values(link: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
     return {f"link_{m}_{c}": link.get(m, {}).get(c) for m in LINK_MODULES for c in LINK_COUNTERS}
+
+
+def link_totals(links: Sequence[Mapping[str, Mapping[str, Any]]]) -> dict[str, dict[str, int]]:
+    """The link counters of several robots (``HostRig.link_counters()`` each) as one row's:
+    each counter summed over the robots, but ``version``, the highest any of them discovered
+    (every robot of a run has the same modules' builds; 0: none got that far)."""
+    out: dict[str, dict[str, int]] = {}
+    for m in LINK_MODULES:
+        counts = [link.get(m, {}) for link in links]
+        out[m] = {c: max((n.get(c, 0) for n in counts), default=0) if c == "version"
+                  else sum(n.get(c, 0) for n in counts) for c in LINK_COUNTERS}
+    return out
 
 
 # -- fault-log counters ------------------------------------------------------------------
