@@ -120,6 +120,9 @@ class MessageRecord(NamedTuple):
     repeated_start: bool
 
 
+# a MessageRecord's fields as a plain tuple, in its order: what a WireLog keeps
+WireRecord = tuple[int, int, int, bool, bytes, bool, bool]
+
 # the named tuple's own __new__ is Python code (collections' generated lambda), run even
 # in the compiled build: twice as long as the C of tuple.__new__, once per observed message
 _tuple_new: Final[Callable[..., Any]] = tuple.__new__
@@ -128,9 +131,32 @@ _tuple_new: Final[Callable[..., Any]] = tuple.__new__
 def message_record(start_ns: int, end_ns: int, addr: int, read: bool, data: bytes, acked: bool,
                    repeated_start: bool) -> MessageRecord:
     """``MessageRecord(...)``, built in C."""
-    rec: MessageRecord = _tuple_new(MessageRecord, (start_ns, end_ns, addr, read, data, acked,
-                                                    repeated_start))
+    return as_message_record((start_ns, end_ns, addr, read, data, acked, repeated_start))
+
+
+def as_message_record(w: WireRecord) -> MessageRecord:
+    """The MessageRecord of a WireLog's plain record."""
+    rec: MessageRecord = _tuple_new(MessageRecord, w)
     return rec
+
+
+class WireLog:
+    """A bus's messages as plain tuples (``WireRecord``), for a recorder that keeps them all.
+
+    What a ``BusObserver`` sees, without building a named tuple per message or calling a
+    method per transaction: the bus appends each transaction's messages to ``records``
+    when it ended (after every tap, up to and including a NACKed message), after calling
+    ``before(end_ns of its first message)`` if given. ``take()`` hands the records over."""
+
+    def __init__(self, before: Callable[[int], None] | None = None) -> None:
+        self.records: list[WireRecord] = []
+        self.before = before
+
+    def take(self) -> list[WireRecord]:
+        """The records so far, in bus order; the log starts a new list."""
+        out = self.records
+        self.records = []
+        return out
 
 
 @mypyc_attr(allow_interpreted_subclasses=True)  # captures, recordings and users tap the bus
@@ -183,6 +209,7 @@ class I2CBus:
         self._devices: dict[int, I2CDevice] = {}
         self.taps: list[BusTap] = []
         self.observers: list[BusObserver] = []
+        self.wire_logs: list[WireLog] = []
         # Wire time spent on this bus; for a bus without its own clock advance
         # (the sensor module's internal bus) the firmware reads it to pace itself.
         self.wire_time_ns = 0
@@ -231,6 +258,18 @@ class I2CBus:
 
     def remove_observer(self, observer: BusObserver) -> None:
         self.observers.remove(observer)
+
+    def add_wire_log(self, log: WireLog) -> WireLog:
+        self.wire_logs.append(log)
+        return log
+
+    def remove_wire_log(self, log: WireLog) -> None:
+        self.wire_logs.remove(log)
+
+    @property
+    def observed(self) -> bool:
+        """Whether anything records this bus's transactions (observers or wire logs)."""
+        return bool(self.observers) or bool(self.wire_logs)
 
     # -- timing ----------------------------------------------------------------
     def message_time_ns(self, nbytes: int) -> int:
@@ -305,7 +344,7 @@ class I2CBus:
         active: I2CDevice | None = None
         repeated = False
         last = n - 1
-        observed = bool(self.observers)
+        observed = bool(self.observers) or bool(self.wire_logs)
         t0_ns = self._now_ns() if observed else 0
         try:
             for i in range(n):
@@ -364,7 +403,7 @@ class I2CBus:
         n = len(msgs)
         taps = self.taps
         # what the observers get at the end: the records the taps saw, as the taps left them
-        observed: list[MessageRecord] | None = [] if self.observers else None
+        observed: list[WireRecord] | None = [] if self.observers or self.wire_logs else None
         results: list[bytes] = []
         active: I2CDevice | None = None
         repeated = False
@@ -385,11 +424,13 @@ class I2CBus:
                     active.i2c_stop()
                 self._spend(BITS_STOP)
                 if taps or observed is not None:
-                    rec = message_record(start_ns, self._now_ns(), m.addr, m.read, b"", False, rep_start)
-                    for tap in taps:
-                        tap.on_message(self, rec)
+                    w: WireRecord = (start_ns, self._now_ns(), m.addr, m.read, b"", False, rep_start)
+                    if taps:
+                        rec = as_message_record(w)
+                        for tap in taps:
+                            tap.on_message(self, rec)
                     if observed is not None:
-                        observed.append(rec)
+                        observed.append(w)
                         self._notify(observed)
                 raise nack_error()
             assert dev is not None
@@ -420,11 +461,13 @@ class I2CBus:
                 dev.i2c_stop()
                 active = None
             if taps or observed is not None:
-                rec = message_record(start_ns, self._now_ns(), m.addr, m.read, data, True, rep_start)
-                for tap in taps:
-                    tap.on_message(self, rec)
+                w = (start_ns, self._now_ns(), m.addr, m.read, data, True, rep_start)
+                if taps:
+                    rec = as_message_record(w)
+                    for tap in taps:
+                        tap.on_message(self, rec)
                 if observed is not None:
-                    observed.append(rec)
+                    observed.append(w)
         if observed is not None:
             self._notify(observed)
         return results
@@ -437,7 +480,7 @@ class I2CBus:
         # the times _now_ns() gives: the clock this bus moves, or its own wire time
         moves = self.advance_clock or self.clock is None
         n = len(msgs)
-        records: list[MessageRecord] = []
+        records: list[WireRecord] = []
         t = t0_ns
         k = 0
         repeated = False
@@ -445,7 +488,7 @@ class I2CBus:
             m = msgs[i]
             if i == nacked:
                 end = t + (BITS_START + BITS_BYTE + BITS_STOP) * bit_ns if moves else t
-                records.append(message_record(t, end, m.addr, m.read, b"", False, repeated))
+                records.append((t, end, m.addr, m.read, b"", False, repeated))
                 break
             if m.read:
                 data = results[k]
@@ -455,13 +498,19 @@ class I2CBus:
             rep_next = i != n - 1 and not m.read and m.length == 1 and msgs[i + 1].read
             bits = BITS_START + BITS_BYTE * (1 + len(data)) + (0 if rep_next else BITS_STOP)
             end = t + bits * bit_ns if moves else t
-            records.append(message_record(t, end, m.addr, m.read, data, True, repeated))
+            records.append((t, end, m.addr, m.read, data, True, repeated))
             t, repeated = end, rep_next
         self._notify(records)
 
-    def _notify(self, records: list[MessageRecord]) -> None:
-        for observer in self.observers:
-            observer.on_transaction(self, records)
+    def _notify(self, records: list[WireRecord]) -> None:
+        for log in self.wire_logs:
+            if log.before is not None:
+                log.before(records[0][1])
+            log.records.extend(records)
+        if self.observers:
+            named = [as_message_record(w) for w in records]
+            for observer in self.observers:
+                observer.on_transaction(self, named)
 
     def _read_counted(self, dev: I2CDevice, addr: int) -> bytes:
         first = dev.i2c_read(1)

@@ -47,7 +47,7 @@ class InternalBus(I2CBus):
         of an address), False where that raises the NACK: the same device calls, wire time
         and counts, without building and catching an exception (the proximity sweep probes
         an address nobody may answer at the start of every sweep)."""
-        if self.taps or self.observers or self.advance_clock:
+        if self.taps or self.observed or self.advance_clock:
             try:
                 self.transfer([I2CMessage(addr, False, b"", 0)])
             except OSError:

@@ -2,7 +2,7 @@
 
 ``Recorder`` owns the sinks (an MCAP file, a Foxglove WebSocket server) and the
 channels; ``EmulatorRecording`` fills it from one Emulator through observers
-only (a bus observer, a clock event, the fault log). The host's own view (its pose
+only (a wire log on the bus, a clock event, the fault log). The host's own view (its pose
 estimate, its link counters) is added by ``emulator.experiments.record``, the
 layer that drives the host against the emulator.
 """

@@ -14,9 +14,6 @@ import marshal
 import operator
 from typing import Any, Final
 
-# an I2C message as it was on the wire: emulator.bus.MessageRecord's fields, as a tuple
-# (start_ns, end_ns, addr, read, data, acked, repeated_start)
-WireRecord = tuple[int, int, int, bool, bytes, bool, bool]
 # (parent frame, child frame, x m, y m, yaw rad) of one transform
 Transform = tuple[str, str, float, float, float]
 
@@ -27,13 +24,13 @@ POSE: Final = 3  # payload: (frame, x m, y m, yaw rad), a foxglove.PoseInFrame
 TRANSFORMS: Final = 4  # payload: a list of Transform, a foxglove.FrameTransforms
 LOG_LINE: Final = 5  # payload: (name, message, warning), a foxglove.Log
 FRAMES_CONFIG: Final = 6  # payload: frames.frames_config()'s, before any transaction
-FRAMES: Final = 7  # payload: a list of WireRecord, in bus order
+FRAMES: Final = 7  # payload: a list of emulator.bus.WireRecord, in bus order
 TRUTH: Final = 8  # payload: a samples.TruthSample
 ESTIMATE: Final = 9  # payload: a samples.EstimateSample
 
 
 # marshal's version 2: the newer ones look every object up in a table of those already
-# written (to write a repeated one as a reference), 20 % of the encoding for no gain here
+# written (to write a repeated one as a reference): 15 % more encoding, for no gain here
 _VERSION: Final = 2
 
 # a bus message as a plain tuple (marshal writes no named tuple): a whole slice of a tuple

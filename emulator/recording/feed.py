@@ -1,6 +1,6 @@
 """What a recording's producers log, handed to its writer.
 
-The producers (the bus observer, the truth sampler, the fault log, the host
+The producers (the bus's wire log, the truth sampler, the fault log, the host
 layer) run in the robot's process, on the run's own path. With the writer in
 this process (the default, ``writer.InlineSink``) the feed calls the writer's
 methods at once: nothing is held, nothing is copied. With the writer in a worker
@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from typing import Any, Final, Protocol
 
-from emulator.bus import MessageRecord
+from emulator.bus import MessageRecord, WireLog
 from emulator.recording.entries import (
     ESTIMATE,
     FOXGLOVE_CHANNEL,
@@ -27,7 +27,6 @@ from emulator.recording.entries import (
     TRANSFORMS,
     TRUTH,
     Transform,
-    WireRecord,
 )
 from emulator.recording.samples import EstimateSample, TruthSample
 from emulator.recording.writer import InlineSink, Writer
@@ -68,7 +67,9 @@ class Feed:
         self.last_ns = 0
         self.counts: dict[str, int] = {}  # messages written per topic, after close()
         self._batch: list[Any] = []
-        self._wire: list[WireRecord] = []  # the batch's bus messages
+        # the bus messages, appended by the bus itself (I2CBus.add_wire_log) or by
+        # ``transaction``; they go to the writer with the entries, after them
+        self.wire = WireLog()
         self._flush_every = flush_every
         self._topics: set[str] = set()
         self._closed = False
@@ -91,7 +92,7 @@ class Feed:
     def _put(self, entry: Any) -> None:
         batch = self._batch
         batch.append(entry)
-        if len(batch) + len(self._wire) >= self._flush_every:
+        if len(batch) + len(self.wire.records) >= self._flush_every:
             self.flush()
 
     def json_channel(self, topic: str, schema: dict[str, Any]) -> None:
@@ -120,6 +121,8 @@ class Feed:
     def _at(self, t_ns: int) -> None:
         if t_ns > self.last_ns:
             self.last_ns = t_ns
+        if self._writer is not None and self.wire.records:  # the bus messages since
+            self._writer.frames(self.wire.take())
 
     def log(self, topic: str, payload: dict[str, Any], t_ns: int) -> None:
         """A message of a JSON topic. Encoded now: a dict held until the batch goes out
@@ -179,22 +182,21 @@ class Feed:
         In a batch they go after its other entries: no other producer shares the frame
         topics, and every topic stays in time order. Not in ``last_ns``: the fault log
         is synced before each transaction, so its entries keep their own times."""
-        if self._writer is not None:
-            self._writer.frames(records)
-            return
-        wire = self._wire
-        # as plain tuples at once: a named tuple is never untracked by the garbage
-        # collector, and held until the batch goes out, it made its collections cost more
-        # than the copy
+        wire = self.wire.records
+        # as plain tuples, copied in C: the garbage collector never untracks a named tuple
         wire.extend(map(PLAIN, records))
-        if len(wire) + len(self._batch) >= self._flush_every:
+        if self._writer is not None:
+            self._writer.frames(self.wire.take())
+        elif len(wire) + len(self._batch) >= self._flush_every:
             self.flush()
 
     def flush(self) -> None:
         """Hand what was fed so far to the writer (in this process: written already)."""
-        if self._wire:
-            self._batch.append((FRAMES, "", 0, self._wire))
-            self._wire = []
+        if self.wire.records:
+            if self._writer is not None:
+                self._writer.frames(self.wire.take())
+            else:
+                self._batch.append((FRAMES, "", 0, self.wire.take()))
         if self._batch:
             batch, self._batch = self._batch, []
             self.sink.send(batch)

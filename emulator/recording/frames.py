@@ -1,9 +1,9 @@
 """The host bus as decoded frames, and the readings the host got out of them.
 
-``FrameDecoder`` runs in the recording's writer. The bus messages come from a
-bus observer (``emulator.recording.session.BusFrames``), which sees each
-transaction after every tap (faults included), so what is decoded is what the
-host received. Each message becomes one ``/bus/frames`` record (command,
+``FrameDecoder`` runs in the recording's writer. The bus messages come from
+the recording's wire log on the bus (``emulator.recording.session.BusFrames``),
+which gets each transaction after every tap (faults included), so what is
+decoded is what the host received. Each message becomes one ``/bus/frames`` record (command,
 fields, check ok); every successful exchange also goes to the topic of its
 command, ``/host/<module>/<command>``, with the fields the host decoded (the
 same ``protocol.parse_response``), and every four-channel sweep of the AS1540 to
@@ -25,9 +25,9 @@ from collections.abc import Mapping, Sequence
 from typing import Any, Final
 
 import protocol
+from emulator.bus import WireRecord
 from emulator.chips.as1540 import AS1540, CHANNEL_BY_CODE, CMD_CHANNEL_SHIFT, FULL_SCALE
 from emulator.recording import schemas
-from emulator.recording.entries import WireRecord
 from emulator.recording.recorder import Recorder, TopicLog
 
 FRAMES_TOPIC: Final = "/bus/frames"

@@ -3,7 +3,7 @@
 The program on ``/dev/i2c-1`` is another process, so what is recorded is what
 the emulator sees: the bus (decoded frames and the readings the program got),
 the truth and the fault log. Every message goes to the file and the live
-server alike, fed under the served robot's lock (the bus observer and the sampling clock event already run under it).
+server alike, fed under the served robot's lock (the bus's wire log and the sampling clock event already run under it).
 """
 
 from __future__ import annotations
@@ -42,10 +42,11 @@ def served_recording(robot: Any, record: str | None, foxglove_port: int | None) 
         _sdk()  # here, not as the worker's first answer: the install hint is the user's fix
         with robot.lock:
             session = EmulatorRecording(robot.emulator, record, foxglove_port=foxglove_port)
-    except RecordingUnavailable as e:
-        raise click.ClickException(str(e)) from None
-    except OSError as e:  # the file cannot be written, the port is taken
-        raise click.ClickException(str(e)) from None
+    # each clause its own name: compiled, clauses that share one get the first one's class
+    except RecordingUnavailable as missing:
+        raise click.ClickException(str(missing)) from None
+    except OSError as refused:  # the file cannot be written, the port is taken
+        raise click.ClickException(str(refused)) from None
     if session.port is not None:
         click.echo(f"robot-emu: Foxglove live view on ws://127.0.0.1:{session.port}", err=True)
     try:
@@ -54,5 +55,5 @@ def served_recording(robot: Any, record: str | None, foxglove_port: int | None) 
         try:
             with robot.lock:
                 session.close()
-        except OSError as e:  # the writer failed during the run
-            raise click.ClickException(str(e)) from None
+        except OSError as failed:  # the writer failed during the run
+            raise click.ClickException(str(failed)) from None

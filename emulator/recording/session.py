@@ -1,6 +1,6 @@
 """One Emulator recorded: bus frames, truths and the fault log, through one ``Feed``.
 
-``BusFrames`` is the bus observer that hands the host bus's messages to the feed.
+``BusFrames`` hands the host bus's messages to the feed.
 
 ``sync(t_ns)`` runs before anything is logged at time ``t_ns``: it logs what
 happened since (fault-log entries, and whatever the host layer adds to
@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any, Final
 
 import protocol
-from emulator.bus import BusObserver, I2CBus, MessageRecord
+from emulator.bus import I2CBus
 from emulator.chips.as1540 import AS1540
 from emulator.clock import seconds_to_ns
 from emulator.recording import schemas
@@ -66,13 +66,15 @@ def open_sink(mcap_path: str | Path | None, foxglove_port: int | None, *,
     return WorkerSink(mcap_path, foxglove_port=foxglove_port)
 
 
-class BusFrames(BusObserver):
+class BusFrames:
     """Feeds the host bus's messages to ``feed``; ``before_log(t_ns)`` runs before each
     transaction is kept (the host's counters change between transactions, never inside one).
 
-    A bus observer gets each transaction once, after it ended and after every tap
-    (faults included), and leaves the bus its fast path; the messages are decoded in
-    the writer (``emulator.recording.frames.FrameDecoder``)."""
+    The feed's wire log (``emulator.bus.WireLog``) is on the bus: the bus appends each
+    transaction's messages to it as plain tuples, once, after the transaction ended and
+    after every tap (faults included), and keeps its fast path, as for a bus observer,
+    without a named tuple per message or a method call per transaction. The messages
+    are decoded in the writer (``emulator.recording.frames.FrameDecoder``)."""
 
     def __init__(self, feed: Feed, *, as1540: AS1540 | None = None,
                  before_log: Callable[[int], None] | None = None,
@@ -84,20 +86,15 @@ class BusFrames(BusObserver):
         feed.frames_config(frames_config(framings, as1540))
 
     def attach(self, bus: I2CBus) -> BusFrames:
-        bus.add_observer(self)
+        self.feed.wire.before = self.before_log
+        bus.add_wire_log(self.feed.wire)
         self._bus = bus
         return self
 
     def close(self) -> None:
         if self._bus is not None:
-            self._bus.remove_observer(self)
+            self._bus.remove_wire_log(self.feed.wire)
             self._bus = None
-
-    def on_transaction(self, bus: I2CBus, records: list[MessageRecord]) -> None:
-        # the hot path (every host transfer): packed, decoded in the writer
-        if self.before_log is not None:
-            self.before_log(records[0].end_ns)
-        self.feed.transaction(records)
 
 
 class EmulatorRecording:

@@ -14,9 +14,10 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
+from emulator.bus import WireRecord
 from emulator.recording import entries as kinds
 from emulator.recording import samples
-from emulator.recording.entries import Transform, WireRecord
+from emulator.recording.entries import Transform
 from emulator.recording.frames import FrameDecoder
 from emulator.recording.recorder import Recorder, messages, timestamp
 from emulator.recording.samples import EstimateSample, TruthSample

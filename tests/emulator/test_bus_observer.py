@@ -2,7 +2,7 @@
 
 import pytest
 
-from emulator.bus import BusObserver, BusTap, I2CBus, I2CMessage
+from emulator.bus import BusObserver, BusTap, I2CBus, I2CMessage, MessageRecord, WireLog
 from emulator.clock import VirtualClock
 from tests.emulator.test_bus import FAST_PATH_CASES, _TimedRecorder
 
@@ -109,3 +109,54 @@ def test_an_smbus_block_read_is_observed_too():
     assert [(r.read, r.data, r.repeated_start) for r in records] == [
         (False, b"\x01", False), (True, b"\x02\x10\x11", True)]
     assert records[0].end_ns == records[1].start_ns and records[1].end_ns == clock.now_ns()
+
+
+def _logged(bus):
+    """A wire log on ``bus`` and the times its ``before`` was called with."""
+    befores = []
+    log = bus.add_wire_log(WireLog(before=befores.append))
+    return log, befores
+
+
+@pytest.mark.parametrize("clock", [True, False])
+@pytest.mark.parametrize("advance_clock", [True, False])
+@pytest.mark.parametrize("msgs", CASES)
+def test_a_wire_log_keeps_what_an_observer_sees_as_plain_tuples(msgs, advance_clock, clock):
+    """On the fast path: the observer's records, field for field, and ``before`` once per
+    transaction with its first message's end; the devices see the same run."""
+    obs_log, wire_log = [], []
+    observed = _bus(obs_log, advance_clock, msgs, clock)
+    watch = observed.add_observer(_Watch())
+    logged = _bus(wire_log, advance_clock, msgs, clock)
+    log, befores = _logged(logged)
+    _run(observed, msgs)
+    _run(logged, msgs)
+    assert wire_log == obs_log and logged.wire_time_ns == observed.wire_time_ns
+    records = log.take()
+    assert all(type(w) is tuple for w in records)
+    assert [MessageRecord(*w) for w in records] == [r for t in watch.transactions for r in t]
+    assert befores == [t[0].end_ns for t in watch.transactions]
+    assert log.records == [] and log.take() == []
+
+
+@pytest.mark.parametrize("msgs", CASES)
+def test_a_wire_log_beside_a_tap_and_an_observer_gets_the_same_records(msgs):
+    """On the general path (a tap that alters the data), beside an observer."""
+    bus = _bus([], True, msgs)
+
+    class Corrupt(_Taps):
+        def on_read(self, bus, addr, data):
+            return bytes(b ^ 0xFF for b in data)
+
+    tap = bus.add_tap(Corrupt())
+    watch = bus.add_observer(_Watch())
+    log, befores = _logged(bus)
+    _run(bus, msgs)
+    assert [MessageRecord(*w) for w in log.take()] == tap.records
+    assert [r for t in watch.transactions for r in t] == tap.records
+    assert len(befores) == 2
+    bus.remove_wire_log(log)
+    _run(bus, msgs)
+    assert log.records == [] and len(befores) == 2
+    bus.remove_observer(watch)
+    assert not bus.observed
