@@ -109,7 +109,7 @@ class MessageRecord(NamedTuple):
 
     A named tuple: immutable like the frozen dataclass it was, and cheaper to build, which
     matters on a recorded bus (one per message). The bus builds them with
-    ``message_record``."""
+    ``as_message_record``."""
 
     start_ns: int
     end_ns: int
@@ -128,14 +128,8 @@ WireRecord = tuple[int, int, int, bool, bytes, bool, bool]
 _tuple_new: Final[Callable[..., Any]] = tuple.__new__
 
 
-def message_record(start_ns: int, end_ns: int, addr: int, read: bool, data: bytes, acked: bool,
-                   repeated_start: bool) -> MessageRecord:
-    """``MessageRecord(...)``, built in C."""
-    return as_message_record((start_ns, end_ns, addr, read, data, acked, repeated_start))
-
-
 def as_message_record(w: WireRecord) -> MessageRecord:
-    """The MessageRecord of a WireLog's plain record."""
+    """``MessageRecord(*w)``, built in C."""
     rec: MessageRecord = _tuple_new(MessageRecord, w)
     return rec
 
@@ -344,7 +338,7 @@ class I2CBus:
         active: I2CDevice | None = None
         repeated = False
         last = n - 1
-        observed = bool(self.observers) or bool(self.wire_logs)
+        observed = self.observed
         t0_ns = self._now_ns() if observed else 0
         try:
             for i in range(n):
@@ -403,7 +397,7 @@ class I2CBus:
         n = len(msgs)
         taps = self.taps
         # what the observers get at the end: the records the taps saw, as the taps left them
-        observed: list[WireRecord] | None = [] if self.observers or self.wire_logs else None
+        observed: list[WireRecord] | None = [] if self.observed else None
         results: list[bytes] = []
         active: I2CDevice | None = None
         repeated = False

@@ -11,7 +11,6 @@ interpreter, so the format is the same at both ends.
 from __future__ import annotations
 
 import marshal
-import operator
 from typing import Any, Final
 
 # (parent frame, child frame, x m, y m, yaw rad) of one transform
@@ -33,10 +32,6 @@ ESTIMATE: Final = 9  # payload: a samples.EstimateSample
 # written (to write a repeated one as a reference): 15 % more encoding, for no gain here
 _VERSION: Final = 2
 
-# a bus message as a plain tuple (marshal writes no named tuple): a whole slice of a tuple
-# subclass is a new plain tuple, copied in C, where reading seven fields by name is seven
-# attribute lookups
-PLAIN: Final = operator.itemgetter(slice(None))
 
 
 def encode_batch(batch: list[Any]) -> bytes:

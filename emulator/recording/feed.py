@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from typing import Any, Final, Protocol
 
-from emulator.bus import MessageRecord, WireLog
+from emulator.bus import WireLog
 from emulator.recording.entries import (
     ESTIMATE,
     FOXGLOVE_CHANNEL,
@@ -22,7 +22,6 @@ from emulator.recording.entries import (
     JSON,
     JSON_CHANNEL,
     LOG_LINE,
-    PLAIN,
     POSE,
     TRANSFORMS,
     TRUTH,
@@ -67,8 +66,11 @@ class Feed:
         self.last_ns = 0
         self.counts: dict[str, int] = {}  # messages written per topic, after close()
         self._batch: list[Any] = []
-        # the bus messages, appended by the bus itself (I2CBus.add_wire_log) or by
-        # ``transaction``; they go to the writer with the entries, after them
+        # the bus messages as plain tuples, appended by the bus itself (I2CBus.add_wire_log,
+        # session.BusFrames); they go to the writer with the entries, after them in a batch:
+        # no other producer shares the frame topics, so every topic stays in time order.
+        # Not in ``last_ns``: the fault log is synced before each transaction, so its
+        # entries keep their own times
         self.wire = WireLog()
         self._flush_every = flush_every
         self._topics: set[str] = set()
@@ -175,20 +177,6 @@ class Feed:
         else:
             self._put((LOG_LINE, topic, t_ns, (name, message, warning)))
         self._at(t_ns)
-
-    def transaction(self, records: list[MessageRecord]) -> None:
-        """One bus transaction's messages, decoded by the writer into the frame topics.
-
-        In a batch they go after its other entries: no other producer shares the frame
-        topics, and every topic stays in time order. Not in ``last_ns``: the fault log
-        is synced before each transaction, so its entries keep their own times."""
-        wire = self.wire.records
-        # as plain tuples, copied in C: the garbage collector never untracks a named tuple
-        wire.extend(map(PLAIN, records))
-        if self._writer is not None:
-            self._writer.frames(self.wire.take())
-        elif len(wire) + len(self._batch) >= self._flush_every:
-            self.flush()
 
     def flush(self) -> None:
         """Hand what was fed so far to the writer (in this process: written already)."""

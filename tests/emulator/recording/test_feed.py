@@ -6,16 +6,17 @@ import marshal
 
 import pytest
 
-from emulator.bus import MessageRecord
+from emulator.bus import MessageRecord, as_message_record
 from emulator.recording import entries as kinds
-from emulator.recording.entries import PLAIN, decode_batch, encode_batch
+from emulator.recording.entries import decode_batch, encode_batch
 from emulator.recording.feed import Feed
 
+# bus messages as a bus's wire log keeps them (emulator.bus.WireRecord)
 RECORDS = [
-    MessageRecord(0, 400_000, 0x10, False, b"\x21\x21", True, False),
-    MessageRecord(500_000, 3_100_000, 0x10, True, bytes(range(32)), True, True),
-    MessageRecord(2**40, 2**40 + 90_000, 0x48, False, b"", False, False),  # a NACKed probe
-    MessageRecord(7, 8, 0x7F, True, b"\xff", False, True),
+    (0, 400_000, 0x10, False, b"\x21\x21", True, False),
+    (500_000, 3_100_000, 0x10, True, bytes(range(32)), True, True),
+    (2**40, 2**40 + 90_000, 0x48, False, b"", False, False),  # a NACKed probe
+    (7, 8, 0x7F, True, b"\xff", False, True),
 ]
 
 # one of each kind of entry, as the producers make them
@@ -27,7 +28,7 @@ BATCH = [
     (kinds.POSE, "/p", 6, ("world", 0.5, -1.25, 3.0)),
     (kinds.TRANSFORMS, "/tf", 7, [("world", "robot", 0.5, -1.25, 3.0)]),
     (kinds.LOG_LINE, "/log", 8, ("faults", "corrupt motor", True)),
-    (kinds.FRAMES, "", 0, [PLAIN(r) for r in RECORDS]),
+    (kinds.FRAMES, "", 0, RECORDS),
     (kinds.TRUTH, "", 9, ((0.5, -1.25, 3.0), (0.2, 0.0, -0.1),
                           [(101.0, 99.5, 0.4, 0.25, 1, 31.5, False)] * 4,
                           (11.9, 12.1, 0.93, 1.7, 11.8, 11.9, False, 0, {"logic": True}))),
@@ -48,7 +49,7 @@ def test_a_batch_keeps_its_entries_and_bus_messages_in_order():
     out = _roundtrip(BATCH)
     assert out == BATCH
     (frames,) = [e for e in out if e[0] == kinds.FRAMES]
-    assert [MessageRecord(*t) for t in frames[3]] == RECORDS
+    assert frames[3] == RECORDS and all(type(t) is tuple for t in frames[3])
 
 
 def test_an_entry_that_is_not_plain_data_is_named():
@@ -82,11 +83,9 @@ class _Keep:
 
 
 def test_a_bus_builds_the_same_records_as_the_named_tuple():
-    from emulator.bus import message_record
-
-    for r in RECORDS:
-        built = message_record(*r)
-        assert built == r and type(built) is MessageRecord and built.data == r.data
+    for w in RECORDS:
+        built = as_message_record(w)
+        assert built == MessageRecord(*w) and type(built) is MessageRecord and built.data == w[4]
 
 
 def test_a_feed_knows_a_live_viewer_from_its_sink():
@@ -100,14 +99,14 @@ def test_a_batch_holds_the_entries_in_order_then_the_bus_messages():
     feed = Feed(sink)
     feed.json_channel("/a", {"type": "object"})
     feed.json_channel("/a", {"type": "object"})  # declared once
-    feed.transaction(RECORDS[:2])
+    feed.wire.records.extend(RECORDS[:2])  # as the bus appends them
     feed.log("/a", {"x": 1}, 50)
     feed.line("/log", 40, "faults", "corrupt", True)
     assert feed.last_ns == 50  # the newest time of the entries, not of the bus messages
     feed.flush()
     (batch,) = sink.batches
     assert [e[0] for e in batch] == [kinds.JSON_CHANNEL, kinds.JSON, kinds.LOG_LINE, kinds.FRAMES]
-    assert [MessageRecord(*t) for t in batch[-1][3]] == RECORDS[:2]
+    assert batch[-1][3] == RECORDS[:2]
     assert feed.close() == {"/a": 1} and feed.close() == {"/a": 1}
     assert len(sink.batches) == 1  # nothing more to send
 
@@ -119,11 +118,12 @@ def test_a_full_batch_goes_out_by_itself():
     assert not sink.batches
     feed.log("/a", {}, 2)
     assert len(sink.batches) == 1
-    feed.transaction(RECORDS[1:2])  # bus messages count as entries
-    assert len(sink.batches) == 1
-    feed.transaction(RECORDS[2:3])
+    feed.wire.records.extend(RECORDS[1:2])  # bus messages count as entries
+    assert len(sink.batches) == 1  # checked when an entry is fed
+    feed.log("/a", {}, 3)
     assert len(sink.batches) == 2 and sink.batches[1] == [
-        (kinds.FRAMES, "", 0, [PLAIN(r) for r in RECORDS[1:3]])]
+        (kinds.JSON, "/a", 3, b"{}"), (kinds.FRAMES, "", 0, RECORDS[1:2])]
+    assert feed.wire.records == []
 
 
 def test_numpy_values_go_to_a_worker_as_plain_floats():
@@ -151,3 +151,20 @@ def test_a_feed_in_this_process_writes_each_entry_at_once(tmp_path):
     feed.pose("/p", 60, "world", 1.0, 2.0, 0.5)
     assert rec.counts == {"/a": 1, "/p": 1} and feed.last_ns == 60
     assert feed.close() == {"/a": 1, "/p": 1}
+
+
+def test_a_feed_in_this_process_writes_the_bus_messages_with_the_next_entry(tmp_path):
+    from emulator.recording.frames import FRAMES_TOPIC, frames_config
+    from emulator.recording.recorder import Recorder
+    from emulator.recording.writer import InlineSink
+
+    rec = Recorder(tmp_path / "a.mcap")
+    feed = Feed(InlineSink(rec))
+    feed.frames_config(frames_config())
+    feed.json_channel("/a", {"type": "object"})
+    feed.wire.records.extend(RECORDS[:2])  # as the bus appends them
+    assert FRAMES_TOPIC not in rec.counts or rec.counts[FRAMES_TOPIC] == 0
+    feed.log("/a", {}, 9_000_000)
+    assert rec.counts[FRAMES_TOPIC] == 2 and feed.wire.records == []
+    feed.wire.records.extend(RECORDS[2:3])
+    assert feed.close()[FRAMES_TOPIC] == 3  # the rest at the end
