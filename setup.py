@@ -4,6 +4,12 @@
 mypyc error) installs the pure-Python package with a message instead of failing the
 install. ``protocol/_native.py`` decides at import time whether the compiled modules are
 used (the manifest written here after a successful build, the source hashes in it).
+
+Only a command that builds touches the manifest: the metadata-only invocations pip makes
+first (``egg_info``, ``dist_info``, ``--name``) leave an installed build as it is, so an
+install that fails later (a dependency that cannot be built) keeps the working one. Every
+build writes its outcome, compiled or pure and why, to ``protocol/_native_build.txt``:
+pip hides setup.py's output, and ``protocol._native.REASON`` repeats that line.
 """
 
 from __future__ import annotations
@@ -34,6 +40,7 @@ SKIP_DIRS = {"devnode", "experiments", "campaign", "scenarios", "scripts", "conf
 SKIP_FILES = {"__init__.py", "cli.py", "pytest_plugin.py", "_native.py", "backends.py", "gpio.py",
               "control.py", "aio.py", "capture.py", "cli_params.py", "injector.py", "worker.py"}
 MANIFEST = ROOT / "protocol" / "_native_manifest.json"
+BUILD_LOG = ROOT / "protocol" / "_native_build.txt"  # the last build's outcome, one line
 # pyproject's [tool.mypy] lists whole packages, which mypyc would compile too: the
 # compiled set is exactly compiled_sources(), checked with the same options
 # (mypycify tells options from paths by the leading dash, hence the `=` forms)
@@ -41,8 +48,10 @@ MYPY_FLAGS = [f"--config-file={os.devnull}", "--python-version=3.11", "--ignore-
               "--check-untyped-defs"]
 # gcc optimisation level of the generated C (docs/dev/compiled.md for the trade-off)
 OPT_LEVEL = os.environ.get("ROBOT_FIL_OPT", "2")
-# setup.py commands that only need the metadata: no type check, no C code
-METADATA_ONLY = {"egg_info", "dist_info", "sdist", "--name", "--version"}
+# setup.py commands that build or install: the only ones that touch the manifest (the
+# others, pip's egg_info and dist_info among them, only read the metadata)
+BUILDING = {"build", "build_ext", "install", "develop", "editable_wheel", "bdist_wheel",
+            "bdist_egg"}
 
 
 def pure_requested() -> bool:
@@ -81,10 +90,20 @@ def manifest_text(sources: list[Path]) -> str:
                        "modules": modules}, indent=1, sort_keys=True) + "\n"
 
 
+def builds(argv: list[str]) -> bool:
+    """Does this invocation of setup.py build (and so replace the installed build)?"""
+    return bool(BUILDING & set(argv))
+
+
+def record_build(outcome: str) -> None:
+    """Say what this build installed, on stderr (``pip -v`` shows it) and in BUILD_LOG."""
+    print(f"robot-fil: {outcome}", file=sys.stderr)
+    BUILD_LOG.write_text(outcome + "\n")
+
+
 def pure_fallback(why: str) -> None:
     MANIFEST.unlink(missing_ok=True)
-    print(f"robot-fil: {why}; installing pure Python (slower, same results; "
-          "docs/dev/compiled.md)", file=sys.stderr)
+    record_build(f"pure Python: {why} (slower, same results; docs/dev/compiled.md)")
 
 
 class BuildCompiled(build_ext):
@@ -94,22 +113,27 @@ class BuildCompiled(build_ext):
     manifest = ""
 
     def run(self) -> None:
+        if not (self.extensions and self.manifest):
+            super().run()
+            return
+        MANIFEST.unlink(missing_ok=True)  # extensions are about to be replaced
         try:
             super().run()
         except Exception as e:  # a missing compiler, a gcc error: the pure package still works
             pure_fallback(f"the compiled build failed ({e})")
             self.extensions = []
             return
-        if self.extensions and self.manifest:
-            MANIFEST.write_text(self.manifest)
+        MANIFEST.write_text(self.manifest)
+        modules = len(json.loads(self.manifest)["modules"])
+        record_build(f"compiled: {len(self.extensions)} extensions, {modules} modules")
 
 
-def ext_modules() -> list[Any]:
-    MANIFEST.unlink(missing_ok=True)  # the build about to run, or none, replaces the old one
-    if pure_requested():
-        print("robot-fil: ROBOT_FIL_PURE is set; installing pure Python", file=sys.stderr)
+def ext_modules(argv: list[str]) -> list[Any]:
+    if not builds(argv):  # metadata only: no type check, no C code, the install untouched
         return []
-    if METADATA_ONLY & set(sys.argv[1:]):
+    if pure_requested():
+        MANIFEST.unlink(missing_ok=True)
+        record_build("pure Python: ROBOT_FIL_PURE is set")
         return []
     try:
         from mypyc.build import mypycify
@@ -126,7 +150,7 @@ def ext_modules() -> list[Any]:
 
 
 setup(
-    ext_modules=ext_modules(),
+    ext_modules=ext_modules(sys.argv[1:]),
     cmdclass={"build_ext": BuildCompiled},
     options={"build_ext": {"parallel": os.cpu_count() or 1}},
 )

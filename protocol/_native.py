@@ -10,7 +10,9 @@ import this module, which keeps the compiled modules only when they match their 
   modules call each other directly, so one stale module cannot be mixed with fresh ones);
   ``pip install -e .`` rebuilds.
 
-``BUILD`` is ``"compiled"`` or ``"pure"``, ``REASON`` says why.
+``BUILD`` is ``"compiled"`` or ``"pure"``, ``REASON`` says why; with no compiled build it
+repeats what the last install wrote to ``_native_build.txt`` (setup.py), since pip hides
+the build's own output.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from types import ModuleType
 PACKAGES = ("protocol", "emulator", "host")
 ROOT = Path(__file__).resolve().parent.parent
 MANIFEST = Path(__file__).with_name("_native_manifest.json")
+BUILD_LOG = Path(__file__).with_name("_native_build.txt")
 
 
 class SourceOnlyFinder(importlib.abc.MetaPathFinder):
@@ -90,8 +93,16 @@ def compiled_modules(manifest: Path = MANIFEST) -> frozenset[str]:
         return frozenset()
 
 
+def last_build(log: Path = BUILD_LOG) -> str | None:
+    """What the last install said it built (setup.py), None if no install wrote it."""
+    try:
+        return log.read_text(encoding="utf-8").strip() or None
+    except (OSError, UnicodeDecodeError):
+        return None
+
+
 def choose(environ: Mapping[str, str], manifest: Path = MANIFEST,
-           root: Path = ROOT) -> tuple[str, str]:
+           root: Path = ROOT, log: Path = BUILD_LOG) -> tuple[str, str]:
     """(``"compiled"`` or ``"pure"``, why) for this environment and install."""
     if environ.get("ROBOT_FIL_PURE", "") not in ("", "0"):
         return "pure", "ROBOT_FIL_PURE is set"
@@ -99,7 +110,8 @@ def choose(environ: Mapping[str, str], manifest: Path = MANIFEST,
         data = json.loads(manifest.read_text())
         modules: dict[str, str] = data["modules"]
     except (OSError, ValueError, KeyError, TypeError):
-        return "pure", "no compiled build installed"
+        said = last_build(log)
+        return "pure", "no compiled build installed" + (f" (the install: {said})" if said else "")
     stale = stale_module(modules, root)
     if stale is not None:
         warnings.warn(

@@ -79,9 +79,65 @@ def test_a_deleted_source_or_no_manifest_runs_pure(tree) -> None:
     (root / "pkg" / "a.py").unlink()
     with pytest.warns(RuntimeWarning, match=r"pkg\.a"):
         assert native.choose({}, manifest, root)[0] == "pure"
-    assert native.choose({}, root / "absent.json", root) == ("pure", "no compiled build installed")
+    no_log = root / "absent.txt"
+    assert native.choose({}, root / "absent.json", root, no_log) == (
+        "pure", "no compiled build installed")
     manifest.write_text("{not json")
-    assert native.choose({}, manifest, root) == ("pure", "no compiled build installed")
+    assert native.choose({}, manifest, root, no_log) == ("pure", "no compiled build installed")
+
+
+def test_with_no_compiled_build_the_reason_repeats_what_the_install_said(tree) -> None:
+    root, _ = tree
+    log = root / "build.txt"
+    log.write_text("pure Python: the compiled build failed (gcc exited 1)\n")
+    assert native.choose({}, root / "absent.json", root, log) == (
+        "pure", "no compiled build installed (the install: pure Python: the compiled build "
+                "failed (gcc exited 1))")
+
+
+def copy_build_tree(dest: Path) -> None:
+    """setup.py and pyproject.toml beside three one-module packages: builds in seconds."""
+    for name in ("setup.py", "pyproject.toml", "README.md"):
+        shutil.copy(ROOT / name, dest / name)
+    for pkg in ("protocol", "emulator", "host"):
+        (dest / pkg).mkdir()
+        (dest / pkg / "__init__.py").write_text("")
+        (dest / pkg / "tiny.py").write_text("def twice(x: int) -> int:\n    return 2 * x\n")
+
+
+def setup_py(cwd: Path, *args: str, **env: str) -> subprocess.CompletedProcess[str]:
+    full = {k: v for k, v in os.environ.items() if k != "ROBOT_FIL_PURE"} | env
+    return subprocess.run([sys.executable, "setup.py", *args], cwd=cwd, env=full,
+                          capture_output=True, text=True, timeout=600, check=False)
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize("args", [["--name"], ["--version"], ["egg_info"]])
+def test_metadata_commands_leave_an_installed_build_alone(tmp_path: Path, args) -> None:
+    copy_build_tree(tmp_path)
+    manifest = tmp_path / "protocol" / "_native_manifest.json"
+    manifest.write_text('{"modules": {}}')
+    res = setup_py(tmp_path, *args)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert manifest.read_text() == '{"modules": {}}', res.stdout + res.stderr
+    assert not (tmp_path / "protocol" / "_native_build.txt").exists()
+
+
+@pytest.mark.timeout(600)
+def test_a_failed_c_build_says_why_and_leaves_no_manifest(tmp_path: Path) -> None:
+    copy_build_tree(tmp_path)
+    manifest = tmp_path / "protocol" / "_native_manifest.json"
+    manifest.write_text('{"modules": {}}')  # an older build's
+    res = setup_py(tmp_path, "build_ext", "--inplace", CC="false")
+    assert res.returncode == 0, res.stdout + res.stderr  # the pure package still installs
+    assert "robot-fil: pure Python: the compiled build failed" in res.stderr, res.stderr
+    assert not manifest.exists()
+    said = (tmp_path / "protocol" / "_native_build.txt").read_text()
+    assert said.startswith("pure Python: the compiled build failed ("), said
+    shutil.copy(ROOT / "protocol" / "_native.py", tmp_path / "protocol" / "_native.py")
+    reason = python("import protocol._native as n; print(n.REASON)", pure=False, cwd=tmp_path)
+    assert reason.stdout.strip() == f"no compiled build installed (the install: {said.strip()})", (
+        reason.stdout + reason.stderr)
 
 
 WHICH = "import emulator.clock as c, protocol._native as n; print(n.BUILD, c.__file__)"

@@ -118,19 +118,29 @@ def test_campaign_on_an_existing_dask_scheduler(tmp_path: Path, make_spec: Calla
     assert t.column("variant").to_pylist() == ["default", "default"]
 
 
-def _start(spec: Path, out: Path, *extra: str) -> subprocess.Popen[str]:
+HOLD = Path(__file__).with_name("hold")  # its sitecustomize holds the runs not let through
+
+
+def _start(spec: Path, out: Path, *extra: str, run_seeds: str) -> subprocess.Popen[str]:
+    """The campaign command in its own process group; only the runs of ``run_seeds`` end
+    (hold/sitecustomize.py), the others run until the test interrupts or kills them."""
+    env = {**os.environ, "ROBOT_FIL_TEST_RUN_SEEDS": run_seeds,
+           "PYTHONPATH": os.pathsep.join([str(HOLD), str(REPO), os.environ.get("PYTHONPATH", "")])}
     return subprocess.Popen([str(BIN / "robot-emu"), "campaign", str(spec), "--out", str(out),
-                             "--workers", "1", *extra], cwd=REPO, text=True,
+                             "--workers", "1", *extra], cwd=REPO, text=True, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             start_new_session=True)
 
 
-def _wait_parts(out: Path, n: int, p: subprocess.Popen[str], limit_s: float = 150) -> None:
-    t0 = time.monotonic()
+def _wait_parts(out: Path, n: int, p: subprocess.Popen[str]) -> None:
+    """Until ``n`` rows are written as parts; the process must still be running (its other
+    runs are held), the test's timeout guards a hang."""
     while len(list(parts_dir(out).glob("*.parquet"))) < n:
-        assert p.poll() is None, p.communicate()
-        assert time.monotonic() - t0 < limit_s, "no run finished in time"
-        time.sleep(0.1)
+        if p.poll() is not None:
+            out_text, err_text = p.communicate()
+            pytest.fail(f"the campaign ended (exit {p.returncode}) with fewer than {n} rows "
+                        f"written:\nstdout:\n{out_text}\nstderr:\n{err_text}")
+        time.sleep(0.05)
 
 
 @pytest.mark.timeout(400)
@@ -138,38 +148,38 @@ def test_interrupted_and_killed_campaign_resumes_losing_nothing(
         tmp_path: Path, make_spec: Callable[..., Path]) -> None:
     spec = make_spec('seeds = [0, 1, 2, 3]\nscript = "leg.txt"\n')
     out = tmp_path / "r.parquet"
-    # Ctrl-C after the first run: the rows so far are merged into the file, exit 130
-    p = _start(spec, out)
+    # Ctrl-C after the first run (seed 0; the next is held): its row is merged into the
+    # file, exit 130
+    p = _start(spec, out, run_seeds="0")
     try:
         _wait_parts(out, 1, p)
         p.send_signal(signal.SIGINT)
-        _, err = p.communicate(timeout=60)
+        _, err = p.communicate(timeout=120)
     finally:
         if p.poll() is None:
             os.killpg(p.pid, signal.SIGKILL)
+            p.communicate()
     assert p.returncode == 130, err
-    assert "interrupted" in err and "resume" in err
+    assert "interrupted" in err and "resume" in err, err
     first = pq.read_table(out).to_pylist()
-    assert 1 <= len(first) < 4 and not parts_dir(out).exists()
-    # killed outright (SIGKILL, the whole process group) after one more run: parts survive
-    p = _start(spec, out, "--engine", "processes")
+    assert [r["seed"] for r in first] == [0] and not parts_dir(out).exists()
+    # killed outright (SIGKILL, the whole process group) after one more run (seed 1; the
+    # others are held, so the group is alive): the part it wrote survives
+    p = _start(spec, out, "--engine", "processes", run_seeds="1")
     try:
         _wait_parts(out, 1, p)
     finally:
         os.killpg(p.pid, signal.SIGKILL)
         p.communicate()
-    killed_parts = len(list(parts_dir(out).glob("*.parquet")))
-    assert killed_parts >= 1
-    # the same command again: resumes, runs only the rest
-    done_before = len(first) + killed_parts
+    assert len(list(parts_dir(out).glob("*.parquet"))) == 1
+    # the same command again: resumes, runs only the rest (2 and 3)
     r = _campaign(str(spec), "--out", str(out), "--engine", "processes")
-    assert f"{4 - done_before} runs made" in r.output  # type: ignore[attr-defined]
+    assert "2 runs made" in r.output, r.output  # type: ignore[attr-defined]
     t = pq.read_table(out)
     assert t.column("seed").to_pylist() == [0, 1, 2, 3]  # in spec order, each once
     assert set(t.column("outcome").to_pylist()) == {"completed"}
     by_seed = {row["seed"]: row for row in t.to_pylist()}
-    for row in first:  # rows written before the interruption are kept as they were
-        assert by_seed[row["seed"]] == row
+    assert by_seed[0] == first[0]  # the row written before the interruption is kept as it was
     assert not parts_dir(out).exists()
 
 
