@@ -7,7 +7,14 @@ serve`` / ``exec``) through it. One request per line, one reply per line:
     {"cmd": "fault", "name": "nack", "args": {"address": 16, "duration_s": 0.5}}
     {"cmd": "battery", "volts": 10.2}
     {"cmd": "pose"} / {"cmd": "faultlog"} / {"cmd": "pause"} / {"cmd": "resume"}
+    {"cmd": "advance", "seconds": 0.01}         -> {"ok": true, "result": {"time_s": ...}}
     anything malformed                          -> {"ok": false, "error": "..."}
+
+``advance`` moves a paused robot's virtual time on by ``seconds`` (its events run as they
+fall due): with the world paused, a client that sleeps through ``advance`` and reads the
+time from ``status`` lives in the robot's own time, whatever the machine's load
+(``host.clock.ServedRobotClock``; robot-conformance's ``--clock robot``). Bus
+transactions still take their wire time.
 
 ``fault`` applies the fault kind ``name`` of the registry (emulator/faults, docs/faults.md)
 with ``args`` as its parameters. Its times (``start_s``, ``at_s``, profile points) count
@@ -31,12 +38,13 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from emulator.clock import VirtualClock
+from emulator.clock import VirtualClock, seconds_to_ns
 
 log = logging.getLogger(__name__)
 
 ENV_SOCKET = "ROBOT_EMU_CONTROL"
 MAX_LINE = 64 * 1024
+MAX_ADVANCE_S = 3600.0  # one advance request: an hour of robot time at most
 
 
 class ControlError(RuntimeError):
@@ -96,6 +104,7 @@ class Controller:
             "faultlog": self._faultlog,
             "pause": self._pause,
             "resume": self._resume,
+            "advance": self._advance,
         }
 
     @property
@@ -188,6 +197,18 @@ class Controller:
             raise RuntimeError("this robot is not paced to the wall clock")
         self.pacer.resume()
         return {"paused": False, "time_s": self.clock.now()}
+
+
+    def _advance(self, req: dict[str, Any]) -> dict[str, Any]:
+        if self.pacer is None or not self.pacer.paused:
+            raise ValueError("only a paused robot's time is advanced: send 'pause' first")
+        seconds = req.get("seconds")
+        if (isinstance(seconds, bool) or not isinstance(seconds, int | float)
+                or not 0 <= seconds <= MAX_ADVANCE_S):
+            raise ValueError(f"advance needs 'seconds', a number from 0 to {MAX_ADVANCE_S:g}, "
+                             f"got {seconds!r}")
+        self.clock.advance_to_ns(self.clock.now_ns() + seconds_to_ns(float(seconds)))
+        return {"time_s": self.clock.now(), "time_ns": self.clock.now_ns()}
 
 
 def _reply_error(message: str) -> dict[str, Any]:

@@ -187,8 +187,8 @@ def _value(text: str) -> Any:
 @click.argument("command")
 @click.argument("args", nargs=-1, type=click.UNPROCESSED)
 def ctl_cmd(socket_path: str | None, absolute: bool, command: str, args: tuple[str, ...]) -> None:
-    """Steer a served robot: status | pose | faultlog | pause | resume | battery VOLTS |
-    fault NAME [KEY=VALUE ...]. Fault values are JSON, else written as for --fault; fault
+    """Steer a served robot: status | pose | faultlog | pause | resume | advance SECONDS |
+    battery VOLTS | fault NAME [KEY=VALUE ...]. Fault values are JSON, else written as for --fault; fault
     times (start_s, at_s) count from the robot's now unless --absolute. Prints the result as JSON."""
     req: dict[str, Any] = {"cmd": command}
     rest = list(args)
@@ -196,6 +196,10 @@ def ctl_cmd(socket_path: str | None, absolute: bool, command: str, args: tuple[s
         if len(rest) != 1:
             raise click.UsageError("battery takes one argument: VOLTS")
         req["volts"] = _value(rest[0])
+    elif command == "advance":
+        if len(rest) != 1:
+            raise click.UsageError("advance takes one argument: SECONDS (of a paused robot)")
+        req["seconds"] = _value(rest[0])
     elif command == "fault":
         if not rest:
             raise click.UsageError("fault takes NAME [KEY=VALUE ...]")

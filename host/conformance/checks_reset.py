@@ -26,27 +26,29 @@ BOOT_SLACK = 0.10  # of the boot time: the spec's boot times are nominal, a pace
 
 
 def _wait_down(t: Target, max_s: float) -> float | None:
-    """Probe until the address is not acknowledged, the last probe exactly at ``max_s``; the time
-    that took, None if the module was still acknowledging at ``max_s``.
+    """Probe until the address is not acknowledged, the last probe starting at ``max_s``; the
+    time that took, None if a probe that started at ``max_s`` or later was still acknowledged.
 
-    A host that left a gap longer than the module's boot time between two probes may have missed
-    the whole reboot: that is inconclusive (skipped), not a failure of the module.
+    The verdict is the probe's start, not its end: a probe begun before the deadline may be
+    answered by the module before it however late its result reaches the host (a loaded
+    machine, a bus in another process). A host that left a gap longer than the module's
+    boot time between two probes may have missed the whole reboot: that is inconclusive
+    (skipped), not a failure of the module.
     """
     assert t.module is not None
     t0 = last = t.clock.now()
     gap = 0.0
     while True:
+        started = t.clock.now()
         if not t.probe():
             return t.clock.now() - t0
-        now = t.clock.now()
-        gap, last = max(gap, now - last), now
-        left = max_s - (now - t0)
-        if left <= 0:
+        gap, last = max(gap, started - last), started
+        if started - t0 >= max_s:
             if gap >= BOOT_TIME_S[t.module]:
                 raise CheckSkipped(f"the host left {gap * 1e3:.0f} ms between two probes: "
                                    "it may have missed the reboot")
             return None
-        t.clock.sleep(min(POLL_S, left))
+        t.clock.sleep(max(0.0, min(POLL_S, max_s - (t.clock.now() - t0))))
 
 
 @dataclass(frozen=True)

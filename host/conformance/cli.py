@@ -2,7 +2,15 @@
 
     robot-conformance [--bus N | --emulated [--scenario F] [--seed S] [--fault SPEC]...]
                       [--module motor|sensor|adc|all] [--protocol 1|2|auto]
-                      [--tolerance-ms T] [--allow-motion] [--json] [--junit FILE]
+                      [--tolerance-ms T] [--clock auto|system|robot] [--allow-motion]
+                      [--json] [--junit FILE]
+
+Timing rules (ready times, boot, reset, watchdog) are measured on a clock: with ``--bus`` the
+system clock, except under ``robot-emu exec`` (the served robot's control socket in
+``ROBOT_EMU_CONTROL``), where ``--clock auto`` takes the served robot's own virtual clock
+(``host.clock.ServedRobotClock``): a robot paced to the wall clock is late by whatever the
+machine's scheduler adds, so its timing read on the system clock says as much about the
+machine's load as about the modules. ``--clock system`` measures it on the wall all the same.
 
 Exit codes: 0 every check passed or was skipped, 1 a check failed, 2 bad usage or
 no bus to talk to.
@@ -10,6 +18,7 @@ no bus to talk to.
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -17,7 +26,13 @@ from typing import Any
 import click
 
 from host.backends import BackendUnavailable, open_backend
-from host.clock import Clock, SystemClock
+from host.clock import (
+    ENV_CONTROL_SOCKET,
+    Clock,
+    ServedRobotClock,
+    ServedRobotClockError,
+    SystemClock,
+)
 from host.conformance import report
 from host.conformance.runner import Result, failed, run
 from host.conformance.target import Bus, Options
@@ -29,8 +44,19 @@ BUS_TOLERANCE_MS = 1.0
 EMULATED_TOLERANCE_MS = 0.0
 
 
+def _clock(choice: str) -> Clock:
+    """The clock for a real bus (``/dev/i2c-N``)."""
+    served = bool(os.environ.get(ENV_CONTROL_SOCKET))
+    if choice == "system" or (choice == "auto" and not served):
+        return SystemClock()
+    try:
+        return ServedRobotClock()
+    except ServedRobotClockError as exc:
+        raise click.UsageError(f"--clock robot: {exc}") from None
+
+
 def _open(bus_no: int | None, emulated: bool, scenario: str | None, seed: int | None,
-          faults: tuple[str, ...]) -> tuple[Bus, Clock, str]:
+          faults: tuple[str, ...], clock_choice: str) -> tuple[Bus, Clock, str]:
     if emulated:
         name, extra = ("emulated-with-faults", {"faults": list(faults)}) if faults else ("emulated", {})
         try:
@@ -44,11 +70,12 @@ def _open(bus_no: int | None, emulated: bool, scenario: str | None, seed: int | 
     assert bus_no is not None
     dev = f"/dev/i2c-{bus_no}"
     try:
-        return smbus2.SMBus(bus_no), SystemClock(), dev
+        bus = smbus2.SMBus(bus_no)
     except FileNotFoundError:
         raise click.UsageError(f"no such I2C bus {dev} (is the i2c-dev module loaded?)") from None
     except PermissionError:
         raise click.UsageError(f"permission denied opening {dev} (join the 'i2c' group)") from None
+    return bus, _clock(clock_choice), dev
 
 
 def _progress(r: Result) -> None:
@@ -73,6 +100,11 @@ def _progress(r: Result) -> None:
               help="timing slack for ready times, boot, reset and watchdog; default "
                    f"{BUS_TOLERANCE_MS:g} on a real bus (sleeps and scheduling), "
                    f"{EMULATED_TOLERANCE_MS:g} emulated (virtual time is exact)")
+@click.option("--clock", "clock_choice", type=click.Choice(["auto", "system", "robot"]),
+              default="auto", show_default=True,
+              help="what timing is measured on with --bus: the system clock, or a served "
+                   f"robot's virtual clock (under robot-emu exec, {ENV_CONTROL_SOCKET}); auto: "
+                   "the robot's when it is served")
 @click.option("--allow-motion", is_flag=True,
               help="also run the checks that turn the wheels (slowly): SET_SPEED, SET_DUTY, watchdog")
 @click.option("--json", "as_json", is_flag=True, help="machine-readable results on stdout")
@@ -82,7 +114,7 @@ def _progress(r: Result) -> None:
               help="one line per check on stderr while running")
 def main(bus_no: int | None, emulated: bool, scenario: str | None, seed: int | None,
          faults: tuple[str, ...], module: str, protocol_version: str, tolerance_ms: float | None,
-         allow_motion: bool, as_json: bool, junit_path: Path | None, progress: bool) -> None:
+         clock_choice: str, allow_motion: bool, as_json: bool, junit_path: Path | None, progress: bool) -> None:
     """Check a module (or the real robot) against protocol-v1.md / protocol-v2.md, rule by rule."""
     if emulated and bus_no is not None:
         raise click.UsageError("--bus and --emulated exclude each other")
@@ -90,19 +122,29 @@ def main(bus_no: int | None, emulated: bool, scenario: str | None, seed: int | N
         raise click.UsageError("--scenario, --seed and --fault need --emulated")
     if not emulated and bus_no is None:
         bus_no = 1
-    bus, clock, target = _open(bus_no, emulated, scenario, seed, faults)
+    if emulated and clock_choice != "auto":
+        raise click.UsageError("--clock is for --bus: the in-process robot has its own clock")
+    bus, clock, target = _open(bus_no, emulated, scenario, seed, faults, clock_choice)
+    virtual = emulated or isinstance(clock, ServedRobotClock)
     modules = ("motor", "sensor", "adc") if module == "all" else (module,)
     if tolerance_ms is None:
-        tolerance_ms = EMULATED_TOLERANCE_MS if emulated else BUS_TOLERANCE_MS
+        tolerance_ms = EMULATED_TOLERANCE_MS if virtual else BUS_TOLERANCE_MS
     options = Options(tolerance_s=tolerance_ms / 1e3, allow_motion=allow_motion)
-    results = run(bus, clock, modules, protocol=protocol_version, options=options,
-                  on_result=_progress if progress else None)
+    try:
+        results = run(bus, clock, modules, protocol=protocol_version, options=options,
+                      on_result=_progress if progress else None)
+    finally:
+        if isinstance(clock, ServedRobotClock):
+            clock.close()  # the served robot follows the wall clock again
     settings: dict[str, Any] = {"modules": list(modules), "protocol": protocol_version,
-                                "tolerance_ms": tolerance_ms, "allow_motion": allow_motion}
+                                "tolerance_ms": tolerance_ms, "allow_motion": allow_motion,
+                                "clock": "virtual" if virtual else "system"}
     if as_json:
         click.echo(report.as_json(results, target, settings))
     else:
-        click.echo(report.table(results, target))
+        served = isinstance(clock, ServedRobotClock)
+        click.echo(report.table(results, target + (" (timing on the served robot's virtual "
+                                                   "clock)" if served else "")))
     if junit_path is not None:
         try:
             report.write_junit(results, target, junit_path)

@@ -165,6 +165,39 @@ def test_one_sync_runs_a_bounded_slice_so_clients_are_not_starved():
     assert clock.now_ns() == 500_000_000  # caught up, never past the wall clock
 
 
+def test_advance_moves_a_paused_robot_on_and_runs_its_events(ctl):
+    controller, _, clock, wall = ctl
+    fired: list[int] = []
+    clock.schedule_in(0.2, lambda: fired.append(clock.now_ns()))
+    controller.handle({"cmd": "pause"})
+    wall.t += 5.0  # the wall clock no longer counts
+    reply = controller.handle({"cmd": "advance", "seconds": 0.25})
+    assert reply == {"ok": True, "result": {"time_s": 0.25, "time_ns": 250_000_000}}
+    assert fired == [200_000_000]
+    controller.pacer.sync()
+    assert clock.now_ns() == 250_000_000
+
+
+BAD_ADVANCE = [
+    ({"cmd": "advance", "seconds": 0.1}, "send 'pause' first"),  # not paused
+    ({"cmd": "advance"}, "needs 'seconds'"),
+    ({"cmd": "advance", "seconds": -0.001}, "got -0.001"),
+    ({"cmd": "advance", "seconds": "1"}, "got '1'"),
+    ({"cmd": "advance", "seconds": True}, "got True"),
+    ({"cmd": "advance", "seconds": 1e9}, "from 0 to 3600"),
+]
+
+
+@pytest.mark.parametrize("req,message", BAD_ADVANCE, ids=[json.dumps(b[0]) for b in BAD_ADVANCE])
+def test_a_bad_advance_is_refused_and_moves_nothing(ctl, req, message):
+    controller, _, clock, _ = ctl
+    if message != "send 'pause' first":
+        controller.handle({"cmd": "pause"})
+    reply = controller.handle(req)
+    assert reply["ok"] is False and message in reply["error"], reply
+    assert clock.now_ns() == 0
+
+
 def test_pause_without_pacer_is_an_error():
     clock = VirtualClock()
     reply = Controller(FakeEmu(clock), clock).handle({"cmd": "pause"})

@@ -14,33 +14,71 @@ from tests.emulator.devnode.conftest import needs_umockdev
 
 REPO = Path(__file__).resolve().parents[3]
 SCRIPT = Path(sys.executable).with_name("robot-conformance")
+needs_script = pytest.mark.skipif(not SCRIPT.exists(),
+                                  reason="robot-conformance not installed next to python")
+TIMING = ("sensor.ready.busy_before", "motor.reset.deadline", "sensor.reset.after_read",
+          "motor.reset.after_read", "sensor.reset.deadline")
 
 
-@needs_umockdev
-@pytest.mark.timeout(180)
-@pytest.mark.skipif(not SCRIPT.exists(), reason="robot-conformance not installed next to python")
-def test_robot_conformance_passes_through_the_emulated_dev_i2c_1(tmp_path):
-    junit = tmp_path / "c.xml"
+def conformance_under_exec(*args: str) -> tuple[subprocess.CompletedProcess[str], dict]:
     env = {**os.environ, "PATH": f"{SCRIPT.parent}{os.pathsep}{os.environ.get('PATH', '')}"}
     proc = subprocess.run(
         [sys.executable, "-m", "emulator.cli", "exec", "--", "robot-conformance", "--bus", "1",
-         "--json", "--no-progress", "--junit", str(junit)],
+         "--json", "--no-progress", *args],
         capture_output=True, text=True, timeout=170, cwd=REPO, env=env)
     try:
-        data = json.loads(proc.stdout)
+        return proc, json.loads(proc.stdout)
     except ValueError:
-        pytest.fail(f"no JSON report (exit {proc.returncode}): {proc.stderr[-2000:]}")
+        pytest.fail(f"no JSON report (exit {proc.returncode})\nstdout:\n{proc.stdout}\n"
+                    f"stderr:\n{proc.stderr}")
+
+
+@needs_umockdev
+@needs_script
+@pytest.mark.timeout(180)
+def test_robot_conformance_passes_through_the_emulated_dev_i2c_1(tmp_path):
+    junit = tmp_path / "c.xml"
+    proc, data = conformance_under_exec("--junit", str(junit))
     failed = [r for r in data["results"] if r["status"] == "fail"]
-    assert proc.returncode == 0 and not failed, failed or proc.stderr[-2000:]
+    assert proc.returncode == 0 and not failed, failed or proc.stderr
     assert data["target"] == "/dev/i2c-1"
+    assert data["options"]["clock"] == "virtual"
     assert data["summary"]["fail"] == 0
     got = {f"{r['module']}.{r['check']}": r for r in data["results"]}
     for name in ("motor.validation.bad_value", "sensor.validation.command_length",
                  "motor.exchange.padding", "sensor.commands.response_size", "adc.adc.result_format"):
         assert got[name]["status"] == "pass", got[name]
-    # the timing rules are measured on the system clock; on a loaded machine a host too slow to
-    # see them says so (skipped), it never blames the module
-    for name in ("sensor.ready.busy_before", "motor.reset.deadline", "sensor.reset.after_read"):
-        r = got[name]
-        assert r["status"] == "pass" or (r["status"] == "skipped" and "host" in r["seen"]), r
+    # under exec the timing rules are measured on the served robot's own clock: exact, so
+    # they pass however loaded the machine is (a skip here would hide a module's fault)
+    for name in TIMING:
+        assert got[name]["status"] == "pass", got[name]
+    # and as exactly as in process: every verdict the same, the timing figures too
+    inproc = subprocess.run([str(SCRIPT), "--emulated", "--json", "--no-progress"],
+                            capture_output=True, text=True, timeout=170, cwd=REPO)
+    want = {f"{r['module']}.{r['check']}": r for r in json.loads(inproc.stdout)["results"]}
+    assert {k: r["status"] for k, r in got.items()} == {k: r["status"] for k, r in want.items()}
+    for name in TIMING:
+        assert got[name]["seen"] == want[name]["seen"], (got[name], want[name])
     assert junit.exists()
+
+
+def test_the_robot_clock_without_a_served_robot_is_a_usage_error(monkeypatch):
+    from click.testing import CliRunner
+
+    from host.conformance.cli import main
+
+    monkeypatch.delenv("ROBOT_EMU_CONTROL", raising=False)
+    r = CliRunner().invoke(main, ["--bus", "1", "--clock", "robot"])
+    if "no such I2C bus" in r.output:  # no /dev/i2c-1 here: the bus is refused first
+        assert r.exit_code == 2
+        return
+    assert r.exit_code == 2 and "ROBOT_EMU_CONTROL is not set" in r.output, r.output
+
+
+def test_the_clock_option_is_for_a_real_bus():
+    from click.testing import CliRunner
+
+    from host.conformance.cli import main
+
+    r = CliRunner().invoke(main, ["--emulated", "--clock", "system"])
+    assert r.exit_code == 2 and "--clock is for --bus" in r.output, r.output
