@@ -153,7 +153,7 @@ def record(packages: list[str], modules: list[str]) -> dict[str, Any]:
         try:
             importlib.import_module(m)
         except BaseException:  # noqa: BLE001  (reported, the test names it)
-            failures[m] = traceback.format_exc(limit=-3)
+            failures[m] = traceback.format_exc()  # whole: the test prints it
     builtins.__import__ = real_import
     importlib.import_module = real_import_module
     graph = {k: sorted(v) for k, v in sorted(edges.items())}

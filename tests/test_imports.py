@@ -25,19 +25,21 @@ PACKAGES = ["protocol", "emulator", "host"]
 def import_first_failures(root: Path, packages: list[str]) -> tuple[dict[str, str], dict[str, object]]:
     """{module: the error of importing it first, in a fresh interpreter}, and the graph."""
     env = {**os.environ, "ROBOT_FIL_PURE": "1"}  # compiled modules run no Python frames to record
+    # no timeouts of their own: the tests' pytest-timeout stops a hang, however slow the machine
     run = subprocess.run([sys.executable, str(GRAPH), str(root), *packages], cwd=root, env=env,
-                         capture_output=True, text=True, timeout=120, check=True)
+                         capture_output=True, text=True)
+    assert run.returncode == 0, run.stdout + run.stderr
     graph = json.loads(run.stdout)
     failures: dict[str, str] = dict(graph["failures"])
     for module in sorted({m for cycle in graph["cycles"] for m in cycle}):
         first = subprocess.run([sys.executable, "-c", f"import {module}"], cwd=root,
-                               capture_output=True, text=True, timeout=60)
+                               capture_output=True, text=True)
         if first.returncode:
-            failures[module] = first.stderr.strip().splitlines()[-1]
+            failures[module] = first.stderr  # the whole traceback, as the user would see it
     return failures, graph
 
 
-@pytest.mark.timeout(120)
+@pytest.mark.timeout(300)
 def test_every_module_imports_first_in_a_fresh_interpreter() -> None:
     failures, graph = import_first_failures(ROOT, PACKAGES)
     assert failures == {}, "\n".join(f"{m}: {e}" for m, e in failures.items())
@@ -67,7 +69,7 @@ CYCLE = {
 }
 
 
-@pytest.mark.timeout(60)
+@pytest.mark.timeout(120)
 def test_a_module_that_fails_imported_first_is_found(tmp_path: Path) -> None:
     for name, text in CYCLE.items():
         (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)

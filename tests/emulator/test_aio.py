@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import asyncio
 import io
-import time
+import selectors
 
 import pytest
 
+import emulator.aio
 from emulator import Emulator
 from emulator.aio import VirtualTimeDeadlock, VirtualTimeLoop, run
 from emulator.capture import PcapCapture
@@ -19,8 +20,23 @@ from host.aio import (
 )
 
 
+@pytest.fixture
+def real_waits(monkeypatch: pytest.MonkeyPatch) -> list[float | None]:
+    """The timeout of every select() the loops made on the real selector under them: a
+    loop that waits on the wall clock shows a timeout above 0 (None: waits for I/O)."""
+    waits: list[float | None] = []
+
+    class Recording(selectors.DefaultSelector):
+        def select(self, timeout: float | None = None) -> list[tuple[selectors.SelectorKey, int]]:
+            waits.append(timeout)
+            return super().select(timeout)
+
+    monkeypatch.setattr(emulator.aio.selectors, "DefaultSelector", Recording)
+    return waits
+
+
 @pytest.mark.timeout(120)
-def test_a_60_s_sleep_is_60_s_of_robot_time() -> None:
+def test_a_60_s_sleep_is_60_s_of_robot_time(real_waits: list[float | None]) -> None:
     emu = Emulator(seed=1)
 
     async def main() -> tuple[float, float, int]:
@@ -32,23 +48,23 @@ def test_a_60_s_sleep_is_60_s_of_robot_time() -> None:
         await asyncio.sleep(60.0)
         return t0, loop.time(), (await motor.status()).uptime_ms - up0
 
-    wall = time.perf_counter()
     t0, t1, uptime_ms = run(main(), emu)
     assert t1 - t0 == pytest.approx(60.0, abs=1e-6)
     assert emu.clock.now() == pytest.approx(t1, abs=0.01)
     # the firmware's own clock ran: its uptime moved the 60 s (and the wire time of one call)
     assert 60_000 <= uptime_ms <= 60_010
-    assert time.perf_counter() - wall < 60.0  # faster than the robot would take
+    # the loop never waited on the wall clock: each look at the real selector was a poll
+    assert real_waits and set(real_waits) == {0}
 
 
-def test_pure_virtual_time_an_hour_takes_no_wall_time() -> None:
+@pytest.mark.timeout(60)
+def test_pure_virtual_time_an_hour_takes_no_wall_time(real_waits: list[float | None]) -> None:
     async def main() -> float:
         await asyncio.sleep(3600.0)
         return asyncio.get_running_loop().time()
 
-    wall = time.perf_counter()
     assert run(main()) == 3600.0
-    assert time.perf_counter() - wall < 5.0
+    assert real_waits and set(real_waits) == {0}  # the hour passed without a wait
 
 
 def test_two_periodic_tasks_interleave_as_their_virtual_times_say() -> None:

@@ -5,12 +5,12 @@ from __future__ import annotations
 
 import asyncio
 import math
-import time
 from collections.abc import Callable
 
 import pytest
 
 import protocol
+from emulator.aio import run
 from host.aio.drivers import AsyncMotorController
 from host.aio.link import AsyncProtocolClient
 from host.crc_blind import CONFIRM, blind_pairs, flip
@@ -165,7 +165,9 @@ def test_readings_that_stay_implausible_are_never_used():
 def test_the_async_driver_applies_the_same_rules():
     async def main() -> tuple[int, dict, dict]:
         clock = FakeClock()  # the bus's; the async driver times readings by the loop
-        module = _MovingMotor(time.monotonic, 1)
+        # the module's uptime on the loop's (virtual) clock: no reading depends on how fast
+        # the machine runs
+        module = _MovingMotor(asyncio.get_running_loop().time, 1)
         bus = ScriptedBus(clock, module)
         motor = AsyncMotorController(AsyncProtocolClient(bus, MOTOR, version=1))
         await motor.read_encoders()
@@ -174,5 +176,5 @@ def test_the_async_driver_applies_the_same_rules():
         r = await motor.read_encoders()
         return motor.implausible, {"timestamp_ms": r.timestamp_ms, "counts": list(r.counts)}, module.last
 
-    implausible, got, truth = asyncio.run(main())
+    implausible, got, truth = run(main())
     assert implausible == 1 and got == truth

@@ -1,12 +1,14 @@
 from __future__ import annotations
 
-import time
+import threading
+from collections.abc import Callable
 from pathlib import Path
 
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
+from emulator.campaign import deadline
 from emulator.campaign.columns import fault_values
 from emulator.campaign.deadline import RunTimeout, call_with_limit
 from emulator.campaign.jobs import COLUMNS
@@ -68,21 +70,42 @@ def test_fault_counters_count_the_fault_log() -> None:
                  "fault_reboots": 1}
 
 
-@pytest.mark.timeout(20)
+@pytest.mark.timeout(60)  # a hang guard: the limit below is what the test is about
 def test_call_with_limit_interrupts_a_python_loop() -> None:
-    t0 = time.perf_counter()
     with pytest.raises(RunTimeout):
         call_with_limit(lambda: [None for _ in iter(int, 1)], 0.2)  # never ends by itself
-    assert time.perf_counter() - t0 < 5
 
 
-@pytest.mark.timeout(20)
-def test_call_with_limit_passes_results_and_errors_and_leaves_nothing_behind() -> None:
-    assert call_with_limit(lambda: 42, 0.05) == 42
+class _Timers:
+    """Every timer ``call_with_limit`` starts, kept so the test can look at them."""
+
+    def __init__(self, monkeypatch: pytest.MonkeyPatch) -> None:
+        self.started: list[threading.Timer] = []
+        real = threading.Timer
+
+        def timer(interval: float, function: Callable[[], None]) -> threading.Timer:
+            t = real(interval, function)
+            self.started.append(t)
+            return t
+
+        monkeypatch.setattr(deadline.threading, "Timer", timer)
+
+
+@pytest.mark.timeout(60)
+def test_call_with_limit_passes_results_and_errors_and_leaves_nothing_behind(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    timers = _Timers(monkeypatch)
+    # limits far beyond what the calls take, on any machine: only a hang reaches them
+    assert call_with_limit(lambda: 42, 600.0) == 42
 
     def boom() -> None:
         raise ValueError("boom")
 
     with pytest.raises(ValueError, match="boom"):
-        call_with_limit(boom, 5.0)
-    time.sleep(0.2)  # the first call's timer is cancelled: nothing lands here
+        call_with_limit(boom, 600.0)
+    assert len(timers.started) == 2
+    for timer in timers.started:
+        timer.join()  # cancelled: its thread ends at once, without waiting for the limit
+        assert timer.finished.is_set() and not timer.is_alive()
+        # a timer that fires just as the call returns finds it done: nothing lands here
+        timer.function()
