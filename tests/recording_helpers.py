@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import struct
-import time
 from collections import defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -44,21 +43,19 @@ def read_recording(path: Path) -> Recording:
     return out
 
 
-def receive_topic(port: int, topic: str, n: int, *, drive: Any = None,
-                  timeout_s: float = 20.0) -> list[tuple[int, bytes]]:
+def receive_topic(port: int, topic: str, n: int, *, drive: Any = None) -> list[tuple[int, bytes]]:
     """Subscribe to ``topic`` on a live Foxglove server and return ``n`` (log time, payload).
 
-    ``drive()`` is called between receives (to run a robot in the same thread)."""
+    ``drive()`` is called between receives (to run a robot in the same thread). Waits for
+    the messages however long they take: the calling test's pytest-timeout stops a hang."""
     from websockets.sync.client import connect
 
-    deadline = time.monotonic() + timeout_s
     with connect(f"ws://127.0.0.1:{port}", subprotocols=[FOXGLOVE_SUBPROTOCOL],
-                 open_timeout=timeout_s) as ws:
+                 open_timeout=None) as ws:
         assert ws.subprotocol == FOXGLOVE_SUBPROTOCOL
         channel = None
-        while channel is None:
-            assert time.monotonic() < deadline, f"{topic} never advertised"
-            msg = ws.recv(timeout=timeout_s)
+        while channel is None:  # until the server advertises the topic
+            msg = ws.recv()
             if isinstance(msg, str):
                 op = json.loads(msg)
                 if op.get("op") == "advertise":
@@ -67,13 +64,14 @@ def receive_topic(port: int, topic: str, n: int, *, drive: Any = None,
                             "subscriptions": [{"id": 1, "channelId": channel["id"]}]}))
         got: list[tuple[int, bytes]] = []
         while len(got) < n:
-            assert time.monotonic() < deadline, f"{len(got)} of {n} messages of {topic}"
             if drive is not None:
                 drive()
-            try:
-                msg = ws.recv(timeout=0.2 if drive is not None else timeout_s)
-            except TimeoutError:
-                continue
+                try:  # what that drive sent, or the next drive when nothing came yet
+                    msg = ws.recv(timeout=0.2)
+                except TimeoutError:
+                    continue
+            else:
+                msg = ws.recv()
             if isinstance(msg, bytes) and msg[0] == 0x01:  # MessageData
                 _op, sub, log_time = struct.unpack_from("<BIQ", msg)
                 assert sub == 1

@@ -2,8 +2,15 @@
 
 from __future__ import annotations
 
+import contextlib
+import os
+import shlex
 import shutil
+import signal
+import subprocess
+import sys
 from collections.abc import Iterator
+from pathlib import Path
 
 import pytest
 
@@ -12,6 +19,9 @@ from emulator.bus import BusTap, I2CBus, I2CDevice, MessageRecord
 from emulator.clock import VirtualClock
 from emulator.firmware.base import FirmwareModel
 from protocol import Module, ResetCause
+
+ROBOT_EMU = [sys.executable, "-m", "emulator.cli"]
+REPO = Path(__file__).resolve().parents[3]
 
 MODULE_ADDR = 0x10
 REG_ADDR = 0x48
@@ -121,3 +131,29 @@ def served(rig) -> Iterator:
     robot = ServedRobot(bus, clock)
     with robot:
         yield robot, rig
+
+
+@contextlib.contextmanager
+def serving(tmp_path: Path, *args: str) -> Iterator[tuple[dict[str, str], Path]]:
+    """``robot-emu serve ARGS`` for the block: yields the client environment (os.environ
+    with the variables serve prints once it serves) and the file that holds its stderr.
+    Waits for those printed lines, not for a time; SIGTERM at the end, which must exit 0."""
+    stderr_path = tmp_path / "serve.stderr"
+    with open(stderr_path, "w") as stderr:
+        server = subprocess.Popen([*ROBOT_EMU, "serve", *args], stdout=subprocess.PIPE,
+                                  stderr=stderr, text=True, cwd=REPO)
+    assert server.stdout is not None
+    try:
+        printed = [server.stdout.readline() for _ in range(3)]  # blocks until serve prints
+        assert all(line.startswith("export ") for line in printed), (
+            f"serve printed {printed!r} instead of its environment; its stderr:\n"
+            f"{stderr_path.read_text()}")
+        env = dict(os.environ)
+        for line in printed:
+            key, _, value = line.removeprefix("export ").partition("=")
+            env[key] = shlex.split(value)[0]
+        yield env, stderr_path
+    finally:
+        server.send_signal(signal.SIGTERM)
+        server.communicate()  # pytest-timeout guards a server that does not end
+    assert server.returncode == 0, f"serve exited {server.returncode}; its stderr:\n{stderr_path.read_text()}"

@@ -9,20 +9,25 @@ from __future__ import annotations
 import errno
 import json
 import logging
-import os
 import re
 import shlex
-import signal
 import subprocess
 import sys
-import time
-from pathlib import Path
 
 import pytest
 
 import protocol
 
-from .conftest import BLOCK, BLOCK_REG, REG_ADDR, needs_binary, needs_umockdev
+from .conftest import (
+    BLOCK,
+    BLOCK_REG,
+    REG_ADDR,
+    REPO,
+    ROBOT_EMU,
+    needs_binary,
+    needs_umockdev,
+    serving,
+)
 
 try:
     import emulator.emulator  # noqa: F401
@@ -32,22 +37,22 @@ except ImportError as e:  # only while the Emulator is being built
     EMULATOR_MISSING = f"emulator.emulator is not there yet ({e})"
 needs_emulator = pytest.mark.skipif(EMULATOR_MISSING is not None, reason=EMULATOR_MISSING or "")
 
-pytestmark = needs_umockdev
+# every test drives processes: pytest-timeout stops one that hangs, the processes themselves
+# have no wall-clock limits (a slow machine only makes them slower)
+pytestmark = [needs_umockdev, pytest.mark.timeout(300)]
 
-ROBOT_EMU = [sys.executable, "-m", "emulator.cli"]
 ROBOT_HOST = [sys.executable, "-m", "host.cli"]
-REPO = Path(__file__).resolve().parents[3]
 
 
-def robot_exec(*command: str, timeout: float = 60, extra: tuple[str, ...] = ()) -> subprocess.CompletedProcess:
+def robot_exec(*command: str, extra: tuple[str, ...] = ()) -> subprocess.CompletedProcess:
     return subprocess.run([*ROBOT_EMU, "exec", *extra, "--", *command], capture_output=True, text=True,
-                          timeout=timeout, cwd=REPO)
+                          cwd=REPO)
 
 
-def run_client(robot, code: str, timeout: float = 30) -> subprocess.CompletedProcess:
+def run_client(robot, code: str) -> subprocess.CompletedProcess:
     """A Python client process (smbus2) on the served bus."""
     return subprocess.run([sys.executable, "-c", code], env=robot.env(), capture_output=True,
-                          text=True, timeout=timeout)
+                          text=True)
 
 
 # -- the i2c-dev interface through umockdev, on a small rig ----------------------------------------
@@ -214,7 +219,7 @@ def test_robot_host_run_moves_the_robot(tmp_path):
     script.write_text("FORWARD(100, 100)\nSTOP()\n")
     host = shlex.join([*ROBOT_HOST, "--bus", "1", "run", str(script), "--calibration-samples", "50"])
     ctl = shlex.join([*ROBOT_EMU, "ctl", "pose"])
-    proc = robot_exec("sh", "-c", f"{host} >&2 && {ctl}", timeout=90)
+    proc = robot_exec("sh", "-c", f"{host} >&2 && {ctl}")
     assert proc.returncode == 0, proc.stderr
     pose = json.loads(proc.stdout)
     assert 0.08 < pose["x_m"] < 0.12, pose  # truth, not the host's estimate
@@ -233,18 +238,35 @@ def test_a_fault_injected_over_the_control_channel_reaches_the_bus():
     assert kinds[0] == "nack:armed" and "nack" in kinds[1:]
 
 
+# waits until the served robot says it has run for a while (its own clock, not the wall's),
+# then arms a NACK window through `robot-emu ctl`, scans the bus and reads the fault log
+CTL_ON_A_ROBOT_THAT_RAN = f"""
+import json, subprocess, sys, time
+from emulator.control import ControlClient
+ctl = {[*ROBOT_EMU, "ctl"]!r}
+with ControlClient() as robot:
+    while robot.call("status")["time_s"] < 1.0:
+        time.sleep(0.01)
+    before_s = robot.call("status")["time_s"]
+subprocess.run([*ctl, "fault", "nack", "address=0x10", "duration_s=3600"], check=True,
+               stdout=subprocess.DEVNULL)
+scan = subprocess.run(["i2cdetect", "-y", "1"], capture_output=True, text=True, check=True)
+log = subprocess.run([*ctl, "faultlog"], capture_output=True, text=True, check=True)
+print(json.dumps({{"before_s": before_s, "scan": scan.stdout, "log": json.loads(log.stdout)}}))
+"""
+
+
 @needs_emulator
 @needs_binary("i2cdetect")
 def test_ctl_fault_times_count_from_the_served_robots_now():
-    # a window given without start_s starts now: on a robot that has run for a while, the
-    # virtual 0..0.5 s window would be long past and the fault would do nothing
-    ctl = shlex.join([*ROBOT_EMU, "ctl", "fault", "nack", "address=0x10", "duration_s=30"])
-    log = shlex.join([*ROBOT_EMU, "ctl", "faultlog"])
-    proc = robot_exec("sh", "-c", f"sleep 1 && {ctl} >/dev/null && i2cdetect -y 1 >&2 && {log}")
-    assert proc.returncode == 0, proc.stderr
-    assert "10: -- 11" in proc.stderr
-    armed = json.loads(proc.stdout)[0]
-    assert armed["kind"] == "nack:armed" and armed["start_s"] >= 0.9
+    # a window given without start_s starts now: on a robot that has run for a while, a
+    # window counted from the robot's start would be long past and the fault would do nothing
+    proc = robot_exec(sys.executable, "-c", CTL_ON_A_ROBOT_THAT_RAN)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    seen = json.loads(proc.stdout)
+    assert "10: -- 11" in seen["scan"], seen
+    armed = seen["log"][0]
+    assert armed["kind"] == "nack:armed" and armed["start_s"] >= seen["before_s"] >= 1.0, seen
 
 
 @needs_emulator
@@ -274,7 +296,7 @@ def test_exec_exits_with_the_commands_status(status):
      "Error: --fault nack: start_s=nan is not a finite number"),
 ])
 def test_cli_mistakes_are_one_line_errors(args, rc, message):
-    proc = subprocess.run([*ROBOT_EMU, *args], capture_output=True, text=True, cwd=REPO, timeout=30)
+    proc = subprocess.run([*ROBOT_EMU, *args], capture_output=True, text=True, cwd=REPO)
     assert proc.returncode == rc and message in proc.stderr, proc.stderr
     assert "Traceback" not in proc.stderr
 
@@ -283,30 +305,16 @@ def test_cli_mistakes_are_one_line_errors(args, rc, message):
 def test_serve_then_clients_and_ctl(tmp_path):
     env_file = tmp_path / "env.sh"
     capture = tmp_path / "serve.pcap"
-    server = subprocess.Popen([*ROBOT_EMU, "serve", "--env-file", str(env_file), "--capture", str(capture)],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, cwd=REPO)
-    try:
-        for _ in range(300):  # wait for the env file (written once serving), not for a time
-            if env_file.exists() or server.poll() is not None:
-                break
-            time.sleep(0.05)
-        assert env_file.exists(), server.stderr.read() if server.poll() is not None else "no env file"
-        env = dict(os.environ)
-        for line in env_file.read_text().splitlines():
-            key, _, value = line.removeprefix("export ").partition("=")
-            env[key] = shlex.split(value)[0]
+    with serving(tmp_path, "--env-file", str(env_file), "--capture", str(capture)) as (env, _):
+        # written before serve prints the same lines
+        assert f"UMOCKDEV_DIR={shlex.quote(env['UMOCKDEV_DIR'])}" in env_file.read_text()
         host = subprocess.run([*ROBOT_HOST, "--bus", "1", "identify"], env=env, capture_output=True,
-                              text=True, timeout=30)
-        assert host.returncode == 0, host.stderr
-        status = subprocess.run([*ROBOT_EMU, "ctl", "status"], env=env, capture_output=True, text=True,
-                                timeout=30)
-        assert json.loads(status.stdout)["addresses"] == [0x10, 0x11, 0x48]
-    finally:
-        server.send_signal(signal.SIGTERM)
-        server.wait(timeout=30)
-    assert server.returncode == 0
+                              text=True)
+        assert host.returncode == 0, host.stdout + host.stderr
+        status = subprocess.run([*ROBOT_EMU, "ctl", "status"], env=env, capture_output=True, text=True)
+        assert status.returncode == 0, status.stdout + status.stderr
+        assert json.loads(status.stdout)["addresses"] == [0x10, 0x11, 0x48], status.stdout
     from emulator.capture import read_pcap
 
     records = read_pcap(capture.read_bytes())
     assert {msg[0] >> 1 for _, _, _, msg in records} >= {0x10, 0x11}
-

@@ -52,9 +52,9 @@ except click.ClickException as e:
 def test_a_missing_sdk_names_the_install(tmp_path):
     # a fresh interpreter: the compiled build keeps a module it imported once
     out = subprocess.run([sys.executable, "-c", _WITHOUT_SDK, str(tmp_path / "x.mcap")],
-                         capture_output=True, text=True, timeout=60, cwd=REPO)
-    assert out.returncode == 0, out.stderr
-    assert "recordings need foxglove-sdk: pip install -e '.[record]'" in out.stdout
+                         capture_output=True, text=True, cwd=REPO)
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "recordings need foxglove-sdk: pip install -e '.[record]'" in out.stdout, out.stdout
 
 
 def test_a_file_that_cannot_be_written_is_named(tmp_path):

@@ -105,8 +105,9 @@ def test_a_worker_forked_from_a_fresh_process_writes_the_same_messages(tmp_path)
 
     root = Path(__file__).resolve().parents[3]
     forked, inline = tmp_path / "forked.mcap", tmp_path / "inline.mcap"
-    subprocess.run([sys.executable, "-c", _FORKED_RUN, str(forked)], cwd=root, check=True,
-                   timeout=120)
+    run = subprocess.run([sys.executable, "-c", _FORKED_RUN, str(forked)], cwd=root,
+                         capture_output=True, text=True)
+    assert run.returncode == 0, run.stdout + run.stderr
     emu = Emulator(seed=5)
     emu.faults.apply("corrupt", {"address": 0x10, "direction": "response", "rate": 0.5,
                                  "start_s": 0.0})
