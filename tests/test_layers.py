@@ -16,18 +16,20 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 LINT = "from importlinter.cli import lint_imports_command; lint_imports_command()"
+# lint-imports runs as a process: pytest-timeout stops a hang, the process has no limit of its own
+pytestmark = pytest.mark.timeout(300)
 
 
 def _lint(cwd: Path, config: Path) -> subprocess.CompletedProcess[str]:
     env = {**os.environ, "PYTHONPATH": str(cwd)}
     return subprocess.run([sys.executable, "-c", LINT, str(config), "--no-cache"],
-                          cwd=cwd, env=env, capture_output=True, text=True, timeout=120)
+                          cwd=cwd, env=env, capture_output=True, text=True)
 
 
 def test_the_project_keeps_its_layer_contracts() -> None:
     r = _lint(ROOT, ROOT / "pyproject.toml")
     assert r.returncode == 0, r.stdout + r.stderr
-    assert "0 broken" in r.stdout
+    assert "0 broken" in r.stdout, r.stdout + r.stderr
 
 
 # a stand-in with the project's shape: module -> what it imports
@@ -70,7 +72,7 @@ def test_each_contract_breaks_on_its_forbidden_import(tmp_path: Path, module: st
     r = _lint(tmp_path, tmp_path / ".importlinter")
     assert r.returncode == 1, r.stdout + r.stderr
     broken = [line for line in r.stdout.splitlines() if line.endswith("BROKEN")]
-    assert any(line.startswith(contract) for line in broken), r.stdout
+    assert any(line.startswith(contract) for line in broken), r.stdout + r.stderr
 
 
 def test_the_clean_stand_in_keeps_every_contract(tmp_path: Path) -> None:

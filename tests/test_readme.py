@@ -3,6 +3,7 @@
 import pathlib
 import re
 
+import pytest
 from click.testing import CliRunner
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -17,6 +18,7 @@ def test_readme_starts_with_install_run_and_test_commands():
     assert "\npython -m pytest\n" in ci  # exactly the README's command
 
 
+@pytest.mark.timeout(300)  # a pytest process; this guards a hang
 def test_readme_plugin_example_passes(pytester):
     example = README.split("```python", 1)[1].split("```", 1)[0]
     pytester.makeini("[pytest]\nasyncio_default_fixture_loop_scope = function\n")
@@ -25,6 +27,7 @@ def test_readme_plugin_example_passes(pytester):
     pytester.runpytest_subprocess("-p", "no:cacheprovider").assert_outcomes(passed=1)
 
 
+@pytest.mark.timeout(300)
 def test_readme_async_example_passes(pytester):
     section = README.split("## Async host code", 1)[1]
     example = section.split("```python", 1)[1].split("```", 1)[0]

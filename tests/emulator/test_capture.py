@@ -27,6 +27,7 @@ from emulator.smbus import SMBus
 REPO = Path(__file__).resolve().parents[2]
 LUA = REPO / "docs" / "wireshark" / "robot_fil.lua"
 needs_tshark = pytest.mark.skipif(shutil.which("tshark") is None, reason="tshark not installed (.ci/run installs it)")
+pytestmark = pytest.mark.timeout(120)  # tshark runs as a process
 
 
 @pytest.mark.parametrize("read,acked,repeated,flags", [
@@ -109,7 +110,9 @@ def test_records_follow_the_bus_in_virtual_time(tmp_path):
 
 # -- tshark ---------------------------------------------------------------------------------------
 def _tshark(*args: str) -> list[str]:
-    out = subprocess.run(["tshark", *args], capture_output=True, text=True, timeout=60, check=True)
+    # no timeout of its own: the tests' pytest-timeout guards a hang, however slow the machine
+    out = subprocess.run(["tshark", *args], capture_output=True, text=True)
+    assert out.returncode == 0, out.stdout + out.stderr
     return out.stdout.splitlines()
 
 

@@ -15,13 +15,15 @@ from emulator.emulator import Emulator
 from tests.emulator.test_capture import LUA, needs_tshark
 
 MOTOR, SENSOR = protocol.MOTOR_ADDRESS, protocol.SENSOR_ADDRESS
+pytestmark = pytest.mark.timeout(120)  # tshark runs as a process
 
 
 def _tshark(path: Path, *args: str) -> list[list[str]]:
     out = subprocess.run(["tshark", "-X", f"lua_script:{LUA}", "-r", str(path), *args, "-T", "fields",
                           "-e", "i2c.addr", "-e", "robot_fil.version", "-e", "robot_fil.cmd",
                           "-e", "robot_fil.checksum_ok"],
-                         capture_output=True, text=True, timeout=60, check=True)
+                         capture_output=True, text=True)
+    assert out.returncode == 0, out.stdout + out.stderr  # pytest-timeout guards a hang
     return [line.split("\t") for line in out.stdout.splitlines()]
 
 

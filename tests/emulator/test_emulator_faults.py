@@ -191,10 +191,11 @@ def test_scenario_fault_error_names_the_entry_and_file(tmp_path):
     assert "faults[0]" in str(info.value) and "bad_faults.toml" in str(info.value)
 
 
+@pytest.mark.timeout(120)
 def test_docs_faults_md_is_current():
     import subprocess
     import sys
 
     res = subprocess.run([sys.executable, "docs/gen_faults_md.py", "--check"], capture_output=True,
                          text=True)
-    assert res.returncode == 0, res.stderr
+    assert res.returncode == 0, res.stdout + res.stderr

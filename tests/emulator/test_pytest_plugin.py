@@ -1,5 +1,10 @@
 """The pytest plugin, as a user's own test suite sees it."""
 
+import pytest
+
+# each test runs pytest as a process: pytest-timeout stops one that hangs
+pytestmark = pytest.mark.timeout(300)
+
 USER_TESTS = '''
 import pytest
 import protocol

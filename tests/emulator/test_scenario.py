@@ -136,10 +136,11 @@ def test_registered_section_is_loaded_validated_and_documented() -> None:
         del scn.sections._REGISTRY["test_only_section"]
 
 
+@pytest.mark.timeout(120)
 def test_docs_scenario_md_is_up_to_date() -> None:
     r = subprocess.run([sys.executable, str(ROOT / "docs" / "gen_scenario_md.py"), "--check"],
                        capture_output=True, text=True)
-    assert r.returncode == 0, r.stderr
+    assert r.returncode == 0, r.stdout + r.stderr
 
 
 def test_docs_list_every_key_with_unit_and_default() -> None:

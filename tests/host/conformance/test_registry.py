@@ -51,18 +51,20 @@ def test_a_check_without_a_rule_or_twice_is_refused():
         check("x.bad_module", "protocol-v1 3", ("wheel",))(all_checks)
 
 
+@pytest.mark.timeout(120)
 def test_docs_conformance_md_is_current():
     res = subprocess.run([sys.executable, "docs/gen_conformance_md.py", "--check"],
                          capture_output=True, text=True, cwd=REPO)
-    assert res.returncode == 0, res.stderr
+    assert res.returncode == 0, res.stdout + res.stderr
     text = (REPO / "docs/conformance.md").read_text()
     for c in all_checks():
         assert f"| `{c.name}` | {c.section} |" in text
 
 
+@pytest.mark.timeout(120)
 def test_the_suite_imports_nothing_of_the_emulator():
     code = ("import sys, host.conformance.cli as c; from host.conformance import all_checks; "
             "all_checks(); bad = sorted(m for m in sys.modules if m.split('.')[0] == 'emulator'); "
             "assert not bad, bad")
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO)
-    assert res.returncode == 0, res.stderr
+    assert res.returncode == 0, res.stdout + res.stderr
