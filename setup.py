@@ -14,7 +14,9 @@ pip hides setup.py's output, and ``protocol._native.REASON`` repeats that line.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
+import io
 import json
 import os
 import sys
@@ -31,6 +33,7 @@ PACKAGES = ("protocol", "emulator", "host")
 # anything is imported), command lines and their option tables, the devnode (GObject
 # callbacks), experiments and plots, campaigns, the conformance suite, the async
 # drivers, the pytest plugin, the backends registry, the GPIO and control servers, the
+# served robot's clock (a socket round trip per call), the
 # scenario (read once, before a run: its dataclasses answer unknown sections through
 # __getattr__ and __dict__) and the fault registry (it builds one method per fault kind
 # onto its class), the recording's worker plumbing (a subprocess and its pipes: nothing
@@ -38,7 +41,8 @@ PACKAGES = ("protocol", "emulator", "host")
 SKIP_DIRS = {"devnode", "experiments", "campaign", "scenarios", "scripts", "conformance",
              "aio", "scenario"}
 SKIP_FILES = {"__init__.py", "cli.py", "pytest_plugin.py", "_native.py", "backends.py", "gpio.py",
-              "control.py", "aio.py", "capture.py", "cli_params.py", "injector.py", "worker.py"}
+              "control.py", "aio.py", "capture.py", "cli_params.py", "injector.py", "worker.py",
+              "served_clock.py"}
 MANIFEST = ROOT / "protocol" / "_native_manifest.json"
 BUILD_LOG = ROOT / "protocol" / "_native_build.txt"  # the last build's outcome, one line
 # pyproject's [tool.mypy] lists whole packages, which mypyc would compile too: the
@@ -141,11 +145,17 @@ def ext_modules(argv: list[str]) -> list[Any]:
         sources = compiled_sources()
         remove_leftover_extensions(sources)
         BuildCompiled.manifest = manifest_text(sources)
-        # multi_file: one C file per module, so build_ext's parallel jobs share the work
-        return mypycify([*MYPY_FLAGS, *map(str, sources)], opt_level=OPT_LEVEL,
-                        multi_file=True, group_name="robot_fil_core")
+        said = io.StringIO()  # mypyc prints its errors on stdout, then exits
+        try:
+            with contextlib.redirect_stdout(said):
+                # multi_file: one C file per module, so build_ext's parallel jobs share the work
+                return mypycify([*MYPY_FLAGS, *map(str, sources)], opt_level=OPT_LEVEL,
+                                multi_file=True, group_name="robot_fil_core")
+        finally:
+            print(said.getvalue(), end="")
     except (Exception, SystemExit) as e:  # mypyc exits on a type error
-        pure_fallback(f"mypyc could not compile the sources ({e!r})")
+        errors = [line for line in said.getvalue().splitlines() if ": error:" in line]
+        pure_fallback(f"mypyc could not compile the sources: {'; '.join(errors) or repr(e)}")
         return []
 
 

@@ -13,7 +13,7 @@ serve`` / ``exec``) through it. One request per line, one reply per line:
 ``advance`` moves a paused robot's virtual time on by ``seconds`` (its events run as they
 fall due): with the world paused, a client that sleeps through ``advance`` and reads the
 time from ``status`` lives in the robot's own time, whatever the machine's load
-(``host.clock.ServedRobotClock``; robot-conformance's ``--clock robot``). Bus
+(``host.served_clock.ServedRobotClock``; robot-conformance's ``--clock robot``). Bus
 transactions still take their wire time.
 
 ``fault`` applies the fault kind ``name`` of the registry (emulator/faults, docs/faults.md)

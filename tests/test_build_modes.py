@@ -124,6 +124,18 @@ def test_metadata_commands_leave_an_installed_build_alone(tmp_path: Path, args) 
 
 
 @pytest.mark.timeout(600)
+def test_a_source_mypyc_refuses_is_named_in_the_reason(tmp_path: Path) -> None:
+    copy_build_tree(tmp_path)
+    (tmp_path / "host" / "tiny.py").write_text("class Oops(RuntimeError):\n    pass\n")
+    res = setup_py(tmp_path, "build_ext", "--inplace")
+    assert res.returncode == 0, res.stdout + res.stderr
+    said = (tmp_path / "protocol" / "_native_build.txt").read_text()
+    assert said.startswith("pure Python: mypyc could not compile the sources: host/tiny.py:1: "
+                           "error: Inheriting from most builtin types is unimplemented"), said
+    assert not (tmp_path / "protocol" / "_native_manifest.json").exists()
+
+
+@pytest.mark.timeout(600)
 def test_a_failed_c_build_says_why_and_leaves_no_manifest(tmp_path: Path) -> None:
     copy_build_tree(tmp_path)
     manifest = tmp_path / "protocol" / "_native_manifest.json"

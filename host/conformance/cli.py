@@ -8,7 +8,7 @@
 Timing rules (ready times, boot, reset, watchdog) are measured on a clock: with ``--bus`` the
 system clock, except under ``robot-emu exec`` (the served robot's control socket in
 ``ROBOT_EMU_CONTROL``), where ``--clock auto`` takes the served robot's own virtual clock
-(``host.clock.ServedRobotClock``): a robot paced to the wall clock is late by whatever the
+(``host.served_clock.ServedRobotClock``): a robot paced to the wall clock is late by whatever the
 machine's scheduler adds, so its timing read on the system clock says as much about the
 machine's load as about the modules. ``--clock system`` measures it on the wall all the same.
 
@@ -26,16 +26,15 @@ from typing import Any
 import click
 
 from host.backends import BackendUnavailable, open_backend
-from host.clock import (
-    ENV_CONTROL_SOCKET,
-    Clock,
-    ServedRobotClock,
-    ServedRobotClockError,
-    SystemClock,
-)
+from host.clock import Clock, SystemClock
 from host.conformance import report
 from host.conformance.runner import Result, failed, run
 from host.conformance.target import Bus, Options
+from host.served_clock import (
+    ENV_CONTROL_SOCKET,
+    ServedRobotClock,
+    ServedRobotClockError,
+)
 
 EXIT_FAILED = 1
 EXIT_USAGE = 2

@@ -1,4 +1,4 @@
-"""host.clock.ServedRobotClock: a program under `robot-emu exec` keeps the robot's own time."""
+"""host.served_clock.ServedRobotClock: a program under `robot-emu exec` keeps the robot's own time."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import pytest
 from emulator.clock import VirtualClock
 from emulator.control import ENV_SOCKET, Controller, ControlServer
 from emulator.devnode.pacing import Pacer
-from host.clock import ENV_CONTROL_SOCKET, ServedRobotClock, ServedRobotClockError
+from host.served_clock import ENV_CONTROL_SOCKET, ServedRobotClock, ServedRobotClockError
 
 
 class FrozenWall:

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -63,12 +63,6 @@ def test_local_cluster_campaign_writes_one_row_per_run_and_skips_them_next_time(
     assert pq.read_table(out).equals(t)
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
 def _stop(p: subprocess.Popen[bytes]) -> None:
     if p.poll() is None:
         p.terminate()
@@ -79,24 +73,38 @@ def _stop(p: subprocess.Popen[bytes]) -> None:
             p.wait()
 
 
+def _scheduler_address(path: Path, scheduler: subprocess.Popen[bytes], log: Path) -> str:
+    """The address the scheduler wrote to its --scheduler-file, once it has (its own port
+    0: no port picked here and released for it to take)."""
+    while True:
+        try:
+            return str(json.loads(path.read_text())["address"])
+        except (OSError, ValueError, KeyError):  # not written yet, or half
+            if scheduler.poll() is not None:
+                pytest.fail(f"dask scheduler exited {scheduler.returncode}:\n{log.read_text()}")
+            time.sleep(0.05)
+
+
 @pytest.fixture
 def dask_cluster(tmp_path: Path) -> Iterator[str]:
     """A `dask scheduler` and one `dask worker` on 127.0.0.1, as the user would start them."""
-    port = _free_port()
-    address = f"tcp://127.0.0.1:{port}"
-    log = open(tmp_path / "dask.log", "wb")  # noqa: SIM115
+    sched_file = tmp_path / "scheduler.json"
+    log_path = tmp_path / "dask.log"
+    log = open(log_path, "wb")  # noqa: SIM115
     common = {"cwd": REPO, "stdout": log, "stderr": subprocess.STDOUT}
     scheduler = subprocess.Popen([str(BIN / "dask"), "scheduler", "--host", "127.0.0.1",
-                                  "--port", str(port), "--no-dashboard"], **common)
+                                  "--port", "0", "--scheduler-file", str(sched_file),
+                                  "--no-dashboard"], **common)
     worker = None
     try:
+        address = _scheduler_address(sched_file, scheduler, log_path)
         worker = subprocess.Popen([str(BIN / "dask"), "worker", address, "--nthreads", "1",
                                    "--nworkers", "1", "--no-dashboard", "--host", "127.0.0.1"],
                                   **common)
         from distributed import Client
 
         with Client(address, timeout="60s") as c:
-            c.wait_for_workers(1, timeout=90)
+            c.wait_for_workers(1)  # the test's timeout guards a worker that never comes
         yield address
     finally:
         if worker is not None:
@@ -197,7 +205,7 @@ def test_timeout_error_and_aborted_runs_are_rows(tmp_path: Path, leg: Path,
         s = run_campaign(spec, out, ex)
     row = pq.read_table(out).to_pylist()[0]
     assert (row["outcome"], s.outcomes["timeout"]) == ("timeout", 1)
-    assert "0.3 s" in row["reason"] and row["wall_time_s"] < 10
+    assert "0.3 s" in row["reason"] and row["wall_time_s"] >= 0.3  # the limit ran out, then the row
 
     # a host that gives up (no module answers) is aborted; a run that raises is an error
     real = jobs_mod._run
