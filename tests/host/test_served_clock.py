@@ -8,21 +8,12 @@ from emulator.clock import VirtualClock
 from emulator.control import ENV_SOCKET, Controller, ControlServer
 from emulator.devnode.pacing import Pacer
 from host.served_clock import ENV_CONTROL_SOCKET, ServedRobotClock, ServedRobotClockError
-
-
-class FrozenWall:
-    """A wall clock that stands still unless the test moves it."""
-
-    def __init__(self) -> None:
-        self.t = 50.0
-
-    def __call__(self) -> float:
-        return self.t
+from tests.emulator.test_control import FakeWall
 
 
 @pytest.fixture
 def served():
-    clock, wall = VirtualClock(), FrozenWall()
+    clock, wall = VirtualClock(), FakeWall()  # stands still unless the test moves it
     pacer = Pacer(clock, wall=wall, max_catch_up_s=10.0)
     with ControlServer(Controller(None, clock, pacer=pacer)) as srv:
         yield srv, clock, pacer, wall
