@@ -129,10 +129,12 @@ def test_campaign_on_an_existing_dask_scheduler(tmp_path: Path, make_spec: Calla
 HOLD = Path(__file__).with_name("hold")  # its sitecustomize holds the runs not let through
 
 
-def _start(spec: Path, out: Path, *extra: str, run_seeds: str) -> subprocess.Popen[str]:
-    """The campaign command in its own process group; only the runs of ``run_seeds`` end
-    (hold/sitecustomize.py), the others run until the test interrupts or kills them."""
+def _start(spec: Path, out: Path, *extra: str, run_seeds: str,
+           release: Path | None = None) -> subprocess.Popen[str]:
+    """The campaign command in its own process group; only the runs of ``run_seeds`` go
+    (hold/sitecustomize.py), the others wait for the file ``release`` (forever if None)."""
     env = {**os.environ, "ROBOT_FIL_TEST_RUN_SEEDS": run_seeds,
+           "ROBOT_FIL_TEST_RELEASE": str(release or ""),
            "PYTHONPATH": os.pathsep.join([str(HOLD), str(REPO), os.environ.get("PYTHONPATH", "")])}
     return subprocess.Popen([str(BIN / "robot-emu"), "campaign", str(spec), "--out", str(out),
                              "--workers", "1", *extra], cwd=REPO, text=True, env=env,
@@ -157,12 +159,17 @@ def test_interrupted_and_killed_campaign_resumes_losing_nothing(
     spec = make_spec('seeds = [0, 1, 2, 3]\nscript = "leg.txt"\n')
     out = tmp_path / "r.parquet"
     # Ctrl-C after the first run (seed 0; the next is held): its row is merged into the
-    # file, exit 130
-    p = _start(spec, out, run_seeds="0")
+    # file, exit 130. Once the rows are merged (the parts are gone) the held run is let go:
+    # the engine may wait for a running task before it closes
+    release = tmp_path / "release"
+    p = _start(spec, out, run_seeds="0", release=release)
     try:
         _wait_parts(out, 1, p)
         p.send_signal(signal.SIGINT)
-        _, err = p.communicate(timeout=120)
+        while parts_dir(out).exists() and p.poll() is None:
+            time.sleep(0.05)
+        release.touch()
+        _, err = p.communicate()  # the test's timeout guards a hang
     finally:
         if p.poll() is None:
             os.killpg(p.pid, signal.SIGKILL)
