@@ -139,7 +139,14 @@ def _start(spec: Path, out: Path, *extra: str, run_seeds: str,
     return subprocess.Popen([str(BIN / "robot-emu"), "campaign", str(spec), "--out", str(out),
                              "--workers", "1", *extra], cwd=REPO, text=True, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            start_new_session=True)
+                            start_new_session=True, preexec_fn=_ctrl_c_as_in_a_terminal)
+
+
+def _ctrl_c_as_in_a_terminal() -> None:
+    """SIGINT back to its default in the child, so that Python makes it KeyboardInterrupt: a
+    suite started in the background by a shell without job control (a CI runner) inherits
+    SIGINT ignored, and Python leaves an ignored SIGINT ignored."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def _wait_parts(out: Path, n: int, p: subprocess.Popen[str]) -> None:
