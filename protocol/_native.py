@@ -111,6 +111,11 @@ def choose(environ: Mapping[str, str], manifest: Path = MANIFEST,
         modules: dict[str, str] = data["modules"]
     except (OSError, ValueError, KeyError, TypeError):
         said = last_build(log)
+        if said and said.startswith("pure Python:") and "ROBOT_FIL_PURE" not in said:
+            # the install tried to compile and could not: not silent, it is 4-8x slower
+            warnings.warn(f"robot-fil: running pure Python: the install's compiled build did "
+                          f"not succeed ({said}); `pip install -e .` again once that is fixed",
+                          RuntimeWarning, stacklevel=2)
         return "pure", "no compiled build installed" + (f" (the install: {said})" if said else "")
     stale = stale_module(modules, root)
     if stale is not None:

@@ -90,9 +90,16 @@ def test_with_no_compiled_build_the_reason_repeats_what_the_install_said(tree) -
     root, _ = tree
     log = root / "build.txt"
     log.write_text("pure Python: the compiled build failed (gcc exited 1)\n")
-    assert native.choose({}, root / "absent.json", root, log) == (
-        "pure", "no compiled build installed (the install: pure Python: the compiled build "
-                "failed (gcc exited 1))")
+    with pytest.warns(RuntimeWarning, match=r"running pure Python: the install's compiled "
+                                            r"build did not succeed \(pure Python: the compiled "
+                                            r"build failed \(gcc exited 1\)\)"):
+        assert native.choose({}, root / "absent.json", root, log) == (
+            "pure", "no compiled build installed (the install: pure Python: the compiled build "
+                    "failed (gcc exited 1))")
+    log.write_text("pure Python: ROBOT_FIL_PURE is set\n")  # asked for: no warning
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert native.choose({}, root / "absent.json", root, log)[0] == "pure"
 
 
 def copy_build_tree(dest: Path) -> None:
@@ -150,6 +157,9 @@ def test_a_failed_c_build_says_why_and_leaves_no_manifest(tmp_path: Path) -> Non
     reason = python("import protocol._native as n; print(n.REASON)", pure=False, cwd=tmp_path)
     assert reason.stdout.strip() == f"no compiled build installed (the install: {said.strip()})", (
         reason.stdout + reason.stderr)
+    # and every program says so on stderr until the build is fixed
+    assert "robot-fil: running pure Python: the install's compiled build did not succeed (pure " \
+           "Python: the compiled build failed (" in reason.stderr, reason.stderr
 
 
 WHICH = "import emulator.clock as c, protocol._native as n; print(n.BUILD, c.__file__)"
