@@ -19,6 +19,7 @@ import hashlib
 import io
 import json
 import os
+import subprocess
 import sys
 from pathlib import Path
 from typing import Any
@@ -110,6 +111,17 @@ def pure_fallback(why: str) -> None:
     record_build(f"pure Python: {why} (slower, same results; docs/dev/compiled.md)")
 
 
+def build_error(e: Exception) -> str:
+    """A failed build step in one line: the program, its exit status, the file it was given
+    (the whole command line of a compiler call is most of a screen)."""
+    cmd = getattr(e, "cmd", None)
+    if isinstance(e, subprocess.CalledProcessError) and isinstance(cmd, list | tuple) and cmd:
+        source = next((a for a in cmd if str(a).endswith((".c", ".o"))), None)
+        on = f" on {source}" if source else ""
+        return f"{cmd[0]} exited with status {e.returncode}{on}"
+    return str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+
+
 class BuildCompiled(build_ext):
     """build_ext that records the manifest only after every extension built, and falls
     back to the pure package when the C build fails."""
@@ -124,7 +136,7 @@ class BuildCompiled(build_ext):
         try:
             super().run()
         except Exception as e:  # a missing compiler, a gcc error: the pure package still works
-            pure_fallback(f"the compiled build failed ({e})")
+            pure_fallback(f"the compiled build failed ({build_error(e)})")
             self.extensions = []
             return
         MANIFEST.write_text(self.manifest)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -152,7 +153,10 @@ def test_a_failed_c_build_says_why_and_leaves_no_manifest(tmp_path: Path) -> Non
     assert "robot-fil: pure Python: the compiled build failed" in res.stderr, res.stderr
     assert not manifest.exists()
     said = (tmp_path / "protocol" / "_native_build.txt").read_text()
-    assert said.startswith("pure Python: the compiled build failed ("), said
+    # in one line, whichever setuptools runs the compiler (the error's type differs)
+    assert re.match(r"pure Python: the compiled build failed \((command '\S*false' failed "
+                    r"with exit code 1|false exited with status 1 on build/\S+\.c)\)", said), said
+    assert len(said.splitlines()) == 1
     shutil.copy(ROOT / "protocol" / "_native.py", tmp_path / "protocol" / "_native.py")
     reason = python("import protocol._native as n; print(n.REASON)", pure=False, cwd=tmp_path)
     assert reason.stdout.strip() == f"no compiled build installed (the install: {said.strip()})", (
