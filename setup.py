@@ -19,6 +19,7 @@ import hashlib
 import io
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -111,15 +112,25 @@ def pure_fallback(why: str) -> None:
     record_build(f"pure Python: {why} (slower, same results; docs/dev/compiled.md)")
 
 
-def build_error(e: Exception) -> str:
+def build_error(e: BaseException) -> str:
     """A failed build step in one line: the program, its exit status, the file it was given
-    (the whole command line of a compiler call is most of a screen)."""
-    cmd = getattr(e, "cmd", None)
-    if isinstance(e, subprocess.CalledProcessError) and isinstance(cmd, list | tuple) and cmd:
-        source = next((a for a in cmd if str(a).endswith((".c", ".o"))), None)
-        on = f" on {source}" if source else ""
-        return f"{cmd[0]} exited with status {e.returncode}{on}"
-    return str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+    (the whole command line of a compiler call is most of a screen). setuptools raises the
+    compiler's CalledProcessError, or a CompileError made of its text."""
+    for err in (e, e.__cause__, e.__context__):
+        if isinstance(err, subprocess.CalledProcessError) and isinstance(err.cmd, list | tuple):
+            return _step(str(err.cmd[0]), err.returncode, [str(a) for a in err.cmd])
+    text = str(e).strip()
+    m = re.match(r"Command '\[(.*)\]' returned non-zero exit status (-?\d+)", text)
+    if m:
+        args = re.findall(r"'([^']*)'", m.group(1))
+        if args:
+            return _step(args[0], int(m.group(2)), args)
+    return text.splitlines()[0] if text else type(e).__name__
+
+
+def _step(program: str, status: int, args: list[str]) -> str:
+    source = next((a for a in args if a.endswith(".c")), None)
+    return f"{program} exited with status {status}" + (f" on {source}" if source else "")
 
 
 class BuildCompiled(build_ext):
