@@ -162,13 +162,13 @@ def ext_modules(argv: list[str]) -> list[Any]:
         MANIFEST.unlink(missing_ok=True)
         record_build("pure Python: ROBOT_FIL_PURE is set")
         return []
+    said = io.StringIO()  # mypyc prints its errors on stdout, then exits
     try:
         from mypyc.build import mypycify
 
         sources = compiled_sources()
         remove_leftover_extensions(sources)
         BuildCompiled.manifest = manifest_text(sources)
-        said = io.StringIO()  # mypyc prints its errors on stdout, then exits
         try:
             with contextlib.redirect_stdout(said):
                 # multi_file: one C file per module, so build_ext's parallel jobs share the work

@@ -198,7 +198,6 @@ class Controller:
         self.pacer.resume()
         return {"paused": False, "time_s": self.clock.now()}
 
-
     def _advance(self, req: dict[str, Any]) -> dict[str, Any]:
         if self.pacer is None or not self.pacer.paused:
             raise ValueError("only a paused robot's time is advanced: send 'pause' first")

@@ -21,4 +21,3 @@ class SystemClock:
     def sleep(self, dt_s: float) -> None:
         if dt_s > 0:
             time.sleep(dt_s)
-

@@ -124,7 +124,8 @@ def main(bus_no: int | None, emulated: bool, scenario: str | None, seed: int | N
     if emulated and clock_choice != "auto":
         raise click.UsageError("--clock is for --bus: the in-process robot has its own clock")
     bus, clock, target = _open(bus_no, emulated, scenario, seed, faults, clock_choice)
-    virtual = emulated or isinstance(clock, ServedRobotClock)
+    served = isinstance(clock, ServedRobotClock)
+    virtual = emulated or served
     modules = ("motor", "sensor", "adc") if module == "all" else (module,)
     if tolerance_ms is None:
         tolerance_ms = EMULATED_TOLERANCE_MS if virtual else BUS_TOLERANCE_MS
@@ -141,7 +142,6 @@ def main(bus_no: int | None, emulated: bool, scenario: str | None, seed: int | N
     if as_json:
         click.echo(report.as_json(results, target, settings))
     else:
-        served = isinstance(clock, ServedRobotClock)
         click.echo(report.table(results, target + (" (timing on the served robot's virtual "
                                                    "clock)" if served else "")))
     if junit_path is not None:

@@ -62,17 +62,21 @@ def test_robot_conformance_passes_through_the_emulated_dev_i2c_1(tmp_path):
     assert junit.exists()
 
 
-def test_the_robot_clock_without_a_served_robot_is_a_usage_error(monkeypatch):
-    from click.testing import CliRunner
+@pytest.mark.parametrize("choice", ["robot", "auto"])
+def test_the_clock_of_a_real_bus(monkeypatch, choice):
+    import click
 
-    from host.conformance.cli import main
+    from host.clock import SystemClock
+    from host.conformance.cli import _clock
 
     monkeypatch.delenv("ROBOT_EMU_CONTROL", raising=False)
-    r = CliRunner().invoke(main, ["--bus", "1", "--clock", "robot"])
-    if "no such I2C bus" in r.output:  # no /dev/i2c-1 here: the bus is refused first
-        assert r.exit_code == 2
+    if choice == "auto":  # not served: the system clock
+        assert isinstance(_clock(choice), SystemClock)
         return
-    assert r.exit_code == 2 and "ROBOT_EMU_CONTROL is not set" in r.output, r.output
+    with pytest.raises(click.UsageError, match="--clock robot: no served robot: "
+                                               "ROBOT_EMU_CONTROL is not set"):
+        _clock(choice)
+    assert isinstance(_clock("system"), SystemClock)
 
 
 def test_the_clock_option_is_for_a_real_bus():
