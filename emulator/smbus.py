@@ -23,6 +23,7 @@ from smbus2.smbus2 import I2C_M_RD
 
 from emulator.bus import I2CBus, I2CMessage
 from emulator.smbus_xfer import (
+    I2C_FUNC_SMBUS_PEC,
     BCM2835_FUNCS,
     I2C_SMBUS_BLOCK_DATA,
     I2C_SMBUS_BLOCK_MAX,
@@ -118,7 +119,7 @@ class SMBus:
         self.address: int | None = None
         self.fd: int | None = None  # no file descriptor: there is no kernel device
         self.funcs = BCM2835_FUNCS
-        self.pec = 0
+        self._pec = 0
         self._views: dict[int, _MsgView] = {}
 
     # -- lifecycle -------------------------------------------------------------
@@ -136,7 +137,19 @@ class SMBus:
         self.address = None
 
     def enable_pec(self, enable: bool = True) -> None:
-        raise OSError("SMBUS_PEC is not a feature")
+        """SMBus PEC on the SMBus calls, in software as the Pi's kernel does it
+        (emulator/smbus_xfer.py); a read whose PEC byte is wrong raises EBADMSG."""
+        if not self.funcs & I2C_FUNC_SMBUS_PEC:
+            raise OSError("SMBUS_PEC is not a feature")
+        self._pec = int(enable)
+
+    @property
+    def pec(self) -> int:
+        return self._pec
+
+    @pec.setter
+    def pec(self, value: bool) -> None:
+        self.enable_pec(bool(value))
 
     @property
     def i2c_bus(self) -> I2CBus:
@@ -155,7 +168,8 @@ class SMBus:
                data: bytearray) -> bytearray:
         bus = self.i2c_bus
         self.address = addr
-        return smbus_xfer_emulated(bus.transfer, addr, read_write, command, size, data)
+        return smbus_xfer_emulated(bus.transfer, addr, read_write, command, size, data,
+                                   self._pec != 0)
 
     def write_quick(self, i2c_addr: int, force: bool | None = None) -> None:
         self._smbus(i2c_addr, I2C_SMBUS_WRITE, 0, I2C_SMBUS_QUICK, bytearray(0))

@@ -14,8 +14,12 @@ same code serves a umockdev client (``UMockdev.IoctlData``) and a unit test
 - ``read()``/``write()``: one plain message to the ``I2C_SLAVE`` address,
   at most 8192 bytes.
 
-Deliberate limits (the BCM2835 has neither): 10-bit addressing and PEC are
-refused with EINVAL.
+- ``I2C_PEC``: SMBus PEC in software, as the kernel's SMBus emulation does it (a
+  PEC byte appended to writes, read and checked on reads; EBADMSG on a mismatch).
+- ``I2C_TENBIT``: accepted as the kernel accepts it (i2c-dev checks no adapter
+  functionality). The BCM2835 has no 10-bit mode: its driver writes the address
+  into the 7-bit A register (BCM2835 ARM Peripherals, BSC A: ADDR is bits 6:0), so
+  a 10-bit address goes on the wire as its low seven bits, as on the Pi.
 """
 
 from __future__ import annotations
@@ -129,14 +133,10 @@ class I2cDev:
         if request == I2C_SMBUS:
             return self._smbus(state, arg)
         if request == I2C_TENBIT:
-            if _pointer_at(arg, 0):
-                raise _einval("10-bit addressing is not supported by this adapter")
-            state.ten_bit = False
+            state.ten_bit = _pointer_at(arg, 0) != 0
             return 0
         if request == I2C_PEC:
-            if _pointer_at(arg, 0):
-                raise _einval("SMBus PEC is not supported by this adapter")
-            state.pec = False
+            state.pec = _pointer_at(arg, 0) != 0
             return 0
         if request == I2C_RETRIES or request == I2C_TIMEOUT:
             return 0  # accepted and meaningless here, as on most adapters
@@ -158,7 +158,7 @@ class I2cDev:
             if length > I2C_MSG_MAX_LEN:
                 raise _einval(f"message {i} of {length} bytes (at most 8192)")
             if flags & I2C_M_TEN:
-                raise _einval("10-bit addressing is not supported by this adapter")
+                addr = wire_address(addr)
             if length and buf_ptr == 0:
                 raise OSError(errno.EFAULT, f"message {i}: NULL buffer")
             buf = table.resolve(i * I2C_MSG.size + _MSG_BUF_OFFSET, length) if length else None
@@ -189,9 +189,10 @@ class I2cDev:
             raise _einval(f"unknown SMBus transaction size {size}")
         if read_write not in (I2C_SMBUS_READ, I2C_SMBUS_WRITE):
             raise _einval(f"bad SMBus direction {read_write}")
-        addr = state.addr
+        addr = _client_address(state)
+        pec = state.pec
         if size == I2C_SMBUS_QUICK or (size == I2C_SMBUS_BYTE and read_write == I2C_SMBUS_WRITE):
-            smbus_xfer_emulated(self.transfer, addr, read_write, command, size, bytearray(0))
+            smbus_xfer_emulated(self.transfer, addr, read_write, command, size, bytearray(0), pec)
             return 0
         if data_ptr == 0:
             raise _einval("SMBus transfer without data")
@@ -208,7 +209,7 @@ class I2cDev:
             size = I2C_SMBUS_I2C_BLOCK_DATA  # the old convention: always 32 bytes
             if read_write == I2C_SMBUS_READ:
                 data[0] = I2C_SMBUS_BLOCK_MAX
-        out = smbus_xfer_emulated(self.transfer, addr, read_write, command, size, data)
+        out = smbus_xfer_emulated(self.transfer, addr, read_write, command, size, data, pec)
         if size in (I2C_SMBUS_PROC_CALL, I2C_SMBUS_BLOCK_PROC_CALL) or read_write == I2C_SMBUS_READ:
             span.update(0, bytes(out))
         return 0
@@ -217,13 +218,23 @@ class I2cDev:
     def read(self, state: ClientState, count: int) -> bytes:
         """read(2) on the device: one read message of ``count`` bytes (at most 8192)."""
         count = min(count, I2C_MSG_MAX_LEN)
-        return bytes(self.transfer([I2CMessage(state.addr, True, b"", count)])[0])
+        return bytes(self.transfer([I2CMessage(_client_address(state), True, b"", count)])[0])
 
     def write(self, state: ClientState, data: bytes) -> int:
         """write(2) on the device: one write message (at most 8192 bytes); returns its length."""
         data = bytes(data[:I2C_MSG_MAX_LEN])
-        self.transfer([I2CMessage(state.addr, False, data, len(data))])
+        self.transfer([I2CMessage(_client_address(state), False, data, len(data))])
         return len(data)
+
+
+def wire_address(addr: int) -> int:
+    """Where a 10-bit address goes on the BCM2835: its 7-bit address register keeps the
+    low seven bits (the driver writes ``msg->addr`` whole and ignores ``I2C_M_TEN``)."""
+    return addr & 0x7F
+
+
+def _client_address(state: ClientState) -> int:
+    return wire_address(state.addr) if state.ten_bit else state.addr
 
 
 class _NullSpan:

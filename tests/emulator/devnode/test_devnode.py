@@ -133,6 +133,17 @@ def test_i2cdetect_shows_exactly_the_three_devices():
 
 
 @needs_emulator
+@needs_binary("i2cget")
+def test_i2cget_with_pec_gets_the_kernels_answers():
+    # PEC is set (I2C_FUNCS advertises it), the plain read works, and the ADC, which knows
+    # nothing of PEC, fails the PEC check: i2c-tools says "Read failed", as on a Pi
+    proc = robot_exec("sh", "-c", "i2cget -y 1 0x48 0 b; i2cget -y 1 0x48 0 bp")
+    assert re.fullmatch(r"0x[0-9a-f]{2}\n", proc.stdout), proc.stdout
+    assert "Could not set PEC" not in proc.stderr
+    assert "Read failed" in proc.stderr
+
+
+@needs_emulator
 @needs_binary("i2ctransfer")
 def test_i2ctransfer_identify():
     proc = robot_exec("i2ctransfer", "-y", "1", "w3@0x10", "0x01", "0x00", "0x01", "r9@0x10")

@@ -12,6 +12,7 @@ import errno
 import pytest
 
 import protocol
+from protocol.crc import crc8_smbus
 from emulator import smbus_xfer as x
 from emulator.devnode import i2cdev as d
 from emulator.devnode.i2cdev import ClientState, I2cDev
@@ -200,7 +201,6 @@ RDWR_BAD = [
     ("no messages", [], errno.EINVAL),
     ("43 messages", _many(43), errno.EINVAL),
     ("message over 8192 bytes", [(A, d.I2C_M_RD, 8193)], errno.EINVAL),
-    ("10-bit address", [(A, d.I2C_M_TEN, b"\x00")], errno.EINVAL),
     ("recv_len on a write", [(A, d.I2C_M_RECV_LEN, bytes(33))], errno.EINVAL),
     ("recv_len buffer too short", [(A, d.I2C_M_RD | d.I2C_M_RECV_LEN, 8)], errno.EINVAL),
     ("absent address", [(0x20, 0, b"\x00")], errno.EREMOTEIO),
@@ -232,10 +232,13 @@ def test_rdwr_null_array_is_einval():
 
 # -- addresses, funcs, read/write ---------------------------------------------------------------
 @pytest.mark.parametrize("request_", [d.I2C_SLAVE, d.I2C_SLAVE_FORCE])
-@pytest.mark.parametrize("addr,ok", [(0x00, True), (0x10, True), (0x7F, True), (0x80, False), (0x3FF, False)])
-def test_slave_address_range(request_, addr, ok):
+@pytest.mark.parametrize("ten_bit,addr,ok", [
+    (False, 0x00, True), (False, 0x10, True), (False, 0x7F, True), (False, 0x80, False),
+    (False, 0x3FF, False), (True, 0x3FF, True), (True, 0x400, False),
+])
+def test_slave_address_range(request_, ten_bit, addr, ok):
     dev, *_ = engine()
-    st = ClientState()
+    st = ClientState(ten_bit=ten_bit)
     if ok:
         assert call(dev, st, request_, addr) == 0
         assert st.addr == addr
@@ -254,8 +257,6 @@ def test_funcs_reports_the_bcm2835_set():
 
 @pytest.mark.parametrize("request_,value,err", [
     (0x5401, 0, errno.ENOTTY),  # TCGETS: not a tty
-    (d.I2C_TENBIT, 1, errno.EINVAL),
-    (d.I2C_PEC, 1, errno.EINVAL),
     (d.I2C_FUNCS, 0, errno.EFAULT),
 ])
 def test_other_ioctls_refused(request_, value, err):
@@ -265,10 +266,99 @@ def test_other_ioctls_refused(request_, value, err):
     assert exc.value.errno == err
 
 
+@pytest.mark.parametrize("value", [0, 1])
 @pytest.mark.parametrize("request_", [d.I2C_TENBIT, d.I2C_PEC, d.I2C_RETRIES, d.I2C_TIMEOUT])
-def test_harmless_ioctls_accepted(request_):
+def test_flag_ioctls_answer_0_as_the_kernel_does(request_, value):
     dev, *_ = engine()
-    assert call(dev, ClientState(), request_, 0) == 0
+    st = ClientState()
+    assert call(dev, st, request_, value) == 0
+    if request_ == d.I2C_TENBIT:
+        assert st.ten_bit is bool(value)
+    if request_ == d.I2C_PEC:
+        assert st.pec is bool(value)
+
+
+# -- SMBus PEC: the kernel's software PEC (CRC-8 over address bytes and data) -------------------
+def _pec(*parts: bytes) -> int:
+    return crc8_smbus(b"".join(parts))
+
+
+W_ADDR, R_ADDR = bytes([A << 1]), bytes([A << 1 | 1])
+
+
+def _pec_state() -> ClientState:
+    return ClientState(addr=A, pec=True)
+
+
+def test_pec_is_appended_to_a_write():
+    dev, _, reg, rec = engine()
+    smbus(dev, _pec_state(), W, 0x10, x.I2C_SMBUS_BYTE_DATA, b"\x99")
+    assert rec.wire()[-1][2] == bytes([0x10, 0x99, _pec(W_ADDR, b"\x10\x99")])
+
+
+def test_pec_read_checks_the_extra_byte():
+    dev, _, reg, rec = engine()
+    reg.regs[0x10] = 0x42
+    reg.regs[0x11] = _pec(W_ADDR, b"\x10", R_ADDR, b"\x42")  # a device that does PEC
+    ret, union = smbus(dev, _pec_state(), R, 0x10, x.I2C_SMBUS_BYTE_DATA, None)
+    assert (ret, union[0]) == (0, 0x42)
+    assert [len(m[2]) for m in rec.wire()[-2:]] == [1, 2]  # the command, then data and PEC
+
+
+def test_pec_mismatch_is_ebadmsg():
+    dev, _, reg, _ = engine()
+    reg.regs[0x10], reg.regs[0x11] = 0x42, 0x00  # a device that knows nothing of PEC
+    with pytest.raises(OSError) as exc:
+        smbus(dev, _pec_state(), R, 0x10, x.I2C_SMBUS_BYTE_DATA, None)
+    assert exc.value.errno == errno.EBADMSG
+
+
+@pytest.mark.parametrize("size,data", [
+    (x.I2C_SMBUS_QUICK, None), (d.I2C_SMBUS_I2C_BLOCK_DATA, bytes([2, 1, 2])),
+])
+def test_pec_does_not_apply_to_quick_and_i2c_block(size, data):
+    dev, _, _, rec = engine()
+    dev_plain, _, _, rec_plain = engine()
+    smbus(dev, _pec_state(), W, 0x50, size, data)
+    smbus(dev_plain, ClientState(addr=A), W, 0x50, size, data)
+    assert rec.wire() == rec_plain.wire()
+
+
+def test_pec_on_a_block_read_is_refused_in_one_line():
+    dev, *_ = engine()
+    with pytest.raises(OSError) as exc:
+        smbus(dev, _pec_state(), R, BLOCK_REG, x.I2C_SMBUS_BLOCK_DATA, None)
+    assert exc.value.errno == errno.EOPNOTSUPP
+
+
+def test_the_facade_does_pec_as_the_device_node_does():
+    dev, _, reg, rec = engine()
+    _, bus2, reg2, rec2 = engine()
+    for r in (reg, reg2):
+        r.regs[0x10] = 0x42
+        r.regs[0x11] = _pec(W_ADDR, b"\x10", R_ADDR, b"\x42")
+    smbus(dev, _pec_state(), R, 0x10, x.I2C_SMBUS_BYTE_DATA, None)
+    facade = SMBus(bus2)
+    facade.pec = 1
+    assert facade.read_byte_data(A, 0x10) == 0x42
+    assert rec.wire() == rec2.wire()
+
+
+# -- ten-bit addresses: accepted, and the BCM2835 puts their low seven bits on the wire ----------
+def test_tenbit_client_reaches_the_low_seven_bits():
+    dev, _, reg, rec = engine()
+    st = ClientState()
+    call(dev, st, d.I2C_TENBIT, 1)
+    assert call(dev, st, d.I2C_SLAVE, 0x200 | A) == 0
+    dev.read(st, 1)
+    assert rec.wire()[-1][0] == A
+
+
+def test_rdwr_ten_bit_message_reaches_the_low_seven_bits():
+    dev, _, _, rec = engine()
+    ret, _ = rdwr(dev, ClientState(), [(0x200 | A, d.I2C_M_TEN, b"\x00")])
+    assert ret == 1
+    assert rec.wire()[-1][0] == A
 
 
 def test_write_then_read_after_slave():
