@@ -243,6 +243,27 @@ class _Server(socketserver.ThreadingMixIn, socketserver.UnixStreamServer):
     controller: Controller
 
 
+def _claim(path: Path) -> None:
+    """Make ``path`` free for a new socket, or say in one line why it is not: a live
+    server's socket is never taken over (its clients would lose it when we exit)."""
+    if not path.parent.is_dir():
+        raise ControlError(f"control socket {path}: no directory {path.parent}")
+    if not (path.exists() or path.is_symlink()):
+        return
+    if not path.is_socket():
+        raise ControlError(f"control socket {path}: the path exists and is not a socket")
+    probe = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    try:
+        probe.connect(str(path))
+    except OSError:
+        path.unlink()  # a stale socket of a dead server
+        return
+    finally:
+        probe.close()
+    raise ControlError(f"control socket {path}: a running robot serves it (stop that one, "
+                       "or choose another --control)")
+
+
 class ControlServer:
     """Serves a Controller on a unix socket; ``path`` defaults to a fresh private directory."""
 
@@ -253,8 +274,7 @@ class ControlServer:
             self._tmpdir = tempfile.mkdtemp(prefix="robot-emu-")  # mode 0700, ours
             path = Path(self._tmpdir) / "control.sock"
         self.path = Path(path)
-        if self.path.exists() and self.path.is_socket():
-            self.path.unlink()  # a stale socket of a dead server
+        _claim(self.path)
         old_umask = os.umask(0o177)  # the socket is created 0600, never briefly wider
         try:
             self._server = _Server(str(self.path), _Handler)

@@ -23,8 +23,8 @@ from smbus2.smbus2 import I2C_M_RD
 
 from emulator.bus import I2CBus, I2CMessage
 from emulator.smbus_xfer import (
-    I2C_FUNC_SMBUS_PEC,
     BCM2835_FUNCS,
+    I2C_FUNC_SMBUS_PEC,
     I2C_SMBUS_BLOCK_DATA,
     I2C_SMBUS_BLOCK_MAX,
     I2C_SMBUS_BLOCK_PROC_CALL,

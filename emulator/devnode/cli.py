@@ -88,8 +88,19 @@ def _served(scenario: str | None, seed: int | None, capture: str | None, control
     emu = build_emulator(scenario, seed, faults)
     try:
         return ServedRobot.from_emulator(emu, capture=capture, control_path=control_path)
-    except DevnodeUnavailable as e:
+    except (DevnodeUnavailable, ControlError) as e:
         raise click.ClickException(str(e)) from e
+    except OSError as e:  # the capture file
+        raise click.ClickException(f"cannot write the capture {capture}: {e.strerror or e}") from e
+
+
+def _check_parent(flag: str, path: str | None) -> None:
+    """A file the command writes later must have its directory now (before the robot starts)."""
+    if path is None:
+        return
+    parent = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(parent):
+        raise click.ClickException(f"{flag} {path}: no directory {parent}")
 
 
 def _logging(verbose: bool) -> None:
@@ -108,6 +119,7 @@ def serve_cmd(scenario: str | None, seed: int | None, faults: tuple[str, ...], c
               record: str | None, foxglove_port: int | None) -> None:
     """Keep one robot running and serve its bus as /dev/i2c-1 to programs started with
     the printed environment (until SIGINT or SIGTERM)."""
+    _check_parent("--env-file", env_file)
     _logging(verbose)
     robot = _served(scenario, seed, capture, control_path, faults)
     stop = threading.Event()

@@ -46,11 +46,18 @@ class ServedRobot:
         self.emulator = emulator
         self.lock = threading.RLock()
         self.pacer = Pacer(clock, self.lock)
-        self.capture = PcapCapture(capture).attach(bus) if capture is not None else None
-        # the devnode first: without umockdev it fails before a control socket exists
-        self.devnode = DevnodeServer(self.transfer, bus_number=bus_number) if devnode else None
         self.controller = Controller(emulator, clock, pacer=self.pacer, lock=self.lock, bus=bus)
+        # the control socket first (a path in use is refused before anything else exists),
+        # then the devnode (without umockdev it fails before a capture file is made)
         self.control = ControlServer(self.controller, control_path)
+        self.capture: PcapCapture | None = None
+        self.devnode: DevnodeServer | None = None
+        try:
+            self.devnode = DevnodeServer(self.transfer, bus_number=bus_number) if devnode else None
+            self.capture = PcapCapture(capture).attach(bus) if capture is not None else None
+        except BaseException:
+            self.close()
+            raise
         self._started = False
 
     @classmethod

@@ -305,11 +305,43 @@ def test_exec_exits_with_the_commands_status(status):
      "Error: --fault corrupt: rate='abc' is not a number"),
     (["serve", "--fault", "nack:address=0x10,start_s=nan"], 1,
      "Error: --fault nack: start_s=nan is not a finite number"),
+    (["serve", "--control", "/nonexistent/control.sock"], 1, "Error: control socket /nonexistent"),
+    (["serve", "--control", "README.md"], 1, "the path exists and is not a socket"),
+    (["serve", "--capture", "/nonexistent/x.pcap"], 1, "Error: cannot write the capture /nonexistent"),
+    (["exec", "--capture", "/nonexistent/x.pcap", "--", "true"], 1,
+     "Error: cannot write the capture /nonexistent"),
+    (["serve", "--env-file", "/nonexistent/env.sh"], 1, "Error: --env-file /nonexistent/env.sh: no directory"),
 ])
 def test_cli_mistakes_are_one_line_errors(args, rc, message):
     proc = subprocess.run([*ROBOT_EMU, *args], capture_output=True, text=True, cwd=REPO)
     assert proc.returncode == rc and message in proc.stderr, proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+@needs_emulator
+def test_a_live_control_socket_is_not_taken_over(tmp_path):
+    sock = tmp_path / "control.sock"
+    with serving(tmp_path, "--control", str(sock)) as (env, _):
+        second = subprocess.run([*ROBOT_EMU, "serve", "--control", str(sock)],
+                                capture_output=True, text=True, cwd=REPO)
+        assert second.returncode == 1, second.stderr
+        assert "a running robot serves it" in second.stderr and "Traceback" not in second.stderr
+        # the first server still answers on its socket
+        ctl = subprocess.run([*ROBOT_EMU, "ctl", "--socket", str(sock), "status"],
+                             capture_output=True, text=True, cwd=REPO, env=env)
+        assert ctl.returncode == 0, ctl.stderr
+
+
+@needs_emulator
+def test_a_stale_control_socket_is_reused(tmp_path):
+    import socket as socket_module
+
+    sock = tmp_path / "control.sock"
+    dead = socket_module.socket(socket_module.AF_UNIX, socket_module.SOCK_STREAM)
+    dead.bind(str(sock))
+    dead.close()  # the file stays, nobody listens: what a killed server leaves
+    with serving(tmp_path, "--control", str(sock)) as (env, _):
+        assert env["ROBOT_EMU_CONTROL"] == str(sock)
 
 
 @needs_emulator

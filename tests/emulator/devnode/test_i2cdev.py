@@ -12,11 +12,11 @@ import errno
 import pytest
 
 import protocol
-from protocol.crc import crc8_smbus
 from emulator import smbus_xfer as x
 from emulator.devnode import i2cdev as d
 from emulator.devnode.i2cdev import ClientState, I2cDev
 from emulator.smbus import SMBus
+from protocol.crc import crc8_smbus
 
 from .conftest import BLOCK, BLOCK_REG, MODULE_ADDR, REG_ADDR, make_rig
 
