@@ -4,7 +4,10 @@ they and the fault parameters share."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Final
+
+# the largest seed the commands take (--seed, a scenario's seed, a campaign's seeds)
+MAX_SEED: Final = 2**32 - 1
 
 
 def bounds_error(value: Any, lo: float | None, hi: float | None, gt: float | None,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 import click
@@ -41,3 +42,18 @@ class FiniteFloat(click.ParamType):
 
     def __repr__(self) -> str:
         return f"FiniteFloat{self._range()}"
+
+
+class OutputFile(click.Path):
+    """A file the command will write: its directory must exist and the path must not be a
+    directory, checked when the command line is read, so a mistake costs no run."""
+
+    def __init__(self) -> None:
+        super().__init__(dir_okay=False, path_type=Path)
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        path = Path(super().convert(value, param, ctx))
+        parent = path.resolve().parent
+        if not parent.is_dir():
+            self.fail(f"{str(path)!r}: no directory {str(parent)!r}", param, ctx)
+        return path

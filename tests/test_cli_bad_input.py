@@ -10,9 +10,13 @@ from click.testing import CliRunner
 
 from emulator.cli import main as robot_emu
 from host.cli import main as robot_host
+from host.conformance.cli import main as robot_conformance
 
 BAD_UTF8 = "bad_utf8.txt"
 BAD_SCRIPT = "bad_script.txt"
+SPEC = "spec.toml"
+HUGE_SPEC = "huge.toml"
+NOT_PARQUET = "notes.parquet"
 
 # (cli, argv, the bad value the error line must name)
 CASES = [
@@ -56,6 +60,24 @@ CASES = [
     ("host", ["--bus", "-1", "identify"], "-1"),
     ("host", ["--emulated", "calibrate", "-n", "0"], "0"),
     ("host", ["--seed", "3", "identify"], "--seed"),
+    # files the command would write: their directory is checked before any run
+    ("emu", ["run", "--plot", "/no/such/dir/x.png"], "/no/such/dir"),
+    ("emu", ["run", "--capture", "/no/such/dir/x.pcap"], "/no/such/dir"),
+    ("emu", ["run", "--record", "/no/such/dir/x.mcap"], "/no/such/dir"),
+    ("emu", ["experiment", "drift", "--csv", "/no/such/dir/x.csv"], "/no/such/dir"),
+    ("emu", ["experiment", "square", "--paths", "/no/such/dir/x.png"], "/no/such/dir"),
+    ("emu", ["campaign", "run", SPEC, "--out", "/no/such/dir/r.parquet"], "/no/such/dir"),
+    ("emu", ["campaign", "report", "r.parquet", "--plot", "/no/such/dir/x.png"], "/no/such/dir"),
+    # results files that are not there, or not Parquet
+    ("emu", ["campaign", "report", "missing.parquet"], "missing.parquet"),
+    ("emu", ["campaign", "report", NOT_PARQUET], "not a campaign results file"),
+    ("emu", ["campaign", "run", SPEC, "--out", NOT_PARQUET], "not a campaign results file"),
+    ("emu", ["campaign", "run", HUGE_SPEC, "--out", "r.parquet"], "seeds.count"),
+    ("emu", ["campaign", "run", SPEC, "--out", "r.parquet", "--scheduler", "tcp://127.0.0.1:9"],
+     "tcp://127.0.0.1:9"),
+    ("conf", ["--emulated", "--tolerance-ms", "nan"], "nan"),
+    ("conf", ["--bus", "97"], "/dev/i2c-97"),
+    ("conf", ["--emulated", "--junit", "/no/such/dir/j.xml"], "/no/such/dir"),
 ]
 
 
@@ -66,7 +88,11 @@ def test_bad_input_gets_one_clear_line(cli: str, argv: list[str], bad: str, tmp_
     monkeypatch.chdir(tmp_path)
     (tmp_path / BAD_UTF8).write_bytes(b"FORWARD(100, 100)\n\xff\xfe\n")
     (tmp_path / BAD_SCRIPT).write_text("FORWARD(100, 100)\nFORWARD(abc, 100)\n")
-    main = robot_emu if cli == "emu" else robot_host
+    (tmp_path / SPEC).write_text('seeds = [0]\n[[variant]]\nname = "a"\n')
+    (tmp_path / HUGE_SPEC).write_text('seeds = { start = 0, count = 100000000000 }\n'
+                                      '[[variant]]\nname = "a"\n')
+    (tmp_path / NOT_PARQUET).write_text("not a table\n")
+    main = {"emu": robot_emu, "host": robot_host, "conf": robot_conformance}[cli]
     res = CliRunner().invoke(main, ["--state-file", str(tmp_path / "s.json"), *argv]
                              if cli == "host" else argv)
     out = res.output
@@ -77,3 +103,27 @@ def test_bad_input_gets_one_clear_line(cli: str, argv: list[str], bad: str, tmp_
     assert len(errors) == 1, out
     assert bad in errors[0], out
     assert "NaN" not in out
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize("worker", ["0", "1"])
+def test_a_recording_on_a_full_disk_is_one_line_after_the_report(worker: str) -> None:
+    # the SDK warns once per message it cannot write (tens of thousands of lines): kept off
+    # the terminal, the first one is the error, and the run's report is not lost
+    res = CliRunner().invoke(robot_emu, ["run", "--record", "/dev/full"],
+                             env={"ROBOT_FIL_RECORD_WORKER": worker})
+    assert res.exit_code == 1, res.output
+    assert "outcome: completed" in res.output
+    errors = [ln for ln in res.output.splitlines() if ln.startswith("Error")]
+    assert errors == ["Error: cannot write the recording /dev/full: No space left on device; "
+                      "the file is incomplete"], res.output
+    assert "McapError" not in res.output and len(res.output.splitlines()) < 30
+
+
+@pytest.mark.timeout(60)
+def test_a_bad_record_worker_setting_is_one_line_before_the_run() -> None:
+    res = CliRunner().invoke(robot_emu, ["run", "--record", "x.mcap"],
+                             env={"ROBOT_FIL_RECORD_WORKER": "2"})
+    assert res.exit_code == 1
+    assert res.output.splitlines() == ["Error: ROBOT_FIL_RECORD_WORKER must be 0 (write in this "
+                                       "process) or 1 (in a worker process), not '2'"]

@@ -12,6 +12,7 @@ from typing import Any
 import click
 
 from emulator.campaign.engine import ENGINES, EngineError
+from host.cli_params import OutputFile
 
 
 class _CampaignGroup(click.Group):
@@ -73,7 +74,7 @@ def _interrupt(signum: int, frame: Any) -> None:
 
 @campaign_grp.command("run")
 @click.argument("spec_path", metavar="SPEC.toml", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True,
+@click.option("--out", type=OutputFile(), required=True,
               help="results file (Parquet); an existing one is resumed")
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="worker processes of the local cluster [default: the number of cores]")
@@ -89,7 +90,7 @@ def run_cmd(spec_path: Path, out: Path, workers: int | None, scheduler: str | No
     from emulator.campaign.jobs import COLUMNS
     from emulator.campaign.runner import ResultsMismatch, pending_jobs, run_campaign
     from emulator.campaign.spec import SpecError, load_spec
-    from emulator.campaign.store import ResultStore
+    from emulator.campaign.store import ResultStore, ResultsUnreadable
 
     if scheduler is not None and workers is not None:
         raise click.BadParameter("--workers is for the local cluster; an existing cluster "
@@ -107,7 +108,7 @@ def run_cmd(spec_path: Path, out: Path, workers: int | None, scheduler: str | No
                                        on_start=progress.start, on_row=progress.row)
         else:  # all done: no engine to start (leftover parts are merged all the same)
             summary = run_campaign(spec, out, None, on_start=progress.start)
-    except (ResultsMismatch, EngineError) as e:
+    except (ResultsMismatch, ResultsUnreadable, EngineError) as e:
         raise click.ClickException(str(e)) from None
     finally:
         progress.close()
@@ -123,19 +124,21 @@ def run_cmd(spec_path: Path, out: Path, workers: int | None, scheduler: str | No
 
 @campaign_grp.command("report")
 @click.argument("results", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
+@click.option("--plot", type=OutputFile(), default=None,
               help="write the outcome counts and metric distributions to this PNG")
 @click.option("--json", "as_json", is_flag=True, help="machine-readable summary on stdout")
 def report_cmd(results: Path, plot: Path | None, as_json: bool) -> None:
     """Per variant: outcome counts and median / p90 / max of the errors and counters."""
     from emulator.campaign.jobs import COLUMNS
     from emulator.campaign.report import plot_report, report_dict, report_text, summarize
-    from emulator.campaign.store import read_results
+    from emulator.campaign.store import ResultsUnreadable, parts_dir, read_results
 
+    if not results.exists() and not parts_dir(results).is_dir():  # parts: a running campaign
+        raise click.ClickException(f"{results}: no such results file")
     try:
         t = read_results(results, COLUMNS)
-    except (OSError, ValueError) as e:  # pyarrow's ArrowInvalid is a ValueError
-        raise click.ClickException(f"{results}: not a campaign results file ({e})") from None
+    except ResultsUnreadable as e:
+        raise click.ClickException(str(e)) from None
     if len(t) == 0:
         raise click.ClickException(f"{results}: no runs in it")
     summaries = summarize(t)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import socket
 from collections.abc import Callable, Iterator
 from concurrent.futures import Executor, ProcessPoolExecutor
 from typing import Any
@@ -25,6 +26,21 @@ def default_workers() -> int:
     return os.cpu_count() or 1
 
 
+def _probe(address: str) -> None:
+    """Dask retries a refused connection until its timeout (10 s); a TCP scheduler that
+    refuses, or whose host does not resolve, is told at once."""
+    scheme, sep, rest = address.rpartition("://")
+    if (sep and scheme != "tcp") or ":" not in rest:
+        return  # tls://, inproc://, a bare name: left to Dask
+    host, _, port = rest.rpartition(":")
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=2.0).close()
+    except ValueError:
+        return  # not a port number: Dask's own message says so
+    except OSError as e:
+        raise OSError(f"{e.strerror or e}") from None
+
+
 @contextlib.contextmanager
 def dask_engine(workers: int | None = None, scheduler: str | None = None) -> Iterator[Executor]:
     from distributed import Client, LocalCluster
@@ -32,6 +48,7 @@ def dask_engine(workers: int | None = None, scheduler: str | None = None) -> Ite
     cluster: Any = None
     try:
         if scheduler is not None:
+            _probe(scheduler)
             client = Client(scheduler, timeout="10s")
         else:
             # the scheduler's HTTP server on a free port: campaigns side by side do not clash

@@ -21,10 +21,14 @@ from typing import Any
 from emulator.campaign.jobs import EXPERIMENTS, RunJob
 from emulator.experiments.rig import shipped_script
 from emulator.faults import FaultError, parse_fault_flag
+from emulator.params import MAX_SEED
 from emulator.scenario import DEFAULT_SCENARIO, Scenario, ScenarioError, from_dict, load_scenario
 from host.motion.script import ScriptError, parse_script
 
 DEFAULT_RUN_TIMEOUT_S = 900.0
+# a campaign's seeds are listed (and its pending runs counted) in memory: a million seeds
+# is days of runs; more is a mistake, or several campaigns
+MAX_SEEDS = 1_000_000
 METHODS = ("thesis", "fusion")
 TOP_KEYS = {"seeds", "script", "experiment", "scenario", "method", "run_timeout_s", "variant"}
 VARIANT_KEYS = {"name", "scenario", "faults", "script", "experiment", "method"}
@@ -135,15 +139,20 @@ class _Parser:
             if unknown:
                 raise self.err(f"seeds.{unknown[0]}", "unknown key; seeds takes start and count")
             start, count = raw.get("start", 0), raw.get("count")
-            for key, v, lo in (("start", start, 0), ("count", count, 1)):
-                if isinstance(v, bool) or not isinstance(v, int) or v < lo:
-                    raise self.err(f"seeds.{key}", f"must be an integer >= {lo}, got {v!r}")
+            for key, v, lo, hi in (("start", start, 0, MAX_SEED), ("count", count, 1, MAX_SEEDS)):
+                if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+                    raise self.err(f"seeds.{key}", f"must be an integer in [{lo}, {hi}], got {v!r}")
+            if start + count - 1 > MAX_SEED:
+                raise self.err("seeds", f"start + count - 1 = {start + count - 1} is above the "
+                                        f"largest seed, {MAX_SEED}")
             return list(range(start, start + count))
         if not isinstance(raw, list) or not raw:
             raise self.err("seeds", f"must be a non-empty list or a table, got {raw!r}")
+        if len(raw) > MAX_SEEDS:
+            raise self.err("seeds", f"lists {len(raw)} seeds (at most {MAX_SEEDS})")
         for i, s in enumerate(raw):
-            if isinstance(s, bool) or not isinstance(s, int) or s < 0:
-                raise self.err(f"seeds[{i}]", f"must be a non-negative integer, got {s!r}")
+            if isinstance(s, bool) or not isinstance(s, int) or not 0 <= s <= MAX_SEED:
+                raise self.err(f"seeds[{i}]", f"must be an integer in [0, {MAX_SEED}], got {s!r}")
         if len(set(raw)) != len(raw):
             raise self.err("seeds", "lists a seed twice")
         return list(raw)

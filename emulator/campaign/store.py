@@ -38,15 +38,26 @@ def _conform(t: pa.Table, columns: Sequence[Column]) -> pa.Table:
     return t
 
 
+class ResultsUnreadable(ValueError):
+    """The results file (or one of its parts) is not a Parquet table."""
+
+
+def _read(path: Path) -> pa.Table:
+    try:
+        return pq.read_table(path)
+    except (pa.ArrowException, OSError) as e:  # ArrowInvalid: not Parquet; a directory, ...
+        raise ResultsUnreadable(f"{path}: not a campaign results file (Parquet): {e}") from None
+
+
 def read_results(out: str | Path, columns: Sequence[Column] = ()) -> pa.Table:
     """The file and any parts, one row per (variant, seed) - the last one written."""
     out = Path(out)
     pieces: list[pa.Table] = []
     if out.exists():
-        pieces.append(pq.read_table(out))
+        pieces.append(_read(out))
     parts = parts_dir(out)
     if parts.is_dir():
-        pieces += [pq.read_table(p) for p in sorted(parts.glob("*.parquet"))]
+        pieces += [_read(p) for p in sorted(parts.glob("*.parquet"))]
     if not pieces:
         if not columns:
             raise FileNotFoundError(f"{out}: no such results file")

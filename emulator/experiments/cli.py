@@ -13,7 +13,7 @@ import click
 
 # only what the options need at import: the models, the host and the MCAP stack are
 # imported by the command that runs (`robot-emu --help` starts in a fraction of the time)
-from host.cli_params import FiniteFloat
+from host.cli_params import FiniteFloat, OutputFile
 from host.robot_constants import GYRO_CALIBRATION_SAMPLES
 
 EXIT_ABORTED = 4
@@ -66,19 +66,24 @@ def recordable(fn: Callable[..., None]) -> Callable[..., None]:
         from emulator.experiments.record import recording_rigs
         from emulator.recording import RecordingUnavailable
         from emulator.recording.recorder import _sdk
+        from emulator.recording.session import default_worker
 
         try:
             _sdk()
+            default_worker()  # a bad ROBOT_FIL_RECORD_WORKER is told before the run
         except RecordingUnavailable as e:
             raise click.ClickException(str(e)) from None
 
-        with recording_rigs(record) as files:
-            fn(*args, **kwargs)
+        try:
+            with recording_rigs(record) as files:
+                fn(*args, **kwargs)
+        except OSError as e:  # the file could not be written; the run's report is out
+            raise click.ClickException(str(e)) from None
         if files:
             click.echo("recording: " + ", ".join(map(str, files)), err=True)
 
     return click.option(
-        "--record", type=click.Path(dir_okay=False, path_type=Path), default=None,
+        "--record", type=OutputFile(), default=None,
         metavar="FILE.mcap",
         help="record the run (poses, readings, truths, faults, bus frames) as MCAP "
              "for Foxglove; several runs go to FILE-2.mcap, FILE-3.mcap...")(wrapper)
@@ -112,9 +117,9 @@ def guarded(fn: Callable[..., None]) -> Callable[..., None]:
               help="inject a fault, e.g. corrupt:address=0x10,direction=response,rate=0.01")
 @click.option("--method", type=click.Choice(["thesis", "fusion"]), default="thesis",
               show_default=True, help="pose method of the host")
-@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
+@click.option("--plot", type=OutputFile(), default=None,
               help="write the truth and estimated paths to this PNG")
-@click.option("--capture", type=click.Path(dir_okay=False, path_type=Path), default=None,
+@click.option("--capture", type=OutputFile(), default=None,
               help="record every bus message to this pcap file")
 @click.option("--on-power-loss", "power_loss", type=click.Choice(["resume", "abort"]),
               default=None, help="after an undervoltage cutoff: wait for power and resume, or "
@@ -222,9 +227,9 @@ def _common(fn: Callable[..., None]) -> Callable[..., None]:
         click.option("--seed", type=click.IntRange(min=0, max=2**32 - 1), default=0, show_default=True,
                      help="seed of the first run; run i uses seed + i"),
         click.option("--json", "as_json", is_flag=True, help="machine-readable result"),
-        click.option("--csv", "csv_path", type=click.Path(dir_okay=False, path_type=Path),
+        click.option("--csv", "csv_path", type=OutputFile(),
                      default=None, help="write the table as CSV"),
-        click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
+        click.option("--plot", type=OutputFile(), default=None,
                      help="write a PNG plot"),
     ]):
         fn = opt(fn)
@@ -360,7 +365,7 @@ def rotate_cmd(angle_deg: float, n: int, speed_mm_s: float, correction_factor: f
               show_default=True,
               help="thesis: full speed, short brake at the target, as the thesis's host; "
                    "ramped: this host's motion loop")
-@click.option("--paths", "paths_plot", type=click.Path(dir_okay=False, path_type=Path),
+@click.option("--paths", "paths_plot", type=OutputFile(),
               default=None, help="write the runs' truth and estimated paths to this PNG")
 @_common
 @guarded

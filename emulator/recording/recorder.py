@@ -10,6 +10,8 @@ derived from the data declarations (see ``emulator.recording.schemas``).
 
 from __future__ import annotations
 
+import logging
+import re
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Final
@@ -21,7 +23,8 @@ NS_PER_S: Final = 1_000_000_000
 
 @mypyc_attr(native_class=False)  # a RuntimeError subclass (docs/dev/compiled.md)
 class RecordingUnavailable(RuntimeError):
-    """foxglove-sdk is not installed (pip install -e '.[record]')."""
+    """No recording can be made: foxglove-sdk is not installed (pip install -e '.[record]'),
+    or a setting of it is wrong (ROBOT_FIL_RECORD_WORKER)."""
 
 
 def _sdk() -> Any:
@@ -32,6 +35,29 @@ def _sdk() -> Any:
         raise RecordingUnavailable(
             f"recordings need foxglove-sdk: pip install -e '.[record]' ({e})") from e
     return foxglove
+
+
+# the SDK reports each message its MCAP sink could not write as a warning on this logger
+SINK_LOGGER: Final = "foxglove.log_sink_set"
+
+
+@mypyc_attr(native_class=False)  # a logging.Filter subclass (docs/dev/compiled.md)
+class SinkFailures(logging.Filter):
+    """Keeps the first of the SDK's write failures, and keeps them all off stderr: once a
+    write fails (a full disk) the SDK warns again for every message after it."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.first: str | None = None
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        text = record.getMessage()
+        if "McapError" not in text:
+            return True  # not the file's: logged as before
+        if self.first is None:
+            found = re.search(r'message: "([^"]*)"', text)  # the OS error, when it is one
+            self.first = found.group(1) if found else text
+        return False
 
 
 _MESSAGES: Any = None
@@ -97,12 +123,15 @@ class Recorder:
         self.topics: dict[str, TopicLog] = {}
         self.mcap_path: Path | None = None if mcap_path is None else Path(mcap_path)
         self._writer: Any = None  # the SDK's MCAP writer
+        self._failures: SinkFailures | None = None
         self.server: Any = None  # the SDK's WebSocket server
         if self.mcap_path is not None:
             # zstd level 1 in one thread of its own: the SDK's default (level 3, a pool of
             # threads) costs a third more CPU for a file no smaller, and compressing in
             # the logging thread costs the run 4.9 k instructions a message, where handing
             # the data to the compression thread costs 2.3 k (docs/recordings.md)
+            self._failures = SinkFailures()
+            logging.getLogger(SINK_LOGGER).addFilter(self._failures)
             try:
                 self._writer = fg.open_mcap(self.mcap_path, allow_overwrite=True,
                                             context=self.context,
@@ -166,13 +195,33 @@ class Recorder:
         """``log`` of a message encoded already."""
         self.topics[topic].log(data, t_ns)
 
+    def check(self) -> None:
+        """Raises OSError once the file could not be written (the rest of the run need
+        not be recorded for nothing); ``close`` does the same."""
+        if self._failures is not None and self._failures.first is not None:
+            raise OSError(f"cannot write the recording {self.mcap_path}: "
+                          f"{self._failures.first}; the file is incomplete")
+
     def close(self) -> None:
-        if self._writer is not None:
-            self._writer.close()
-            self._writer = None
-        if self.server is not None:
-            self.server.stop()
-            self.server = None
+        writer, self._writer = self._writer, None
+        failures, self._failures = self._failures, None
+        try:
+            if writer is not None:
+                try:
+                    writer.close()
+                except RuntimeError as e:  # the SDK's FoxgloveError: a write failed
+                    first = failures.first if failures is not None else None
+                    raise OSError(f"cannot write the recording {self.mcap_path}: "
+                                  f"{first or e}; the file is incomplete") from None
+            if failures is not None and failures.first is not None:
+                raise OSError(f"cannot write the recording {self.mcap_path}: "
+                              f"{failures.first}; the file is incomplete")
+        finally:
+            if failures is not None:
+                logging.getLogger(SINK_LOGGER).removeFilter(failures)
+            if self.server is not None:
+                self.server.stop()
+                self.server = None
 
     def __enter__(self) -> Recorder:
         return self

@@ -26,7 +26,7 @@ from emulator.clock import seconds_to_ns
 from emulator.recording import schemas
 from emulator.recording.feed import Feed, Sink
 from emulator.recording.frames import frames_config
-from emulator.recording.recorder import Recorder
+from emulator.recording.recorder import Recorder, RecordingUnavailable
 from emulator.recording.truth import DEFAULT_RATE_HZ, TruthSampler
 
 LOG_TOPIC: Final = "/log"
@@ -42,8 +42,8 @@ def default_worker(environ: Mapping[str, str] | None = None) -> bool:
     value = env.get(WORKER_ENV, "").strip()
     if value:
         if value not in ("0", "1"):
-            raise ValueError(f"{WORKER_ENV} must be 0 (write in this process) or 1 (in a "
-                             f"worker process), not {value!r}")
+            raise RecordingUnavailable(f"{WORKER_ENV} must be 0 (write in this process) or 1 "
+                                       f"(in a worker process), not {value!r}")
         return value == "1"
     return len(os.sched_getaffinity(0)) >= 2 if hasattr(os, "sched_getaffinity") else (
         (os.cpu_count() or 1) >= 2)

@@ -168,7 +168,9 @@ class WorkerSink:
                       f"the recording's writer ended with exit code {self.child.returncode}"
                       f" (its stderr says why); {self.mcap_path} may be incomplete")
         if "error" in end:
-            raise RecordingFailed(f"{end['error']}; {self.mcap_path} may be incomplete")
+            error = str(end["error"])
+            raise RecordingFailed(error if "incomplete" in error
+                                  else f"{error}; {self.mcap_path} may be incomplete")
         self.counts = {str(k): int(v) for k, v in end["counts"].items()}
         return self.counts
 
@@ -298,13 +300,24 @@ def _serve(config: dict[str, Any], answers: IO[str], feed: IO[bytes]) -> int:
             if len(data) < n:
                 raise EOFError(f"the feed ended inside a batch ({len(data)} of {n} bytes)")
             writer.apply(decode_batch(data))
+            rec.check()
     except Exception as e:  # what was written so far stays readable
+        # an OSError is the file's own (a full disk): its message is the user's; anything
+        # else is ours, and its type says where to look
+        error = str(e) if isinstance(e, OSError) else (
+            f"the recording's writer failed: {type(e).__name__}: {e}")
         try:
             writer.close()
-        finally:
-            say({"error": f"the recording's writer failed: {type(e).__name__}: {e}"})
+        except OSError:
+            pass  # the same failure again
+        say({"error": error})
         return 1
-    say({"counts": writer.close()})
+    try:
+        counts = writer.close()
+    except OSError as e:
+        say({"error": str(e)})
+        return 1
+    say({"counts": counts})
     return 0
 
 

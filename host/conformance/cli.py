@@ -26,6 +26,7 @@ from typing import Any
 import click
 
 from host.backends import BackendUnavailable, open_backend
+from host.cli_params import FiniteFloat, OutputFile
 from host.clock import Clock, SystemClock
 from host.conformance import report
 from host.conformance.runner import Result, failed, run
@@ -43,6 +44,12 @@ BUS_TOLERANCE_MS = 1.0
 EMULATED_TOLERANCE_MS = 0.0
 
 
+class Unavailable(click.ClickException):
+    """What the checks need is not there (a bus, a served robot): one line, exit 2."""
+
+    exit_code = EXIT_USAGE
+
+
 def _clock(choice: str) -> Clock:
     """The clock for a real bus (``/dev/i2c-N``)."""
     served = bool(os.environ.get(ENV_CONTROL_SOCKET))
@@ -51,7 +58,7 @@ def _clock(choice: str) -> Clock:
     try:
         return ServedRobotClock()
     except ServedRobotClockError as exc:
-        raise click.UsageError(f"--clock robot: {exc}") from None
+        raise Unavailable(f"--clock robot: {exc}") from None
 
 
 def _open(bus_no: int | None, emulated: bool, scenario: str | None, seed: int | None,
@@ -61,7 +68,7 @@ def _open(bus_no: int | None, emulated: bool, scenario: str | None, seed: int | 
         try:
             bus, clock, _ = open_backend(name, scenario, seed, **extra)
         except BackendUnavailable as exc:
-            raise click.UsageError(str(exc)) from None
+            raise Unavailable(str(exc)) from None
         where = f"emulated robot (scenario {scenario or 'default'}, seed {'default' if seed is None else seed})"
         return bus, clock, where + (f", faults {', '.join(faults)}" if faults else "")
     import smbus2
@@ -71,9 +78,9 @@ def _open(bus_no: int | None, emulated: bool, scenario: str | None, seed: int | 
     try:
         bus = smbus2.SMBus(bus_no)
     except FileNotFoundError:
-        raise click.UsageError(f"no such I2C bus {dev} (is the i2c-dev module loaded?)") from None
+        raise Unavailable(f"no such I2C bus {dev} (is the i2c-dev module loaded?)") from None
     except PermissionError:
-        raise click.UsageError(f"permission denied opening {dev} (join the 'i2c' group)") from None
+        raise Unavailable(f"permission denied opening {dev} (join the 'i2c' group)") from None
     return bus, _clock(clock_choice), dev
 
 
@@ -95,7 +102,7 @@ def _progress(r: Result) -> None:
               show_default=True, help="which device to check")
 @click.option("--protocol", "protocol_version", type=click.Choice(["1", "2", "auto"]), default="auto",
               show_default=True, help="which version's checks; auto: the version IDENTIFY reports")
-@click.option("--tolerance-ms", type=click.FloatRange(min=0, max=100), default=None,
+@click.option("--tolerance-ms", type=FiniteFloat(min=0, max=100), default=None,
               help="timing slack for ready times, boot, reset and watchdog; default "
                    f"{BUS_TOLERANCE_MS:g} on a real bus (sleeps and scheduling), "
                    f"{EMULATED_TOLERANCE_MS:g} emulated (virtual time is exact)")
@@ -107,7 +114,7 @@ def _progress(r: Result) -> None:
 @click.option("--allow-motion", is_flag=True,
               help="also run the checks that turn the wheels (slowly): SET_SPEED, SET_DUTY, watchdog")
 @click.option("--json", "as_json", is_flag=True, help="machine-readable results on stdout")
-@click.option("--junit", "junit_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
+@click.option("--junit", "junit_path", type=OutputFile(), default=None,
               help="also write JUnit XML, one testcase per check")
 @click.option("--progress/--no-progress", default=True, show_default=True,
               help="one line per check on stderr while running")

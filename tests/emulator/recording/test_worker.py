@@ -7,6 +7,7 @@ import pytest
 from emulator.emulator import Emulator
 from emulator.recording import EmulatorRecording, Recorder
 from emulator.recording.feed import Feed
+from emulator.recording.recorder import RecordingUnavailable
 from emulator.recording.worker import RecordingFailed, WorkerSink
 from tests.emulator.recording.test_recording import _probe_and_read
 from tests.recording_helpers import read_recording
@@ -142,5 +143,5 @@ def test_the_writer_has_a_worker_when_a_core_is_free(monkeypatch, environ, cpus,
 def test_a_worker_setting_that_is_not_0_or_1_is_an_error(value):
     from emulator.recording.session import default_worker
 
-    with pytest.raises(ValueError, match=f"ROBOT_FIL_RECORD_WORKER must be 0 .* not '{value}'"):
+    with pytest.raises(RecordingUnavailable, match=f"ROBOT_FIL_RECORD_WORKER must be 0 .* not '{value}'"):
         default_worker({"ROBOT_FIL_RECORD_WORKER": value})

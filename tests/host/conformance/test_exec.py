@@ -73,7 +73,7 @@ def test_the_clock_of_a_real_bus(monkeypatch, choice):
     if choice == "auto":  # not served: the system clock
         assert isinstance(_clock(choice), SystemClock)
         return
-    with pytest.raises(click.UsageError, match="--clock robot: no served robot: "
+    with pytest.raises(click.ClickException, match="--clock robot: no served robot: "
                                                "ROBOT_EMU_CONTROL is not set"):
         _clock(choice)
     assert isinstance(_clock("system"), SystemClock)
