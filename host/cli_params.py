@@ -56,5 +56,7 @@ class OutputFile(click.Path):
         path = Path(os.fsdecode(super().convert(value, param, ctx)))
         parent = path.resolve().parent
         if not parent.is_dir():
-            self.fail(f"{str(path)!r}: no directory {str(parent)!r}", param, ctx)
+            # one line, as a failure to write would be (not the usage of a mistyped flag)
+            flag = param.opts[0] if param is not None and param.opts else "output"
+            raise click.ClickException(f"{flag} {path}: no directory {parent}")
         return path

@@ -111,5 +111,4 @@ def test_record_to_a_missing_directory_is_one_line(tmp_path):
     res = CliRunner().invoke(main, ["run", "--record", str(target)], catch_exceptions=False)
     assert res.exit_code == 1
     lines = res.output.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith(f"Error: cannot write the recording {target}: ")
-    assert "No such file or directory" in lines[0]
+    assert lines == [f"Error: --record {target}: no directory {target.parent}"]
