@@ -136,7 +136,7 @@ class SMBus:
         self._bus = None
         self.address = None
 
-    def enable_pec(self, enable: bool = True) -> None:
+    def enable_pec(self, enable: int = True) -> None:
         """SMBus PEC on the SMBus calls, in software as the Pi's kernel does it
         (emulator/smbus_xfer.py); a read whose PEC byte is wrong raises EBADMSG."""
         if not self.funcs & I2C_FUNC_SMBUS_PEC:
@@ -148,7 +148,7 @@ class SMBus:
         return self._pec
 
     @pec.setter
-    def pec(self, value: bool) -> None:
+    def pec(self, value: int) -> None:  # smbus2 takes 0 or 1 (a bool is an int)
         self.enable_pec(bool(value))
 
     @property
