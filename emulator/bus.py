@@ -6,15 +6,18 @@ followed by a read; otherwise it sends STOP and a new START (hardware.md
 section 4). Devices see that sequence as address/write/read/stop calls.
 
 Wire time per message (7-bit addressing, no clock stretching): START 1 bit,
-address byte + ACK 9 bits, each data byte + ACK/NACK 9 bits, STOP 1 bit.
-With a clock attached the bus advances it phase by phase, so a module that
-decides BUSY "when the read's address byte is acknowledged" sees the right
-instant and firmware events run in between.
+address byte + ACK 9 bits, each data byte + ACK/NACK 9 bits, STOP 1 bit. That
+rule is written once, in ``repeated_start`` and ``message_bits``; with a clock
+attached the bus advances it phase by phase, so a module that decides BUSY
+"when the read's address byte is acknowledged" sees the right instant and
+firmware events run in between.
 
-Taps see and may alter every message in one place: the pcap capture and
-fault injection (corrupt, NACK) hook in here. Observers (the MCAP recording)
-only watch: each gets every transaction once, after it ended, and cannot alter
-it, so the bus keeps its fast path for them.
+Each transaction runs through one loop, ``I2CBus._run``, which builds one record
+per message (``WireRecord``) when anything listens, and hands that record to all
+three kinds of listener: taps (``BusTap``: see and may alter every message, as
+it happens: the pcap capture, fault injection), observers (``BusObserver``:
+watch each finished transaction) and wire logs (``WireLog``: keep the records as
+plain tuples, for a recording that marshals them).
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ I2C_MSG_MAX_LEN: Final = 8192
 BITS_START: Final = 1
 BITS_BYTE: Final = 9  # 8 data bits + ACK
 BITS_STOP: Final = 1
+BITS_ADDRESS: Final = BITS_START + BITS_BYTE  # the phase every message begins with
 
 BUS_SPEEDS_HZ = (100_000, 400_000)
 
@@ -104,12 +108,30 @@ class I2CMessage:
         return cls(addr, True, b"", length)
 
 
-class MessageRecord(NamedTuple):
-    """What happened on the wire for one message, as a tap, an observer or a capture sees it.
+# -- the wire-time rule ---------------------------------------------------------------
+def repeated_start(msgs: Sequence[I2CMessage], i: int) -> bool:
+    """Whether message ``i`` ends in a repeated START instead of a STOP: a 1-byte write
+    followed by a read (the BCM2835's combined transfer, hardware.md section 4)."""
+    m = msgs[i]
+    return i + 1 < len(msgs) and not m.read and m.length == 1 and msgs[i + 1].read
 
-    A named tuple: immutable like the frozen dataclass it was, and cheaper to build, which
-    matters on a recorded bus (one per message). The bus builds them with
-    ``as_message_record``."""
+
+def message_bits(nbytes: int, repeated: bool) -> int:
+    """Bits on the wire of one acknowledged message of ``nbytes`` data bytes, ending in a
+    repeated START or a STOP. A NACKed address is ``message_bits(0, False)``."""
+    return BITS_ADDRESS + BITS_BYTE * nbytes + (0 if repeated else BITS_STOP)
+
+
+def transaction_bits(msgs: Sequence[I2CMessage]) -> int:
+    """Bits on the wire of ``msgs`` when every address is acknowledged and every read
+    returns its length."""
+    return sum(message_bits(m.length if m.read else len(m.data), repeated_start(msgs, i))
+               for i, m in enumerate(msgs))
+
+
+# -- the record of a message, and who gets it --------------------------------------------
+class MessageRecord(NamedTuple):
+    """What happened on the wire for one message, as a tap, an observer or a capture sees it."""
 
     start_ns: int
     end_ns: int
@@ -120,7 +142,8 @@ class MessageRecord(NamedTuple):
     repeated_start: bool
 
 
-# a MessageRecord's fields as a plain tuple, in its order: what a WireLog keeps
+# a MessageRecord's fields as a plain tuple, in its order: what the bus builds once per
+# message and what a WireLog keeps (a recording marshals them, which takes no named tuple)
 WireRecord = tuple[int, int, int, bool, bytes, bool, bool]
 
 # the named tuple's own __new__ is Python code (collections' generated lambda), run even
@@ -129,18 +152,18 @@ _tuple_new: Final[Callable[..., Any]] = tuple.__new__
 
 
 def as_message_record(w: WireRecord) -> MessageRecord:
-    """``MessageRecord(*w)``, built in C."""
+    """``MessageRecord(*w)``, built in C (tests/emulator/recording/test_feed.py: equal)."""
     rec: MessageRecord = _tuple_new(MessageRecord, w)
     return rec
 
 
 class WireLog:
-    """A bus's messages as plain tuples (``WireRecord``), for a recorder that keeps them all.
+    """A bus's records as plain tuples (``WireRecord``), for a recorder that keeps them all.
 
-    What a ``BusObserver`` sees, without building a named tuple per message or calling a
-    method per transaction: the bus appends each transaction's messages to ``records``
-    when it ended (after every tap, up to and including a NACKed message), after calling
-    ``before(end_ns of its first message)`` if given. ``take()`` hands the records over."""
+    What a ``BusObserver`` sees, without a named tuple per message or a method call per
+    transaction: the bus appends each transaction's records to ``records`` when it ended,
+    after calling ``before(end_ns of its first message)`` if given. ``take()`` hands the
+    records over."""
 
     def __init__(self, before: Callable[[int], None] | None = None) -> None:
         self.records: list[WireRecord] = []
@@ -172,7 +195,7 @@ class BusTap:
 
 @mypyc_attr(allow_interpreted_subclasses=True)  # the recording and users observe the bus
 class BusObserver:
-    """Watcher of bus traffic that cannot alter it, so an observed bus keeps its fast path.
+    """Watcher of bus traffic that cannot alter it.
 
     ``on_transaction`` runs once per transaction, after it ended: ``records`` are its
     messages as they were on the wire (after every tap), up to and including a NACKed
@@ -268,13 +291,17 @@ class I2CBus:
     # -- timing ----------------------------------------------------------------
     def message_time_ns(self, nbytes: int) -> int:
         """Wire time of one message with its own START and STOP."""
-        return (BITS_START + BITS_BYTE * (1 + nbytes) + BITS_STOP) * self._bit_ns
+        return message_bits(nbytes, False) * self._bit_ns
 
-    def _spend(self, bits: int) -> None:
-        dt = bits * self._bit_ns
-        self.wire_time_ns += dt
-        if self.advance_clock:
-            self.clock.advance_ns(dt)  # type: ignore[union-attr]
+    def transaction_time_ns(self, msgs: Sequence[I2CMessage]) -> int:
+        """The wire time ``transfer`` accounts for ``msgs`` when every address is acknowledged."""
+        return transaction_bits(msgs) * self._bit_ns
+
+    def _spend(self, clock: VirtualClock | None, dt_ns: int) -> None:
+        """One phase on the wire; ``clock``: the clock this bus moves, if it does."""
+        self.wire_time_ns += dt_ns
+        if clock is not None:
+            clock.advance_ns(dt_ns)
 
     def _now_ns(self) -> int:
         return self.clock.now_ns() if self.clock is not None else self.wire_time_ns
@@ -290,213 +317,101 @@ class I2CBus:
         return self.transfer_list(msgs if isinstance(msgs, list) else list(msgs))
 
     def transfer_list(self, msgs: list[I2CMessage]) -> list[bytes]:
-        """``transfer`` of a list (the facade's and the firmware's form): typed, so the
-        compiled paths index it directly instead of through the generic sequence calls."""
-        lst = msgs
-        n = len(lst)
+        """``transfer`` of a list (the facade's and the firmware's form)."""
+        n = len(msgs)
         if n == 0:
             return []
         if n > I2C_RDWR_IOCTL_MAX_MSGS:
             raise OSError(errno.EINVAL, f"{n} messages in one transaction (at most 42)")
-        counted = False
-        for i in range(n):
-            m = lst[i]
-            if not 0 <= m.addr <= 0x7F:
-                _check_addr(m.addr)
+        for m in msgs:
+            _check_addr(m.addr)
             if m.length > I2C_MSG_MAX_LEN:
                 raise OSError(errno.EINVAL, f"message of {m.length} bytes (at most 8192)")
-            counted = counted or m.recv_len
         self.transactions += 1
-        if self.taps or counted:
-            return self._transfer_general(lst)
-        return self._transfer_untapped(lst)
-
-    def _transfer_untapped(self, msgs: list[I2CMessage]) -> list[bytes]:
-        """``_transfer_general`` without taps and SMBus block reads: the hot path.
-
-        Every host request and every sensor-module chip read runs through here
-        (some 30 000 transactions a simulated minute), so it builds no
-        ``MessageRecord``, makes no tap calls and inlines ``_spend``. It keeps
-        what devices can observe exactly: the same device calls in the same
-        order, the clock advanced phase by phase (address + ACK, data, STOP),
-        so every device call sees the same instant and due events run in
-        between, and the same wire time. tests/emulator/test_bus.py checks it
-        against the general path.
-        """
-        n = len(msgs)
-        devices = self._devices
-        bit_ns = self._bit_ns
-        # wire time is added once per transaction (nothing reads it while one runs);
-        # the clock, if this bus moves it, still advances phase by phase
-        # (the clock itself, not its bound method: a compiled call, not a Python one)
-        clock = self.clock if self.advance_clock else None
-        start_ns = (BITS_START + BITS_BYTE) * bit_ns
-        stop_ns = BITS_STOP * bit_ns
-        byte_ns = BITS_BYTE * bit_ns
-        wire = 0
-        results: list[bytes] = []
-        active: I2CDevice | None = None
-        repeated = False
-        last = n - 1
-        observed = self.observed
-        t0_ns = self._now_ns() if observed else 0
-        try:
-            for i in range(n):
-                m = msgs[i]
-                read = m.read
-                wire += start_ns
-                if clock is not None:
-                    clock.advance_ns(start_ns)
-                dev = devices.get(m.addr)
-                if repeated and active is not None and active is not dev:
-                    active.i2c_stop()  # the old device lost the bus to another address
-                    active = None
-                if dev is None or not dev.i2c_address(read):
-                    if active is not None:
-                        active.i2c_stop()
-                    wire += stop_ns
-                    if clock is not None:
-                        clock.advance_ns(stop_ns)
-                    if observed:
-                        self._observe(msgs, results, t0_ns, i)
-                    raise nack_error()
-                active = dev
-                if read:
-                    data = dev.i2c_read(m.length) if m.length else b""
-                    nbytes = len(data)  # (a length test: a truth test of bytes is a generic call)
-                    if nbytes:
-                        dt = byte_ns * nbytes
-                        wire += dt
-                        if clock is not None:
-                            clock.advance_ns(dt)
-                    results.append(data)
-                else:
-                    data = m.data
-                    nbytes = len(data)
-                    if nbytes:  # a quick write (address probe) has no data phase
-                        dt = byte_ns * nbytes
-                        wire += dt
-                        if clock is not None:
-                            clock.advance_ns(dt)
-                        dev.i2c_write(data)
-                repeated = i != last and not read and m.length == 1 and msgs[i + 1].read
-                if not repeated:
-                    wire += stop_ns
-                    if clock is not None:
-                        clock.advance_ns(stop_ns)
-                    dev.i2c_stop()
-                    active = None
-        finally:
-            self.wire_time_ns += wire
-        if observed:
-            self._observe(msgs, results, t0_ns, n)
+        results = self._run(msgs)
+        if results is None:
+            raise nack_error()
         return results
 
-    def _transfer_general(self, msgs: list[I2CMessage]) -> list[bytes]:
-        """The transaction with taps (records, alterations) and SMBus block reads."""
-        n = len(msgs)
+    def _run(self, msgs: list[I2CMessage]) -> list[bytes] | None:
+        """One transaction of checked messages: the bytes of each read, or None when an
+        address got no ACK (the transaction then ended with STOP at that message)."""
         taps = self.taps
-        # what the observers get at the end: the records the taps saw, as the taps left them
-        observed: list[WireRecord] | None = [] if self.observed else None
+        keep = bool(taps) or self.observed  # does anybody get the records
+        records: list[WireRecord] = []
+        clock = self.clock if self.advance_clock else None
+        # records are stamped with _now_ns(): the clock this bus moves, or its own wire time
+        stamps_move = clock is not None or self.clock is None
+        bit_ns = self._bit_ns
+        t_ns = self._now_ns() if keep else 0
+        devices = self._devices
         results: list[bytes] = []
         active: I2CDevice | None = None
         repeated = False
-        for i, m in enumerate(msgs):
+        for i in range(len(msgs)):
+            m = msgs[i]
+            read = m.read
             rep_start = repeated
-            start_ns = self._now_ns()
-            self._spend(BITS_START + BITS_BYTE)
-            dev = self._devices.get(m.addr)
+            self._spend(clock, BITS_ADDRESS * bit_ns)
+            dev = devices.get(m.addr)
             if repeated and active is not None and active is not dev:
                 active.i2c_stop()  # the old device lost the bus to another address
                 active = None
-            acked = dev is not None and dev.i2c_address(m.read)
-            if taps:
-                for tap in taps:
-                    acked = tap.on_address(self, m.addr, m.read, acked)
-            if not acked:
+            acked = dev is not None and dev.i2c_address(read)
+            for tap in taps:
+                acked = tap.on_address(self, m.addr, read, acked)
+            if not acked or dev is None:
                 if active is not None:
                     active.i2c_stop()
-                self._spend(BITS_STOP)
-                if taps or observed is not None:
-                    w: WireRecord = (start_ns, self._now_ns(), m.addr, m.read, b"", False, rep_start)
-                    if taps:
-                        rec = as_message_record(w)
-                        for tap in taps:
-                            tap.on_message(self, rec)
-                    if observed is not None:
-                        observed.append(w)
-                        self._notify(observed)
-                raise nack_error()
-            assert dev is not None
+                self._spend(clock, BITS_STOP * bit_ns)
+                if keep:
+                    end_ns = t_ns + message_bits(0, False) * bit_ns if stamps_move else t_ns
+                    self._keep(records, (t_ns, end_ns, m.addr, read, b"", False, rep_start))
+                    self._notify(records)
+                return None
             active = dev
-            if m.read:
+            if read:
                 if m.recv_len:
-                    data = self._read_counted(dev, m.addr)
+                    data = self._read_counted(dev, m.addr, clock)
                 else:
                     data = dev.i2c_read(m.length) if m.length else b""
-                if taps:
-                    for tap in taps:
-                        data = tap.on_read(self, m.addr, data)
-                if data:
-                    self._spend(BITS_BYTE * len(data))
+                for tap in taps:
+                    data = tap.on_read(self, m.addr, data)
+                nbytes = len(data)
+                if nbytes:
+                    self._spend(clock, BITS_BYTE * nbytes * bit_ns)
                 results.append(data)
             else:
                 data = m.data
-                if taps:
-                    for tap in taps:
-                        data = tap.on_write(self, m.addr, data)
-                if data:  # a quick write (address probe) has no data phase
-                    self._spend(BITS_BYTE * len(data))
+                for tap in taps:
+                    data = tap.on_write(self, m.addr, data)
+                nbytes = len(data)
+                if nbytes:  # a quick write (address probe) has no data phase
+                    self._spend(clock, BITS_BYTE * nbytes * bit_ns)
                     dev.i2c_write(data)
-            last = i == n - 1
-            repeated = not last and (not m.read and m.length == 1 and msgs[i + 1].read)
+            repeated = repeated_start(msgs, i)
             if not repeated:
-                self._spend(BITS_STOP)
+                self._spend(clock, BITS_STOP * bit_ns)
                 dev.i2c_stop()
                 active = None
-            if taps or observed is not None:
-                w = (start_ns, self._now_ns(), m.addr, m.read, data, True, rep_start)
-                if taps:
-                    rec = as_message_record(w)
-                    for tap in taps:
-                        tap.on_message(self, rec)
-                if observed is not None:
-                    observed.append(w)
-        if observed is not None:
-            self._notify(observed)
+            if keep:
+                end_ns = t_ns + message_bits(nbytes, repeated) * bit_ns if stamps_move else t_ns
+                self._keep(records, (t_ns, end_ns, m.addr, read, data, True, rep_start))
+                t_ns = end_ns
+        if keep:
+            self._notify(records)
         return results
 
-    def _observe(self, msgs: list[I2CMessage], results: list[bytes], t0_ns: int,
-                 nacked: int) -> None:
-        """The fast path's transaction for the observers: the records ``_transfer_general``
-        builds, from the same wire timing (message ``nacked``, if < len(msgs), got a NACK)."""
-        bit_ns = self._bit_ns
-        # the times _now_ns() gives: the clock this bus moves, or its own wire time
-        moves = self.advance_clock or self.clock is None
-        n = len(msgs)
-        records: list[WireRecord] = []
-        t = t0_ns
-        k = 0
-        repeated = False
-        for i in range(min(nacked + 1, n)):
-            m = msgs[i]
-            if i == nacked:
-                end = t + (BITS_START + BITS_BYTE + BITS_STOP) * bit_ns if moves else t
-                records.append((t, end, m.addr, m.read, b"", False, repeated))
-                break
-            if m.read:
-                data = results[k]
-                k += 1
-            else:
-                data = m.data
-            rep_next = i != n - 1 and not m.read and m.length == 1 and msgs[i + 1].read
-            bits = BITS_START + BITS_BYTE * (1 + len(data)) + (0 if rep_next else BITS_STOP)
-            end = t + bits * bit_ns if moves else t
-            records.append((t, end, m.addr, m.read, data, True, repeated))
-            t, repeated = end, rep_next
-        self._notify(records)
+    def _keep(self, records: list[WireRecord], w: WireRecord) -> None:
+        """A message's record, once it ended: to the taps now, to the others at the end."""
+        records.append(w)
+        if self.taps:
+            rec = as_message_record(w)
+            for tap in self.taps:
+                tap.on_message(self, rec)
 
     def _notify(self, records: list[WireRecord]) -> None:
+        """A finished transaction's records, to the wire logs and the observers."""
         for log in self.wire_logs:
             if log.before is not None:
                 log.before(records[0][1])
@@ -506,12 +421,12 @@ class I2CBus:
             for observer in self.observers:
                 observer.on_transaction(self, named)
 
-    def _read_counted(self, dev: I2CDevice, addr: int) -> bytes:
+    def _read_counted(self, dev: I2CDevice, addr: int, clock: VirtualClock | None) -> bytes:
         first = dev.i2c_read(1)
         count = first[0]
         if not 1 <= count <= 32:
             dev.i2c_stop()
-            self._spend(BITS_BYTE + BITS_STOP)
+            self._spend(clock, (BITS_BYTE + BITS_STOP) * self._bit_ns)
             raise OSError(errno.EPROTO, f"SMBus block count {count} from 0x{addr:02X} not in 1..32")
         return first + dev.i2c_read(count)
 

@@ -286,7 +286,7 @@ class ProximitySweep:
         wire = self._wire_ns.get(n_switch, -1)
         if wire < 0:
             msgs += _VCNL_READ_MSGS
-            wire = bus.wire_time_of(msgs)
+            wire = bus.transaction_time_ns(msgs)
             self._wire_ns[n_switch] = wire
         bus.account_transaction(wire)
         master.free_ns = max(master.free_ns, now) + wire

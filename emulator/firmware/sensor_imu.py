@@ -166,7 +166,7 @@ class ImuReads:
                 src[kind][k] = chip
                 got[kind][k] = True
         if self._wire_bit_ns != bus.bit_time_ns:
-            self._wire_ns = bus.wire_time_of(self.msgs)
+            self._wire_ns = bus.transaction_time_ns(self.msgs)
             self._wire_bit_ns = bus.bit_time_ns
         bus.account_transaction(self._wire_ns)
         self.master.free_ns = max(self.master.free_ns, now) + self._wire_ns

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 from typing import Any
 
 import pytest
@@ -64,6 +65,7 @@ def test_internal_bus_fast_path_matches_i2cbus(msgs: list[I2CMessage]) -> None:
     [],
 ])
 def test_internal_bus_transfer_own_matches_transfer(msgs: list[I2CMessage]) -> None:
+    """The same run, but a NACK is None where ``transfer`` raises it."""
     outcomes = []
     for own in (False, True):
         log: list[tuple[Any, ...]] = []
@@ -73,7 +75,8 @@ def test_internal_bus_transfer_own_matches_transfer(msgs: list[I2CMessage]) -> N
         try:
             result: Any = bus.transfer_own(msgs) if own else bus.transfer(msgs)
         except OSError as e:
-            result = e.errno
+            assert e.errno == errno.EREMOTEIO
+            result = None
         outcomes.append((result, bus.wire_time_ns, bus.transactions, log))
     assert outcomes[0] == outcomes[1]
 
@@ -87,12 +90,12 @@ def test_internal_bus_transfer_own_matches_transfer(msgs: list[I2CMessage]) -> N
     [I2CMessage.write_msg(0x20, b"\x01\x02"), I2CMessage.read_msg(0x20, 2)],           # STOP between
     [I2CMessage.write_msg(0x20, b"")],                                                 # quick write
 ])
-def test_wire_time_of_is_what_a_transfer_accounts(msgs: list[I2CMessage], bitrate_hz: int) -> None:
+def test_transaction_time_is_what_a_transfer_accounts(msgs: list[I2CMessage], bitrate_hz: int) -> None:
     """The demand-driven reads account the transaction's wire time without running it."""
     bus = InternalBus(VirtualClock(), bitrate_hz, advance_clock=False)
     bus.attach(0x20, _Recorder([], "a"))
     bus.attach(0x21, _Recorder([], "b"))
-    expected = bus.wire_time_of(msgs)
+    expected = bus.transaction_time_ns(msgs)
     bus.transfer_own(msgs)
     assert bus.wire_time_ns == expected > 0
     bus.account_transaction(expected)
@@ -106,40 +109,23 @@ class _Refuser(_Recorder):
 
 
 @pytest.mark.parametrize("tapped", [False, True])
-@pytest.mark.parametrize("addr", [0x20, 0x21, 0x22])  # acknowledged, refused, nobody there
-def test_quick_write_is_a_transfer_without_the_exception(addr: int, tapped: bool) -> None:
-    outcomes = []
-    for quick in (False, True):
-        log: list[tuple[Any, ...]] = []
-        bus = InternalBus(VirtualClock(), 100_000, advance_clock=False)
-        bus.attach(0x20, _Recorder(log, "a"))
-        bus.attach(0x21, _Refuser(log, "b"))
-        if tapped:
-            bus.add_tap(BusTap())
-        if quick:
-            acked = bus.quick_write(addr)
-        else:
-            try:
-                bus.transfer([I2CMessage.write_msg(addr, b"")])
-                acked = True
-            except OSError:
-                acked = False
-        outcomes.append((acked, bus.wire_time_ns, bus.transactions, log))
-    assert outcomes[0] == outcomes[1]
-    assert outcomes[0][0] == (addr == 0x20)
-
-
 @pytest.mark.parametrize("count_error", [False, True])
-def test_master_probe_counts_like_an_empty_write(count_error: bool) -> None:
+def test_master_probe_counts_like_an_empty_write(count_error: bool, tapped: bool) -> None:
+    """A probe of an acknowledged, a refused and an empty address, with and without a tap."""
     outcomes = []
     for probe in (False, True):
         clock = VirtualClock()
         bus = InternalBus(clock, 100_000, advance_clock=False)
-        bus.attach(0x20, _Recorder([], "a"))
+        log: list[tuple[Any, ...]] = []
+        bus.attach(0x20, _Recorder(log, "a"))
+        bus.attach(0x21, _Refuser(log, "b"))
+        if tapped:
+            bus.add_tap(BusTap())
         master = BusMaster(bus, clock)
         clock.advance_ns(1_000_000)
         got = [(master.probe(a, count_error) if probe else master.write(a, b"", count_error))
-               for a in (0x20, 0x22, 0x20)]
-        outcomes.append((got, master.errors, master.free_ns, bus.wire_time_ns))
+               for a in (0x20, 0x21, 0x22, 0x20)]
+        outcomes.append((got, master.errors, master.free_ns, bus.wire_time_ns, bus.transactions, log))
     assert outcomes[0] == outcomes[1]
-    assert outcomes[0][0] == [True, False, True]
+    assert outcomes[0][0] == [True, False, False, True]
+    assert outcomes[0][1] == (2 if count_error else 0)
