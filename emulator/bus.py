@@ -109,7 +109,7 @@ class I2CMessage:
 
 
 # -- the wire-time rule ---------------------------------------------------------------
-def repeated_start(msgs: Sequence[I2CMessage], i: int) -> bool:
+def repeated_start(msgs: list[I2CMessage], i: int) -> bool:
     """Whether message ``i`` ends in a repeated START instead of a STOP: a 1-byte write
     followed by a read (the BCM2835's combined transfer, hardware.md section 4)."""
     m = msgs[i]
@@ -122,7 +122,7 @@ def message_bits(nbytes: int, repeated: bool) -> int:
     return BITS_ADDRESS + BITS_BYTE * nbytes + (0 if repeated else BITS_STOP)
 
 
-def transaction_bits(msgs: Sequence[I2CMessage]) -> int:
+def transaction_bits(msgs: list[I2CMessage]) -> int:
     """Bits on the wire of ``msgs`` when every address is acknowledged and every read
     returns its length."""
     return sum(message_bits(m.length if m.read else len(m.data), repeated_start(msgs, i))
@@ -293,7 +293,7 @@ class I2CBus:
         """Wire time of one message with its own START and STOP."""
         return message_bits(nbytes, False) * self._bit_ns
 
-    def transaction_time_ns(self, msgs: Sequence[I2CMessage]) -> int:
+    def transaction_time_ns(self, msgs: list[I2CMessage]) -> int:
         """The wire time ``transfer`` accounts for ``msgs`` when every address is acknowledged."""
         return transaction_bits(msgs) * self._bit_ns
 

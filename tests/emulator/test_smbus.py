@@ -101,6 +101,48 @@ def test_reused_messages_see_their_current_fields_and_buffers(rig):
     assert bytes(fresh) == b"\x30\x31" + bytes(range(0x22, 0x26))
 
 
+class _Short(RegisterFile):
+    """Answers every read one byte short (what a misbehaving model might do)."""
+
+    def i2c_read(self, length):
+        return super().i2c_read(length)[:-1]
+
+
+def _reads_and_writes(kind):
+    """A transaction as the host builds it: i2c_msg objects, some read."""
+    if kind == "write":
+        return [i2c_msg.write(0x20, [0x40, 1, 2, 3])]
+    if kind == "write-read":
+        return [i2c_msg.write(0x20, [0x05]), i2c_msg.read(0x20, 4)]
+    if kind == "reads":
+        return [i2c_msg.read(0x20, 3), i2c_msg.read(0x20, 0), i2c_msg.read(0x20, 5)]
+    if kind == "probe":
+        return [i2c_msg.write(0x20, [])]
+    raise AssertionError(kind)
+
+
+@pytest.mark.parametrize("device", [RegisterFile, _Short])
+@pytest.mark.parametrize("kind", ["write", "write-read", "reads", "probe"])
+def test_message_views_are_the_ctypes_path(kind, device):
+    """``i2c_rdwr`` reads and fills the messages through views of their memory: the same
+    bytes reach the bus and the same bytes land in the buffers as through ctypes' fields,
+    for a reused message too."""
+    outcomes = []
+    for views in (True, False):
+        bus = I2CBus(VirtualClock())
+        dev = device()
+        bus.attach(0x20, dev)
+        smb = SMBus(bus)
+        msgs = _reads_and_writes(kind)
+        for _ in range(2):  # the second time through the views the first one made
+            if views:
+                smb.i2c_rdwr(*msgs)
+            else:
+                smb._i2c_rdwr_ctypes(msgs)
+        outcomes.append((dev.writes, [bytes(m) for m in msgs], bus.wire_time_ns))
+    assert outcomes[0] == outcomes[1]
+
+
 def test_write_quick_probes(rig):
     smb, dev = rig
     smb.write_quick(0x20)
