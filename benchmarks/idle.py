@@ -3,7 +3,7 @@
 This is the situation of ``await asyncio.sleep(60.0)`` against the emulator
 (issue 18): every event of the virtual minute runs, none of it is observed. The
 figure is the wall time of ``--seconds`` of virtual time, with the sensor module
-demand-driven (the default) and eager (``eager_sensors``: every chip sample
+demand-driven (the default) and eager (the module's ``eager`` switch: every chip sample
 computed when the firmware reads it), and, with ``--breakdown``, the events per
 simulated second and their wall time by callback (the clock's ``run_event`` seam).
 
@@ -23,11 +23,17 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 from emulator import Emulator  # noqa: E402
 from emulator.clock import Event  # noqa: E402
 
-MODES = {"demand-driven": {}, "eager": {"sensor_module": {"eager_sensors": True}}}
+MODES = {"demand-driven": False, "eager": True}
 
 
-def idle_wall_s(scenario: dict[str, object], seconds: float) -> float:
-    emu = Emulator(scenario, seed=1)
+def _robot(eager: bool) -> Emulator:
+    emu = Emulator(seed=1)
+    emu.modules["sensor_module"].eager = eager
+    return emu
+
+
+def idle_wall_s(eager: bool, seconds: float) -> float:
+    emu = _robot(eager)
     emu.run_for(0.3)  # boot
     t0 = time.perf_counter()
     emu.run_for(seconds)
@@ -50,9 +56,9 @@ class _Tally:
         self.events[name] += 1
 
 
-def breakdown(scenario: dict[str, object], seconds: float) -> dict[str, tuple[int, float]]:
+def breakdown(eager: bool, seconds: float) -> dict[str, tuple[int, float]]:
     """(events, wall s) per callback name over ``seconds`` of idle virtual time."""
-    emu = Emulator(scenario, seed=1)
+    emu = _robot(eager)
     emu.run_for(0.3)
     tally = _Tally()
     emu.clock.run_event = tally
@@ -66,15 +72,15 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--breakdown", action="store_true", help="events and time per callback")
     args = ap.parse_args()
-    for mode, scenario in MODES.items():
-        walls = sorted(idle_wall_s(scenario, args.seconds) for _ in range(args.repeat))
+    for mode, eager in MODES.items():
+        walls = sorted(idle_wall_s(eager, args.seconds) for _ in range(args.repeat))
         print(f"{mode:>13}: {args.seconds:g} s idle in {walls[0]:.3f} s wall best, "
               f"{walls[len(walls) // 2]:.3f} s median of {len(walls)} "
               f"({args.seconds / walls[0]:.0f}x real time)")
     if not args.breakdown:
         return
-    for mode, scenario in MODES.items():
-        spent = breakdown(scenario, args.seconds)
+    for mode, eager in MODES.items():
+        spent = breakdown(eager, args.seconds)
         total = sum(t for _n, t in spent.values())
         print(f"\n{mode}: events per simulated second and wall ms per simulated second")
         for name, (n, t) in sorted(spent.items(), key=lambda kv: -kv[1][1]):

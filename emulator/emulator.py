@@ -162,10 +162,10 @@ class Emulator:
     # -- assembly ------------------------------------------------------------------
     def _attach_firmware(self) -> None:
         sc = self.scenario
-        mc = MotorControllerFirmware(self.clock, self.wheels, self.power, sc.extra.get("motor_controller"),
+        mc = MotorControllerFirmware(self.clock, self.wheels, self.power, sc.motor_controller,
                                      self.rng("firmware.motor_controller"))
         self.attach_module("motor_controller", mc, "motor_logic_power")
-        sm = SensorModuleFirmware(self.clock, self.truth, sc.extra.get("sensor_module"),
+        sm = SensorModuleFirmware(self.clock, self.truth, sc.sensor_module,
                                   self.rng("firmware.sensor_module"),
                                   unit_rng=self.unit_rng("firmware.sensor_module"))
         self.attach_module("sensor_module", sm, "sensor_power")

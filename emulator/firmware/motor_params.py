@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from emulator.scenario import ParamError, param, register_section
+from emulator.params import ParamError, param
 from protocol import (
     BOOT_TIME_S,
     DEFAULT_WATCHDOG_MS,
@@ -33,7 +33,6 @@ DEFAULT_KP = 1024  # 4.0 per mille per mm/s
 DEFAULT_KI = 10240  # 40.0 per mille per mm
 DEFAULT_KD = 0  # 0.0 per mille per mm/s^2
 
-@register_section("motor_controller")
 @dataclass
 class MotorControllerParams:
     """Motor-controller firmware (protocol-v1.md sections 5, 7; docs/motor_controller.md)."""

@@ -96,15 +96,15 @@ class SensorModuleFirmware(FirmwareModel):
         params: SensorModuleParams | None = None,
         rng: np.random.Generator | None = None,
         unit_rng: np.random.Generator | None = None,
-        eager: bool | None = None,
+        eager: bool = False,
         **base_kwargs: Any,
     ) -> None:
         self.truth = truth
         self.params = params if params is not None else SensorModuleParams()
         # eager: every chip sample computed when the firmware reads it off the internal bus;
         # demand-driven (default): computed when a command's answer needs it. The same bytes
-        # either way (docs/sensors.md); the scenario's ``eager_sensors`` is the default
-        self._eager: bool = self.params.eager_sensors if eager is None else eager
+        # either way (docs/sensors.md): a switch for tests and benchmarks, not a scenario key
+        self._eager = eager
         self._reset_firmware_state()
         base_kwargs.setdefault("protocol_version", self.params.protocol)
         # named base, not super(): mypyc (2.4) passes the ** dict positionally in a super()

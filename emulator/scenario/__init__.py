@@ -7,20 +7,11 @@ bounds from the metadata, and the one loader (``load_scenario``) checks both. An
 unknown key, a wrong type or an impossible value raises ``ScenarioError`` naming the key
 path (``wheels.diameters_mm[2]``) and the file.
 
-Adding a section (firmware engineers)::
-
-    from emulator.scenario import param, register_section
-
-    @register_section("motor_controller")
-    @dataclass
-    class MotorControllerParams:
-        control_period_s: float = param(0.01, unit="s", min=0.0005, doc="PID period")
-
-The section is then accepted in scenario files as ``[motor_controller]`` and reached as
-``scenario.motor_controller`` (or ``scenario.section("motor_controller")``); its module
-must be listed in ``PLUGIN_MODULES``, which the loader imports. Regenerate
-docs/scenario.md afterwards (``python docs/gen_scenario_md.py``); a test fails while it
-is stale.
+Adding a section: declare its dataclass beside the part that takes it whole (fields with
+``param``, from emulator/params.py) and list it in ``Scenario``
+(emulator/scenario/sections.py) with ``section(TheParams)``; it is then accepted in
+scenario files as ``[name]``. Regenerate docs/scenario.md afterwards (``python
+docs/gen_scenario_md.py``); a test fails while it is stale.
 
 Cross-field rules: a section class may define ``check(self) -> None`` that raises
 ``ParamError(field_name, message)``.
@@ -36,16 +27,10 @@ from emulator.scenario.loader import (
     from_dict,
     load_scenario,
 )
-from emulator.scenario.sections import (
-    PLUGIN_MODULES,
-    Scenario,
-    register_section,
-    registered_sections,
-)
+from emulator.scenario.sections import Scenario
 
 __all__ = [
     "DEFAULT_SCENARIO",
-    "PLUGIN_MODULES",
     "ParamDoc",
     "ParamError",
     "Scenario",
@@ -56,8 +41,6 @@ __all__ = [
     "iter_params",
     "load_scenario",
     "param",
-    "register_section",
-    "registered_sections",
     "scenario_markdown",
     "section",
 ]

@@ -1,6 +1,6 @@
 """Loading a scenario: TOML (or a dict of the same shape) -> checked ``Scenario``.
 
-The one loader of every section, built-in or registered: each value is checked against
+The one loader of every section: each value is checked against
 its field's declared type and bounds (``emulator.params.param``), then each section's
 ``check()``. An unknown key, a wrong type or an impossible value raises ``ScenarioError``
 naming the key path (``wheels.diameters_mm[2]``) and the file.
@@ -16,13 +16,22 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, TypeVar
 
+from emulator.faults import FAULT_KINDS, FaultError, scenario_fault
 from emulator.params import ArrayOf, ParamError, bounds_error
-from emulator.scenario.sections import Scenario, registered_sections
+from emulator.scenario.sections import Scenario
 
 T = TypeVar("T")
 
 DEFAULT_SCENARIO = "default.toml"
 ScenarioSource = str | Path | Mapping[str, Any] | Scenario | None
+
+# Keys a scenario file could have and no longer may, with where they went: such a file
+# fails with that one line instead of "unknown key"
+MOVED_KEYS: dict[str, str] = {
+    "sensor_module.eager_sensors": (
+        "no longer a scenario key (a test switch): eager sampling is "
+        "SensorModuleFirmware(eager=True), or set `.eager` on emu.modules['sensor_module']"),
+}
 
 
 class ScenarioError(ValueError):
@@ -72,25 +81,16 @@ def _from_toml_text(text: str, file: str) -> Scenario:
 
 
 def from_dict(data: Mapping[str, Any], *, file: str = "<dict>") -> Scenario:
-    sections = registered_sections()
     data = dict(data)
-    extra_data = {k: data.pop(k) for k in list(data) if k in sections}
     fault_tables = data.pop("faults", [])
     sc = build(Scenario, data, "", file)
     sc.faults = _fault_tables(fault_tables, file)
-    for name, cls in sections.items():
-        raw = extra_data.get(name, {})
-        if not isinstance(raw, Mapping):
-            raise ScenarioError(name, f"must be a table, got {_tname(raw)}", file)
-        sc.extra[name] = build(cls, raw, name, file)
     sc.source = file
     return sc
 
 
 def _fault_tables(raw: Any, file: str) -> list[tuple[str, dict[str, Any]]]:
-    # checked here against the registry, so a bad table is named before anything is built
-    from emulator.faults import FAULT_KINDS, FaultError, scenario_fault
-
+    # checked here against the fault kinds, so a bad table is named before anything is built
     if not isinstance(raw, list):
         raise ScenarioError("faults", f"must be an array of tables ([[faults]]), got {_tname(raw)}",
                             file)
@@ -120,6 +120,8 @@ def build(cls: type[T], data: Mapping[str, Any], prefix: str = "", file: str = "
     """Section ``cls`` from a table: given keys checked, the rest at their defaults."""
     known = {f.name: f for f in declared_fields(cls)}
     for k in data:
+        if _key(prefix, k) in MOVED_KEYS:
+            raise ScenarioError(_key(prefix, k), MOVED_KEYS[_key(prefix, k)], file)
         if k not in known:
             near = ", ".join(sorted(known))
             raise ScenarioError(_key(prefix, k), f"unknown key (known here: {near})", file)

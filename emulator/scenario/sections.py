@@ -1,18 +1,18 @@
 """The built-in scenario sections: every parameter of one robot and its world, with defaults.
 
 Parameters of a part are declared beside the part where the part takes them whole
-(``MotorParams`` in emulator/plant/motor.py, ``HBridgeParams`` in hbridge.py, the sensor
-module's in emulator/sensors/params.py); this module gathers them into ``Scenario`` and
-declares the rest. Each default's source note: (T) thesis, (D) datasheet, (A) assumption.
+(``MotorParams`` in emulator/plant/motor.py, ``HBridgeParams`` in hbridge.py, the motor
+controller's in emulator/firmware/motor_params.py, the sensor module's in
+emulator/sensors/params.py); this module lists them in ``Scenario`` and declares the rest. Each default's source note: (T) thesis, (D) datasheet, (A) assumption.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass, field, fields, is_dataclass
-from typing import Any, TypeVar
+from dataclasses import dataclass, field
+from typing import Any
 
 from emulator.chips import as1540 as _as1540
+from emulator.firmware.motor_params import MotorControllerParams
 from emulator.params import ParamError, param, section
 from emulator.plant import acs712 as _acs712
 from emulator.plant import adc as _adc
@@ -24,10 +24,9 @@ from emulator.plant.motor import MotorParams
 from emulator.power import battery as _bat
 from emulator.power import cutoff as _cut
 from emulator.power import rails as _rails
+from emulator.sensors.params import SensorModuleParams
 from emulator.world import body as _body
 from emulator.world import truth as _truth
-
-T = TypeVar("T")
 
 
 @dataclass
@@ -228,8 +227,8 @@ class Scenario:
     as1540: As1540Params = section(As1540Params)
     arena: ArenaParams = section(ArenaParams)
     environment: EnvironmentParams = section(EnvironmentParams)
-    # registered sections (not a scenario key)
-    extra: dict[str, Any] = field(default_factory=dict, metadata={"internal": True})
+    motor_controller: MotorControllerParams = section(MotorControllerParams)
+    sensor_module: SensorModuleParams = section(SensorModuleParams)
     # [[faults]] tables: (kind, params), applied by the Emulator (docs/faults.md)
     faults: list[tuple[str, dict[str, Any]]] = field(default_factory=list,
                                                      metadata={"internal": True})
@@ -248,50 +247,3 @@ class Scenario:
             if b.x_min_m <= r.start_x_m <= b.x_max_m and b.y_min_m <= r.start_y_m <= b.y_max_m:
                 raise ParamError("robot.start_x_m", f"the start ({r.start_x_m:g}, {r.start_y_m:g}) m "
                                  f"is inside arena.boxes[{i}]")
-
-    def section(self, name: str) -> Any:
-        """A section by name, built-in or registered (``scenario.section("motor_controller")``)."""
-        if name in self.extra:
-            return self.extra[name]
-        if name in {f.name for f in fields(self)}:
-            return getattr(self, name)
-        raise KeyError(f"no scenario section {name!r}")
-
-    def __getattr__(self, name: str) -> Any:
-        extra = self.__dict__.get("extra")
-        if extra is not None and name in extra:
-            return extra[name]
-        raise AttributeError(name)
-
-
-_REGISTRY: dict[str, type] = {}
-
-
-def register_section(name: str) -> Callable[[type[T]], type[T]]:
-    """Class decorator: make dataclass ``cls`` the scenario section ``name``."""
-
-    def deco(cls: type[T]) -> type[T]:
-        if not is_dataclass(cls):
-            raise TypeError(f"register_section({name!r}): {cls.__name__} is not a dataclass")
-        if name in {f.name for f in fields(Scenario)}:
-            raise ValueError(f"section name {name!r} is a built-in section")
-        prev = _REGISTRY.get(name)
-        if prev is not None and prev.__qualname__ != cls.__qualname__:
-            raise ValueError(f"section {name!r} registered twice ({prev.__qualname__}, {cls.__qualname__})")
-        _REGISTRY[name] = cls
-        return cls
-
-    return deco
-
-
-# Modules that declare their own sections with @register_section; imported before a
-# scenario is loaded or documented.
-PLUGIN_MODULES = ("emulator.firmware.motor_controller", "emulator.firmware.sensor_module")
-
-
-def registered_sections() -> dict[str, type]:
-    import importlib
-
-    for mod in PLUGIN_MODULES:
-        importlib.import_module(mod)
-    return dict(_REGISTRY)

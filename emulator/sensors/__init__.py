@@ -1,7 +1,7 @@
 """Measurement models of the sensor module's chips: error model, noise, parameters."""
 
+from emulator.noise import NormalPool
 from emulator.sensors.inertial import InertialModel, quantise
-from emulator.sensors.noise import NormalPool
 from emulator.sensors.params import (
     CHIP_NAMES,
     DigitalProximityParams,

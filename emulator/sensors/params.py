@@ -14,7 +14,6 @@ from dataclasses import dataclass
 from typing import TypeVar
 
 from emulator.params import ParamError, param, section
-from emulator.scenario import register_section
 from protocol import ACCEL_FS_G, GYRO_FS_DPS, ODR_HZ, PROTOCOL_VERSION, PROTOCOL_VERSIONS
 
 P = TypeVar("P", bound="InertialParams")
@@ -166,7 +165,6 @@ CHIP_NAMES: tuple[str, ...] = (
 )
 
 
-@register_section("sensor_module")
 @dataclass
 class SensorModuleParams:
     """Sensor module (0x11): its chips, their error models and the firmware's choices (docs/sensors.md)."""
@@ -188,9 +186,6 @@ class SensorModuleParams:
             "the bus allows): the firmware leaves the bus to the IMU reads and spares the IR LEDs")
     vcnl_prox_rate: int = param(7, unit="code", min=0, max=7, doc="PROX_RATE code, 7 = 250 measurements/s")
     vcnl_led_ma: int = param(200, unit="mA", min=10, max=200, doc="(A) IR LED current the firmware sets")
-    eager_sensors: bool = param(
-        False, doc="compute every chip sample when the firmware reads it (the model as first built); "
-                   "false: when a command's answer needs it. The same bytes either way, eager is slower")
     protocol: int = param(PROTOCOL_VERSION, choices=PROTOCOL_VERSIONS,
                           doc="frame version of the firmware build: 1 popcount, 2 CRC-8 (protocol-v2.md)")
     lis3dh: LIS3DHParams = section(LIS3DHParams)

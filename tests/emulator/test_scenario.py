@@ -12,7 +12,7 @@ import pytest
 
 import protocol._native
 from emulator import scenario as scn
-from emulator.scenario import ScenarioError, load_scenario, param, register_section
+from emulator.scenario import ScenarioError, load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -115,25 +115,45 @@ def test_seed_argument_overrides_the_file() -> None:
     assert load_scenario({"seed": 3}, seed=5).seed == 5
 
 
-def test_registered_section_is_loaded_validated_and_documented() -> None:
-    @register_section("test_only_section")
-    @dataclasses.dataclass
-    class TestOnlyParams:
-        """A section for this test."""
+def test_the_firmware_sections_are_scenario_sections() -> None:
+    """The two modules' parameters are listed in ``Scenario`` like every other part's."""
+    sc = load_scenario({"motor_controller": {"kp": 512}, "sensor_module": {"odr_hz": 200}})
+    assert sc.motor_controller.kp == 512 and sc.sensor_module.odr_hz == 200
+    assert load_scenario({}).motor_controller.kp == scn.Scenario().motor_controller.kp
+    with pytest.raises(ScenarioError) as ei:
+        load_scenario({"motor_controller": {"control_period_s": 0}})
+    assert ei.value.key == "motor_controller.control_period_s"
 
-        period_s: float = param(0.01, unit="s", gt=0.0, doc="a period")
 
-    try:
-        sc = load_scenario({"test_only_section": {"period_s": 0.02}})
-        assert sc.test_only_section.period_s == 0.02
-        assert sc.section("test_only_section").period_s == 0.02
-        assert load_scenario({}).test_only_section.period_s == 0.01
-        with pytest.raises(ScenarioError) as ei:
-            load_scenario({"test_only_section": {"period_s": 0}})
-        assert ei.value.key == "test_only_section.period_s"
-        assert "`test_only_section.period_s`" in scn.scenario_markdown()
-    finally:
-        del scn.sections._REGISTRY["test_only_section"]
+@pytest.mark.parametrize(("data", "key", "says"), [
+    ({"sensor_module": {"eager_sensors": True}}, "sensor_module.eager_sensors",
+     "no longer a scenario key"),
+])
+def test_a_key_that_moved_fails_in_one_line_that_says_where(data: dict[str, Any], key: str,
+                                                           says: str) -> None:
+    with pytest.raises(ScenarioError) as ei:
+        load_scenario(data)
+    assert ei.value.key == key and says in str(ei.value) and "\n" not in str(ei.value)
+
+
+def _doc_scenarios() -> list[tuple[str, str]]:
+    """Every scenario file shipped or shown: the bundled ones, and each TOML block of the
+    docs that is a scenario (not a campaign file)."""
+    out = [(f"emulator/scenarios/{p.name}", p.read_text())
+           for p in sorted((ROOT / "emulator" / "scenarios").glob("*.toml"))]
+    for doc in sorted([*(ROOT / "docs").glob("*.md"), ROOT / "README.md"]):
+        if doc.name.startswith("campaign"):
+            continue
+        for k, block in enumerate(doc.read_text().split("```toml\n")[1:]):
+            out.append((f"{doc.name} block {k + 1}", block.split("```")[0]))
+    return out
+
+
+@pytest.mark.parametrize(("name", "text"), _doc_scenarios(), ids=[n for n, _ in _doc_scenarios()])
+def test_every_shipped_and_documented_scenario_loads(name: str, text: str, tmp_path: Path) -> None:
+    path = tmp_path / "scenario.toml"
+    path.write_text(text)
+    assert load_scenario(path).source == str(path)
 
 
 @pytest.mark.timeout(120)
@@ -171,10 +191,7 @@ def test_declared_types_match_the_annotations() -> None:
 
     from emulator.params import ArrayOf
 
-    classes = _sections(scn.Scenario)
-    for cls in scn.registered_sections().values():
-        classes += _sections(cls)
-    for cls in classes:
+    for cls in _sections(scn.Scenario):
         hints = typing.get_type_hints(cls)
         for f in scn.loader.declared_fields(cls):
             tp, hint = f.metadata["type"], hints[f.name]

@@ -1,6 +1,6 @@
 """The demand-driven sensor module answers exactly what the eager one does (docs/sensors.md).
 
-Each mission runs twice with one seed, eager (``eager_sensors``) and demand-driven, and
+Each mission runs twice with one seed, eager (the module's ``eager`` switch) and demand-driven, and
 compares every byte on the host bus (a pcap of it, or every response read) and the
 ``robot-emu run --json`` report.
 """
@@ -17,12 +17,11 @@ import pytest
 import protocol
 from emulator import Emulator
 from emulator.capture import PcapCapture
-from emulator.experiments.rig import FaultSpec
+from emulator.experiments.rig import FaultSpec, HostRig
 from emulator.experiments.run import run_job
 from protocol import Module
 
-EAGER = {"sensor_module": {"eager_sensors": True}}
-LAZY: dict[str, Any] = {}
+EAGER, LAZY = True, False
 SENSOR = protocol.MODULE_ADDRESS[Module.SENSOR]
 MOTOR = protocol.MODULE_ADDRESS[Module.MOTOR]
 # ordinary sensor faults, and a module reset in the middle of them
@@ -38,31 +37,52 @@ SENSOR_FAULTS: tuple[FaultSpec, ...] = (
 SHORT_SCRIPT = "FORWARD(300, 100)\nDELAY_MS(300)\nLEFT(90, 100)\nFORWARD(150, 80)\nSTOP()\n"
 
 
-def _report(scenario: dict[str, Any], tmp_path: Path, name: str, script: Path | None = None,
-            faults: tuple[FaultSpec, ...] = ()) -> tuple[dict[str, Any], bytes]:
+@pytest.fixture
+def eager_rigs(monkeypatch: pytest.MonkeyPatch) -> Any:
+    """``set(eager)``: whether the robots ``run_job`` builds from now on sample eagerly."""
+    init = HostRig.__init__
+    mode = {"eager": False}
+
+    def build(self: HostRig, *args: Any, **kwargs: Any) -> None:
+        init(self, *args, **kwargs)
+        self.emu.modules["sensor_module"].eager = mode["eager"]
+
+    monkeypatch.setattr(HostRig, "__init__", build)
+    return lambda eager: mode.update(eager=eager)
+
+
+def _report(eager: bool, tmp_path: Path, name: str, script: Path | None = None,
+            faults: tuple[FaultSpec, ...] = (), *, rigs: Any) -> tuple[dict[str, Any], bytes]:
     pcap = tmp_path / f"{name}.pcap"
-    report, _rec = run_job(scenario, seed=7, script=script, faults=faults, capture=pcap)
+    rigs(eager)
+    report, _rec = run_job(None, seed=7, script=script, faults=faults, capture=pcap)
     for key in ("wall_time_s", "realtime_factor", "scenario", "capture"):
         report.pop(key, None)
     return report, pcap.read_bytes()
 
 
 @pytest.mark.timeout(300)
-def test_default_mission_same_report_and_bus_bytes(tmp_path: Path) -> None:
-    eager = _report(EAGER, tmp_path, "eager")
-    lazy = _report(LAZY, tmp_path, "lazy")
+def test_default_mission_same_report_and_bus_bytes(tmp_path: Path, eager_rigs: Any) -> None:
+    eager = _report(EAGER, tmp_path, "eager", rigs=eager_rigs)
+    lazy = _report(LAZY, tmp_path, "lazy", rigs=eager_rigs)
     assert lazy[0] == eager[0]
     assert lazy[1] == eager[1]
 
 
 @pytest.mark.timeout(300)
-def test_mission_with_sensor_faults_and_a_module_reset(tmp_path: Path) -> None:
+def test_mission_with_sensor_faults_and_a_module_reset(tmp_path: Path, eager_rigs: Any) -> None:
     script = tmp_path / "short.txt"
     script.write_text(SHORT_SCRIPT)
-    eager = _report(EAGER, tmp_path, "eager", script, SENSOR_FAULTS)
-    lazy = _report(LAZY, tmp_path, "lazy", script, SENSOR_FAULTS)
+    eager = _report(EAGER, tmp_path, "eager", script, SENSOR_FAULTS, rigs=eager_rigs)
+    lazy = _report(LAZY, tmp_path, "lazy", script, SENSOR_FAULTS, rigs=eager_rigs)
     assert lazy[0]["faults"] == eager[0]["faults"] and lazy[0]["faults"]
     assert lazy == eager
+
+
+def _robot(eager: bool, seed: int, scenario: dict[str, Any] | None = None) -> Emulator:
+    emu = Emulator(scenario, seed=seed)
+    emu.modules["sensor_module"].eager = eager
+    return emu
 
 
 def _ask(emu: Emulator, addr: int, name: str, wait_s: float, **fields: Any) -> bytes:
@@ -83,13 +103,12 @@ _READS: tuple[tuple[str, dict[str, Any]], ...] = (
 )
 
 
-def _odd_moments(scenario: dict[str, Any], seed: int) -> tuple[list[bytes], bytes]:
+def _odd_moments(eager: bool, seed: int) -> tuple[list[bytes], bytes]:
     """Every sensor command at irregular times while the robot drives and turns, with
     chip faults, an IMU reconfiguration and a RESET command on the way."""
     # a box the front sensors see come close (the robot passes through it: no collisions)
-    emu = Emulator({**scenario, "arena": {"boxes": [{"x_min_m": 0.32, "y_min_m": -0.3,
-                                                      "x_max_m": 0.6, "y_max_m": 0.3}]}},
-                   seed=seed)
+    emu = _robot(eager, seed, {"arena": {"boxes": [{"x_min_m": 0.32, "y_min_m": -0.3,
+                                                    "x_max_m": 0.6, "y_max_m": 0.3}]}})
     for kind, params in SENSOR_FAULTS[:-1]:
         emu.faults.apply(kind, params)
     pcap = io.BytesIO()
@@ -128,10 +147,11 @@ def test_every_sensor_command_at_odd_moments_same_bytes(seed: int) -> None:
     assert lazy_pcap == eager_pcap
 
 
-def test_the_scenario_flag_selects_the_eager_model() -> None:
-    assert Emulator(EAGER, seed=1).modules["sensor_module"].eager is True
+def test_the_switch_selects_the_eager_model() -> None:
     fw = Emulator(seed=1).modules["sensor_module"]
     assert fw.eager is False and fw.sweep.eager is False
+    fw.eager = True
+    assert fw.eager is True and fw.sweep.eager is True
 
 
 def test_switching_modes_mid_run_changes_no_byte() -> None:
@@ -157,8 +177,8 @@ def test_a_reset_mid_sweep_leaves_one_sweep_running(how: str) -> None:
     """The sweep queues its one step event again and again: a module reset or a power cycle
     in the middle of a sweep stops it, and the sweep of the new boot runs alone, as in eager."""
     out = []
-    for scenario in (EAGER, LAZY):
-        emu = Emulator(scenario, seed=5)
+    for eager in (EAGER, LAZY):
+        emu = _robot(eager, 5)
         fw = emu.modules["sensor_module"]
         emu.run_for(0.5)
         while fw.sweep._pos in (0, 11):  # stop between two steps of one sweep
@@ -184,8 +204,8 @@ def test_get_imu_leaves_the_aux_gyro_deferred_and_exact() -> None:
     """GET_IMU decodes the unit's accelerometer and gyro only; the MAX21000's sample, asked for
     later by GET_GYRO_AUX, still has the bytes the eager model gives."""
     runs = []
-    for scenario in (EAGER, LAZY):
-        emu = Emulator(scenario, seed=9)
+    for eager in (EAGER, LAZY):
+        emu = _robot(eager, 9)
         emu.run_for(0.4)
         _ask(emu, MOTOR, "SET_SPEED", 1e-4, speeds_mm_s=[60, 60, 120, 120])
         out = []

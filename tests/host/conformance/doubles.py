@@ -21,10 +21,10 @@ def robot(seed: int = 0, motor: type[Any] = MotorControllerFirmware,
     emu = Emulator(seed=seed, attach_firmware=False)
     sc = emu.scenario
     emu.attach_module("motor_controller",
-                      motor(emu.clock, emu.wheels, emu.power, sc.extra.get("motor_controller"),
+                      motor(emu.clock, emu.wheels, emu.power, sc.motor_controller,
                             emu.rng("firmware.motor_controller")), "motor_logic_power")
     emu.attach_module("sensor_module",
-                      sensor(emu.clock, emu.truth, sc.extra.get("sensor_module"),
+                      sensor(emu.clock, emu.truth, sc.sensor_module,
                              emu.rng("firmware.sensor_module")), "sensor_power")
     return emu
 

@@ -1,7 +1,7 @@
 """Fast scalar draws from a numpy Generator.
 
 Drawing one normal at a time from numpy costs microseconds; the chips need a
-few per sample. The pool draws a block at once and hands out Python floats,
+few per sample (the current sensors one per reading). The pool draws a block at once and hands out Python floats,
 which keeps the per-sample work pure scalar math while every number still
 comes from the chip's own Generator (same seed, same bytes).
 """
