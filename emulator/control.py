@@ -29,6 +29,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import logging
+import math
 import os
 import socket
 import socketserver
@@ -39,6 +40,7 @@ from pathlib import Path
 from typing import Any
 
 from emulator.clock import VirtualClock, seconds_to_ns
+from emulator.world.angles import DEG_PER_RAD, wrap_deg
 
 log = logging.getLogger(__name__)
 
@@ -179,7 +181,11 @@ class Controller:
     def _pose(self, req: dict[str, Any]) -> Any:
         pose = self._need("truth").pose
         if isinstance(pose, tuple) and len(pose) == 3:  # WorldTruth.pose: (x_m, y_m, heading_rad)
-            return {"x_m": pose[0], "y_m": pose[1], "heading_rad": pose[2]}
+            # the world integrates the heading unwrapped (a square is +2 pi); a user compares
+            # it with robot-host's heading, which is in (-180, 180] deg
+            heading_rad = float(pose[2])
+            return {"x_m": pose[0], "y_m": pose[1], "heading_rad": math.remainder(heading_rad, math.tau),
+                    "heading_deg": wrap_deg(heading_rad * DEG_PER_RAD)}
         return pose
 
     def _faultlog(self, req: dict[str, Any]) -> Any:

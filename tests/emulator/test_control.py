@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import math
 import os
 import socket
 import stat
@@ -65,7 +66,8 @@ def ctl():
 
 
 GOOD = [
-    ({"cmd": "pose"}, {"x_m": 1.0, "y_m": 2.0, "heading_rad": 0.5}),
+    ({"cmd": "pose"}, {"x_m": 1.0, "y_m": 2.0, "heading_rad": 0.5,
+                       "heading_deg": pytest.approx(28.6479, abs=1e-4)}),
     ({"cmd": "battery", "volts": 10.5}, {"volts": 10.5}),
     ({"cmd": "battery", "volts": 11}, {"volts": 11.0}),
     ({"cmd": "fault", "name": "nack", "args": {"address": 16, "duration_s": 0.2}},
@@ -128,6 +130,20 @@ def test_a_robot_without_the_part_says_so(cmd):
     controller = Controller(object(), VirtualClock())
     reply = controller.handle({"cmd": cmd, "volts": 10.0, "name": "nack"})
     assert reply["ok"] is False and "has no" in reply["error"]
+
+
+@pytest.mark.parametrize(("world_heading_rad", "heading_rad", "heading_deg"), [
+    (0.5, 0.5, 28.6479),
+    (2 * math.pi + 0.1216, 0.1216, 6.9672),  # after a square: one turn more, as robot-host says
+    (-2 * math.pi - 0.1, -0.1, -5.7296),
+    (3 * math.pi - 0.01, math.pi - 0.01, 179.4270),
+])
+def test_pose_heading_is_wrapped_like_the_hosts(ctl, world_heading_rad, heading_rad, heading_deg):
+    controller, emu, _, _ = ctl
+    emu.truth = type("T", (), {"pose": (0.0, 0.0, world_heading_rad)})()
+    pose = controller.handle({"cmd": "pose"})["result"]
+    assert pose["heading_rad"] == pytest.approx(heading_rad, abs=1e-9)
+    assert pose["heading_deg"] == pytest.approx(heading_deg, abs=1e-4)
 
 
 def test_a_non_finite_result_is_an_error_not_invalid_json(ctl):
@@ -223,7 +239,7 @@ def test_client_round_trip_and_errors_keep_the_connection(server):
     srv, emu = server
     with ControlClient(srv.path) as client:
         assert client.request_raw(b"{broken\n")["ok"] is False
-        assert client.call("pose") == {"x_m": 1.0, "y_m": 2.0, "heading_rad": 0.5}
+        assert client.call("pose")["heading_rad"] == 0.5
         with pytest.raises(ControlError, match="unknown command"):
             client.call("explode")
         client.call("fault", name="nack", args={"address": 16})
@@ -265,7 +281,7 @@ def test_real_emulator_pose_and_battery():
     emu.run_for(0.3)  # booted: a NACK from here on is the fault's
     controller = Controller(emu, emu.clock)
     pose = controller.handle({"cmd": "pose"})
-    assert pose["ok"] and set(pose["result"]) == {"x_m", "y_m", "heading_rad"}
+    assert pose["ok"] and set(pose["result"]) == {"x_m", "y_m", "heading_rad", "heading_deg"}
     assert controller.handle({"cmd": "battery", "volts": 10.0})["ok"]
     assert controller.handle({"cmd": "fault", "name": "nack", "args": {"address": 0x11}})["ok"]
     with pytest.raises(OSError):
