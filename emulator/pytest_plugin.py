@@ -8,7 +8,9 @@ enough::
         ...
 
 ``emulated_robot`` is a seeded ``Emulator`` (default scenario unless the
-marker names one); ``robot_bus`` is its smbus2-compatible bus.
+marker names one); ``robot_bus`` is its smbus2-compatible bus. The marker's
+scenario is a TOML file (relative to the test file), a bundled scenario by name
+(``"default"``, ``"undervoltage"``, ``"v2"``: ``emulator/scenarios/``) or a dict.
 
 Async tests (pytest-asyncio, strict mode) run in the robot's virtual time when
 they use ``virtual_robot`` (or a fixture built on it: ``motor_client``,
@@ -45,7 +47,8 @@ def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line(
         "markers",
         f"{MARKER}(scenario=None, seed=0): build the emulated_robot fixture from this scenario "
-        "file or dict, with this seed",
+        "file (relative to the test file), bundled scenario name ('default', 'undervoltage', "
+        "'v2') or dict, with this seed",
     )
 
 
@@ -61,9 +64,23 @@ def emulated_robot(request: pytest.FixtureRequest) -> Any:
             scenario = marker.args[0]
         scenario = marker.kwargs.get("scenario", scenario)
         seed = marker.kwargs.get("seed", seed)
-        if isinstance(scenario, (str, Path)) and not Path(scenario).is_absolute():
-            scenario = request.path.parent / scenario  # relative to the test file
+        if isinstance(scenario, (str, Path)):
+            scenario = _scenario_file(scenario, request.path.parent)
     return Emulator(scenario=scenario, seed=seed)
+
+
+def _scenario_file(scenario: str | Path, test_dir: Path) -> Path:
+    """The marker's scenario: a file (relative to the test's folder), else a bundled name."""
+    from emulator.scenarios import bundled_names, bundled_path
+
+    path = test_dir / scenario  # an absolute ``scenario`` stays itself
+    if path.exists():
+        return path
+    bundled = bundled_path(str(scenario))
+    if bundled is not None:
+        return bundled
+    pytest.fail(f"{MARKER}({str(scenario)!r}): no such file ({path}) and no bundled scenario of "
+                f"that name (bundled: {', '.join(bundled_names())})", pytrace=False)
 
 
 @pytest.fixture

@@ -22,7 +22,6 @@ def test_readme_starts_with_install_run_and_test_commands():
 def test_readme_plugin_example_passes(pytester):
     example = README.split("```python", 1)[1].split("```", 1)[0]
     pytester.makeini("[pytest]\nasyncio_default_fixture_loop_scope = function\n")
-    pytester.makefile(".toml", low_battery="[battery]\ninitial_soc = 0.3\n")
     pytester.makepyfile(test_example=example)
     pytester.runpytest_subprocess("-p", "no:cacheprovider").assert_outcomes(passed=1)
 

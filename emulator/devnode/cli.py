@@ -24,10 +24,12 @@ BOOT_WAIT_MAX_S = 3.0
 
 def resolve_scenario(scenario: str | None) -> str | None:
     """A scenario path, or the name of a bundled one (``default`` -> emulator/scenarios/default.toml)."""
+    from emulator.scenarios import bundled_path
+
     if scenario is None or Path(scenario).exists():
         return scenario
-    bundled = Path(__file__).resolve().parent.parent / "scenarios" / f"{scenario}.toml"
-    return str(bundled) if bundled.exists() else scenario
+    bundled = bundled_path(scenario)
+    return str(bundled) if bundled is not None else scenario
 
 
 def build_emulator(scenario: str | None, seed: int | None, faults: tuple[str, ...] = ()) -> Any:

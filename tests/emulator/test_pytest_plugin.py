@@ -95,3 +95,41 @@ def test_async_tests_run_in_the_robots_virtual_time(pytester):
     pytester.makefile(".toml", slow="[motor_controller]\nboot_time_s = 0.25\n")
     result = pytester.runpytest_subprocess("-p", "no:cacheprovider", "-W", "error::DeprecationWarning")
     result.assert_outcomes(passed=3)
+
+
+BUNDLED_USER_TESTS = '''
+import pytest
+
+
+@pytest.mark.robot_scenario("v2", seed=4)
+def test_bundled_by_name(emulated_robot):
+    assert emulated_robot.seed == 4 and emulated_robot.scenario.source.endswith("v2.toml")
+
+
+@pytest.mark.robot_scenario("undervoltage.toml")
+def test_bundled_by_file_name(emulated_robot):
+    assert emulated_robot.scenario.source.endswith("undervoltage.toml")
+
+
+@pytest.mark.robot_scenario("default")
+def test_a_file_beside_the_test_wins(emulated_robot):
+    assert emulated_robot.modules["motor_controller"].boot_time_s == 0.25
+
+
+@pytest.mark.robot_scenario("low_battery.toml")
+def test_unknown_scenario(emulated_robot):
+    pass
+'''
+
+
+def test_marker_takes_bundled_scenarios_by_name(pytester):
+    _ini(pytester)
+    pytester.makepyfile(test_user_bundled=BUNDLED_USER_TESTS)
+    pytester.makefile("", default="[motor_controller]\nboot_time_s = 0.25\n")
+    result = pytester.runpytest_subprocess("-p", "no:cacheprovider")
+    result.assert_outcomes(passed=3, errors=1)
+    # the bad name: one line naming the file looked for and the bundled names, no traceback
+    result.stdout.fnmatch_lines(["*robot_scenario('low_battery.toml'): no such file (*low_battery.toml)"
+                                 " and no bundled scenario of that name (bundled: default, "
+                                 "undervoltage, v2)"])
+    assert "Traceback" not in result.stdout.str()
