@@ -60,3 +60,17 @@ def test_the_one_command(capsys: pytest.CaptureFixture[str]) -> None:
     printed = json.loads(capsys.readouterr().out)
     assert printed["outcome"] == outcome.outcome == "completed"
     assert printed["distance_mm"] >= 300.0
+
+
+def test_a_missing_bus_is_one_line_saying_how_to_get_one(monkeypatch: pytest.MonkeyPatch) -> None:
+    import smbus2
+
+    def absent(self: object, bus: int) -> None:
+        raise FileNotFoundError(2, "No such file or directory", f"/dev/i2c-{bus}")
+
+    monkeypatch.setattr(smbus2.SMBus, "open", absent)
+    with pytest.raises(SystemExit) as exit_info:
+        example.main(["--bus", "7"])
+    message = str(exit_info.value.code)
+    assert message.startswith("async_mission: no /dev/i2c-7: ") and "\n" not in message
+    assert "robot-emu exec -- python docs/examples/async_mission.py --bus 7" in message

@@ -17,6 +17,7 @@ code imports nothing of the emulator: on the robot it runs over
     python docs/examples/async_mission.py                      # emulated, in virtual time
     python docs/examples/async_mission.py --pack-sag 4         # pack sags below 10 V after 4 s
     python docs/examples/async_mission.py --bus 1              # the real robot
+    robot-emu exec -- python docs/examples/async_mission.py --bus 1   # an emulated /dev/i2c-1
 """
 
 from __future__ import annotations
@@ -134,6 +135,23 @@ async def _stop(motor: AsyncMotorController) -> None:
         await asyncio.sleep(0.2)
 
 
+def open_bus(bus_no: int) -> Any:
+    """``smbus2.SMBus(bus_no)``; a missing or forbidden device node ends the program in one line."""
+    from smbus2 import SMBus
+
+    dev = f"/dev/i2c-{bus_no}"
+    try:
+        return SMBus(bus_no)
+    except FileNotFoundError:
+        raise SystemExit(f"async_mission: no {dev}: on the robot, enable I2C (the i2c-dev module); "
+                         f"here, run it on an emulated one: robot-emu exec -- python "
+                         f"docs/examples/async_mission.py --bus {bus_no}, or leave out --bus "
+                         "for the emulated robot in virtual time") from None
+    except PermissionError:
+        raise SystemExit(f"async_mission: permission denied opening {dev} "
+                         "(join the 'i2c' group)") from None
+
+
 def main(argv: list[str] | None = None) -> Outcome:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--bus", type=int, help="a real I2C bus number (default: the emulated robot)")
@@ -146,9 +164,7 @@ def main(argv: list[str] | None = None) -> Outcome:
     args = ap.parse_args(argv)
     kw = {"distance_mm": args.distance_mm, "speed_mm_s": args.speed_mm_s}
     if args.bus is not None:
-        from smbus2 import SMBus
-
-        with SMBus(args.bus) as bus:
+        with open_bus(args.bus) as bus:
             result = asyncio.run(mission(bus, **kw))
     else:
         # the thin layer that drives the host against the emulator: only here both meet
