@@ -159,7 +159,8 @@ def run_cmd(scenario: str | None, seed: int, script: Path | None, faults: tuple[
     if as_json:
         click.echo(json.dumps(report, indent=2))
     else:
-        click.echo(report_text(report))
+        injected = [kind for kind, _ in fault_specs]
+        click.echo(report_text(report, injected, rec.startup_nacks))
         if plot is not None:
             click.echo(f"plot: {plot}")
     if report["outcome"] != "completed":

@@ -59,6 +59,8 @@ class RunRecord:
     wall_s: float = 0.0
     outcome: str = "completed"  # or "aborted"
     reason: str | None = None  # why it was aborted, one line
+    startup_nacks: dict[str, int] = field(default_factory=dict)
+    """NACKs per link ("motor", "sensor") while the host started: its polls of booting modules."""
 
 
 class HostRig:
@@ -81,6 +83,7 @@ class HostRig:
         for drv in (self.robot.motor, self.robot.sensors):  # the fault oracle's host_rejected
             drv.client.on_rejected.append(partial(self._host_rejected, drv.client.address))
         self.started = False
+        self.startup_nacks: dict[str, int] = {}
         self.tick_observers: list[TickObserver] = []
         """Called on every tick of the host's motion loop with the estimate in the world frame."""
         for observe in list(RIG_OBSERVERS):
@@ -91,7 +94,11 @@ class HostRig:
             self.true_rejected[address] = self.true_rejected.get(address, 0) + 1
 
     def start(self) -> None:
-        self.robot.start()
+        try:
+            self.robot.start()
+        finally:
+            self.startup_nacks = {name: drv.client.stats.nacks for name, drv in
+                                  (("motor", self.robot.motor), ("sensor", self.robot.sensors))}
         self.robot.calibrate(self.options.calibration_samples)
         self.started = True
 
@@ -121,8 +128,10 @@ class HostRig:
                 now = self.emu.clock.now()
                 x, y, h = self.truth_pose()
                 return RunRecord([Sample(now, x, y, h, x, y, h)], (x, y, h), now, now,
-                                 outcome="aborted", reason=one_line(exc))
-        rec = RunRecord(start_pose=self.truth_pose(), sim_start_s=self.emu.clock.now())
+                                 outcome="aborted", reason=one_line(exc),
+                                 startup_nacks=self.startup_nacks)
+        rec = RunRecord(start_pose=self.truth_pose(), sim_start_s=self.emu.clock.now(),
+                        startup_nacks=self.startup_nacks)
         x0, y0, h0 = rec.start_pose
         c0, s0 = math.cos(h0), math.sin(h0)
         every = self.options.sample_every_s

@@ -89,7 +89,10 @@ def run_job(
     return report, rec
 
 
-def report_text(r: dict[str, Any]) -> str:
+def report_text(r: dict[str, Any], injected: Sequence[str] = (),
+                startup_nacks: dict[str, int] | None = None) -> str:
+    """The report for people. ``injected``: the kinds of the faults asked for (the log names
+    only those that acted); ``startup_nacks``: per link, the NACKs while the host started."""
     t, e, err, g = r["truth"], r["estimate"], r["error"], r["goal"]
     outcome = r["outcome"] + (f": {r['reason']}" if r["reason"] else "")
     lines = [
@@ -107,19 +110,11 @@ def report_text(r: dict[str, Any]) -> str:
         f"thesis goal, worst error gathered in any {g['window_s']:g} s: heading "
         f"{g['heading_deg']:.2f} deg (limit {g['heading_limit_deg']:g}), position "
         f"{g['position_m']:.4f} m (limit {g['position_limit_m']:g}): "
-        + ("met" if g["met"] else "NOT met"),
+        + (("met" if g["met"] else "NOT met") if r["outcome"] == "completed"
+           else "not judged, the run was aborted"),
+        "",
+        _faults_line(r["faults"], injected),
     ]
-    hits = [f for f in r["faults"] if not f["kind"].endswith(":armed")]
-    armed = [f for f in r["faults"] if f["kind"].endswith(":armed")]
-    lines.append("")
-    if r["faults"]:
-        kinds: dict[str, int] = {}
-        for f in hits:
-            kinds[f["kind"]] = kinds.get(f["kind"], 0) + 1
-        lines.append(f"faults: {len(armed)} armed; hits: "
-                     + (", ".join(f"{k} x{n}" for k, n in sorted(kinds.items())) or "none"))
-    else:
-        lines.append("faults: none injected")
     for module, by_dir in r.get("fault_counts", {}).items():
         for direction, c in by_dir.items():
             if direction == "request":
@@ -129,10 +124,13 @@ def report_text(r: dict[str, Any]) -> str:
                         "them used by the host")
             lines.append(f"corrupted {module} {direction}s: {c['hits']}, {c['undetected']} passed "
                          f"the check, {what}")
+    startup_nacks = startup_nacks or {}
     for name, c in r["link"].items():
+        at_start = min(startup_nacks.get(name, 0), c["nacks"])
+        booting = f" ({at_start} at start-up: the host polling the booting module)" if at_start else ""
         lines.append(
             f"host link {name}: {c['calls']} calls, {c['rereads']} re-reads (checksum caught), "
-            f"{c['busy_retries']} BUSY retries, {c['resends']} resends, {c['nacks']} NACKs, "
+            f"{c['busy_retries']} BUSY retries, {c['resends']} resends, {c['nacks']} NACKs{booting}, "
             f"{c['module_errors']} module errors, {c['reboots_recovered']} reboots recovered"
         )
     for event in r["events"]:
@@ -140,3 +138,18 @@ def report_text(r: dict[str, Any]) -> str:
     if "capture" in r:
         lines.append(f"capture: {r['capture']}")
     return "\n".join(lines)
+
+
+def _faults_line(log: list[dict[str, Any]], injected: Sequence[str]) -> str:
+    acted: dict[str, int] = {}
+    for f in log:
+        if not f["kind"].endswith(":armed"):
+            acted[f["kind"]] = acted.get(f["kind"], 0) + 1
+    armed = {f["kind"].removesuffix(":armed") for f in log if f["kind"].endswith(":armed")}
+    asked = list(dict.fromkeys([*injected, *sorted(armed), *sorted(acted)]))
+    if not asked:
+        return "faults: none injected"
+    line = (f"faults: {len(asked)} injected ({', '.join(asked)}); took effect: "
+            + (", ".join(f"{k} x{n}" for k, n in sorted(acted.items())) or "none"))
+    idle = [k for k in asked if k not in acted]
+    return line + (f"; never acted: {', '.join(idle)}" if idle else "")
