@@ -63,6 +63,9 @@ def test_human_output(short_script):
     res = run(["run", "--script", str(short_script)])
     assert res.exit_code == 0
     assert "truth" in res.output and "estimate" in res.output and "thesis goal" in res.output
+    # no fault, yet NACKs: the report says they were the start-up polls of booting modules
+    assert "faults: none injected" in res.output
+    assert "at start-up: the host polling the booting module" in res.output
 
 
 @pytest.mark.parametrize(
