@@ -37,7 +37,10 @@ def dask_engine(workers: int | None = None, scheduler: str | None = None) -> Ite
             # the scheduler's HTTP server on a free port: campaigns side by side do not clash
             cluster = LocalCluster(n_workers=workers or default_workers(), threads_per_worker=1,
                                    processes=True, dashboard_address=":0",
-                                   silence_logs=logging.ERROR)
+                                   # a run's error comes back as its row; what the workers
+                                   # log at ERROR is a heartbeat racing the cluster's close
+                                   # (a CommClosedError traceback after a finished campaign)
+                                   silence_logs=logging.CRITICAL)
             client = Client(cluster)
     except (OSError, TimeoutError) as e:
         where = f"scheduler {scheduler}" if scheduler else "a local Dask cluster"

@@ -19,6 +19,7 @@ from emulator.bus import BusTap, I2CBus, I2CDevice, MessageRecord
 from emulator.clock import VirtualClock
 from emulator.firmware.base import FirmwareModel
 from protocol import Module, ResetCause
+from tests.devnode_check import umockdev_missing
 
 ROBOT_EMU = [sys.executable, "-m", "emulator.cli"]
 REPO = Path(__file__).resolve().parents[3]
@@ -100,19 +101,7 @@ def rig() -> tuple[VirtualClock, I2CBus, ProtoModule, RegisterDevice, Recorder]:
     return make_rig()
 
 
-def _umockdev_missing() -> str | None:
-    if shutil.which("gcc") is None:
-        return "gcc not installed (the __read_chk wrapper is built with it)"
-    try:
-        from emulator.devnode.server import load_umockdev
-
-        load_umockdev()
-    except Exception as e:
-        return f"umockdev unavailable: {e}"
-    return None
-
-
-UMOCKDEV_MISSING = _umockdev_missing()
+UMOCKDEV_MISSING = umockdev_missing()
 needs_umockdev = pytest.mark.skipif(UMOCKDEV_MISSING is not None, reason=UMOCKDEV_MISSING or "")
 
 
