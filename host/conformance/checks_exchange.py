@@ -4,7 +4,7 @@ sizes (sections 4-6) and the ready times (section 7)."""
 from __future__ import annotations
 
 import protocol
-from host.conformance.frames import hexs
+from host.conformance.frames import a_response, hexs
 from host.conformance.plans import safe_requests
 from host.conformance.registry import check
 from host.conformance.target import CheckSkipped, Target, expect
@@ -18,7 +18,7 @@ def padding(t: Target) -> str:
     for name in ("IDENTIFY", "GET_STATUS"):
         cmd = protocol.command(name)
         got = t.answer(t.request(cmd), PAD_READ, cmd.ready_time_s)
-        expect(got.ok and got.code == cmd.code, f"{name} answered {got.text()}", f"a {name} response")
+        expect(got.ok and got.code == cmd.code, f"{name} answered {got.text()}", a_response(name))
         expect(set(got.tail) <= {0xFF}, f"{name}: after the frame {hexs(got.tail)}",
                f"{len(got.tail)} x FF")
     return f"reads of {PAD_READ} bytes: 0xFF after the frame"
@@ -123,7 +123,7 @@ def response_size(t: Target) -> str:
             refused.append(cmd.name)
             continue
         expect(got.ok and got.code == cmd.code, f"{what} answered {got.text()}",
-               f"a {cmd.name} response")
+               a_response(cmd.name))
         expect(len(got.data) == cmd.response_size, f"{what}: LEN {len(got.data)}",
                f"LEN {cmd.response_size}")
         n += 1
@@ -180,7 +180,7 @@ def busy_before(t: Target) -> str:
                    f"{cmd.name}: {got.text()} {(r1 - w0) * 1e3:.2f} ms after the request",
                    f"BUSY until {cmd.ready_time_s * 1e3:g} ms (-{tol * 1e3:g})")
             expect(got.ok and got.code == cmd.code, f"{cmd.name} answered {got.text()}",
-                   f"a {cmd.name} response")
+                   a_response(cmd.name))
             break
         if not conclusive:
             raise CheckSkipped(f"{cmd.name}: the host read too late to see BUSY")

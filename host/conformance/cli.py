@@ -28,8 +28,10 @@ import click
 from host.backends import BackendUnavailable, open_backend
 from host.clock import Clock, SystemClock
 from host.conformance import report
-from host.conformance.runner import Result, failed, run
+from host.conformance.registry import all_checks
+from host.conformance.runner import FAIL, Result, failed, run
 from host.conformance.target import Bus, Options
+from host.progress import Progress
 from host.served_clock import (
     ENV_CONTROL_SOCKET,
     ServedRobotClock,
@@ -62,7 +64,9 @@ def _open(bus_no: int | None, emulated: bool, scenario: str | None, seed: int | 
             bus, clock, _ = open_backend(name, scenario, seed, **extra)
         except BackendUnavailable as exc:
             raise click.UsageError(str(exc)) from None
-        where = f"emulated robot (scenario {scenario or 'default'}, seed {'default' if seed is None else seed})"
+        # without --seed the scenario's own seed: not ours to name
+        where = f"emulated robot (scenario {scenario or 'default'}" + (
+            f", seed {seed})" if seed is not None else ")")
         return bus, clock, where + (f", faults {', '.join(faults)}" if faults else "")
     import smbus2
 
@@ -77,9 +81,18 @@ def _open(bus_no: int | None, emulated: bool, scenario: str | None, seed: int | 
     return bus, _clock(clock_choice), dev
 
 
-def _progress(r: Result) -> None:
-    mark = {"pass": "ok", "fail": "FAIL", "skipped": "skip"}[r.status]
-    click.echo(f"  {mark:4s} {r.module}.{r.check}", err=True)
+class _Progress:
+    """Checks done on stderr: a redrawn line on a terminal, erased before the table (which
+    lists every check), a line every few seconds in a log (host.progress)."""
+
+    def __init__(self, modules: tuple[str, ...], enabled: bool) -> None:
+        total = sum(1 for m in modules for c in all_checks() if m in c.modules)
+        self.bar = Progress("robot-conformance", total, enabled=enabled)
+        self.failed = 0
+
+    def __call__(self, r: Result) -> None:
+        self.failed += r.status == FAIL
+        self.bar.update(self.bar.done + 1, f"{r.module}.{r.check}, {self.failed} failed")
 
 
 @click.command(context_settings={"help_option_names": ["-h", "--help"]})
@@ -110,7 +123,8 @@ def _progress(r: Result) -> None:
 @click.option("--junit", "junit_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="also write JUnit XML, one testcase per check")
 @click.option("--progress/--no-progress", default=True, show_default=True,
-              help="one line per check on stderr while running")
+              help="progress on stderr while running: a redrawn line on a terminal, "
+                   "a line every few seconds in a log")
 def main(bus_no: int | None, emulated: bool, scenario: str | None, seed: int | None,
          faults: tuple[str, ...], module: str, protocol_version: str, tolerance_ms: float | None,
          clock_choice: str, allow_motion: bool, as_json: bool, junit_path: Path | None, progress: bool) -> None:
@@ -130,10 +144,12 @@ def main(bus_no: int | None, emulated: bool, scenario: str | None, seed: int | N
     if tolerance_ms is None:
         tolerance_ms = EMULATED_TOLERANCE_MS if virtual else BUS_TOLERANCE_MS
     options = Options(tolerance_s=tolerance_ms / 1e3, allow_motion=allow_motion)
+    on_result = _Progress(modules, progress)
     try:
         results = run(bus, clock, modules, protocol=protocol_version, options=options,
-                      on_result=_progress if progress else None)
+                      on_result=on_result)
     finally:
+        on_result.bar.close()
         if isinstance(clock, ServedRobotClock):
             clock.close()  # the served robot follows the wall clock again
     settings: dict[str, Any] = {"modules": list(modules), "protocol": protocol_version,

@@ -86,3 +86,8 @@ def parse(version: int, address: int, raw: bytes) -> Read:
 
 def hexs(data: bytes) -> str:
     return " ".join(f"{b:02X}" for b in data) if data else "(nothing)"
+
+
+def a_response(name: str) -> str:
+    """"an IDENTIFY response", "a GET_STATUS response": what a check expected to read."""
+    return f"{'an' if name[:1] in 'AEIO' else 'a'} {name} response"

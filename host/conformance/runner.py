@@ -27,7 +27,8 @@ class Result:
     duration_s: float = 0.0  # on the run's clock
 
     def as_dict(self) -> dict[str, Any]:
-        return asdict(self)
+        # to the microsecond: a difference of clock readings has float noise in its last digits
+        return {**asdict(self), "duration_s": round(self.duration_s, 6)}
 
 
 def _target(bus: Bus, clock: Clock, module: str, options: Options) -> Target:

@@ -17,7 +17,7 @@ from smbus2 import i2c_msg
 import protocol
 from host.clock import Clock
 from host.conformance import frames
-from host.conformance.frames import Read, hexs
+from host.conformance.frames import Read, a_response, hexs
 from protocol import Command, ErrorCode, Module
 
 NACK_ERRNOS = (errno.EREMOTEIO, errno.ENXIO, errno.EIO)
@@ -174,7 +174,7 @@ class Target:
                           cmd.ready_time_s)
         expect(got.ok and got.code == cmd.code and len(got.data) == cmd.response_size,
                f"{name} answered {got.text()}",
-               f"a {name} response with {cmd.response_size} data bytes")
+               f"{a_response(name)} with {cmd.response_size} data bytes")
         return cmd.response_layout.unpack(got.data) if cmd.response_size else {}
 
     # -- state a rejected frame must not change -----------------------------------------

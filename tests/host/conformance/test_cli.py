@@ -86,6 +86,37 @@ def test_json_has_every_check_with_its_section():
     assert {r["section"] for r in data["results"]} == {"hardware 2 (AS1540)"}
 
 
+@pytest.mark.timeout(60)
+@pytest.mark.parametrize(("args", "target"), [
+    (["--emulated"], "emulated robot (scenario default)"),
+    (["--emulated", "--seed", "4"], "emulated robot (scenario default, seed 4)"),
+])
+def test_json_reads_as_written(args, target):
+    res = invoke(*args, "--module", "motor", "--json")
+    data = json.loads(res.output)
+    assert data["target"] == target
+    for r in data["results"]:
+        assert r["duration_s"] == round(r["duration_s"], 6)  # no float noise in the last digits
+        assert " a IDENTIFY" not in r["seen"] + r["expected"]
+
+
+def test_a_failed_identify_expects_an_identify_response():
+    from host.conformance.frames import a_response
+
+    assert [a_response(n) for n in ("IDENTIFY", "GET_STATUS")] == [
+        "an IDENTIFY response", "a GET_STATUS response"]
+
+
+@pytest.mark.timeout(60)
+def test_progress_in_a_log_is_not_a_second_list_of_the_checks():
+    res = CliRunner().invoke(main, ["--emulated", "--module", "adc"])  # stderr is no terminal
+    assert res.exit_code == 0
+    progress = [ln for ln in res.stderr.splitlines() if ln.startswith("robot-conformance: ")]
+    assert progress == [progress[-1]] and progress[-1].startswith("robot-conformance: 3/3, ")
+    assert "adc.present" not in res.stderr  # the table, on stdout, names every check once
+    assert res.stdout.count("adc.present") == 1
+
+
 @pytest.mark.parametrize("args, message", [
     (["--emulated", "--bus", "1"], "exclude each other"),
     (["--fault", "nack:address=0x10"], "need --emulated"),
