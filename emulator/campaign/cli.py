@@ -12,6 +12,7 @@ from typing import Any
 import click
 
 from emulator.campaign.engine import ENGINES, EngineError
+from host.progress import Progress
 
 
 class _CampaignGroup(click.Group):
@@ -35,10 +36,11 @@ def campaign_grp() -> None:
 
 
 class _Progress:
-    """Runs done / total, failures so far and the ETA, on stderr when it is a terminal."""
+    """Runs done / total, failures so far and the ETA on stderr (host.progress: a redrawn
+    line on a terminal, a line every few seconds in a log)."""
 
     def __init__(self) -> None:
-        self.bar: Any = None
+        self.bar: Progress | None = None
         self.failures: Counter[str] = Counter()
 
     def start(self, total: int, skipped: int) -> None:
@@ -46,25 +48,22 @@ class _Progress:
             click.echo(f"resuming: {skipped} of {total} runs already in the results", err=True)
         if total == skipped:
             return
-        label = f"campaign {total - skipped} runs"
-        self.bar = click.progressbar(length=total - skipped, label=label, show_eta=True,
-                                     show_pos=True, file=sys.stderr, item_show_func=self._status)
-        if sys.stderr.isatty():
-            self.bar.render_progress()
+        self.bar = Progress(f"campaign {total - skipped} runs", total - skipped)
+        self.bar.update(0, self._status())
 
-    def _status(self, _: Any) -> str:
+    def _status(self) -> str:
         detail = ", ".join(f"{n} {o}" for o, n in sorted(self.failures.items()))
         return f"{sum(self.failures.values())} failed" + (f" ({detail})" if detail else "")
 
     def row(self, row: dict[str, Any]) -> None:
         if row["outcome"] != "completed":
             self.failures[row["outcome"]] += 1
-        if self.bar is not None and sys.stderr.isatty():
-            self.bar.update(1, row)
+        if self.bar is not None:
+            self.bar.update(self.bar.done + 1, self._status())
 
     def close(self) -> None:
-        if self.bar is not None and sys.stderr.isatty():
-            self.bar.render_finish()
+        if self.bar is not None:
+            self.bar.close()
 
 
 def _interrupt(signum: int, frame: Any) -> None:

@@ -14,6 +14,7 @@ import click
 # only what the options need at import: the models, the host and the MCAP stack are
 # imported by the command that runs (`robot-emu --help` starts in a fraction of the time)
 from host.cli_params import FiniteFloat
+from host.progress import Progress
 from host.robot_constants import GYRO_CALIBRATION_SAMPLES
 
 EXIT_ABORTED = 4
@@ -30,29 +31,6 @@ def _faults(specs: tuple[str, ...]) -> list[tuple[str, dict[str, Any]]]:
         return fault_flags(specs)
     except FaultError as e:
         raise click.ClickException(str(e)) from None
-
-
-class _Progress:
-    """A progress bar on stderr for long runs; silent when stderr is not a terminal or --json."""
-
-    def __init__(self, label: str, total: int, enabled: bool) -> None:
-        self.enabled = enabled and sys.stderr.isatty()
-        self.total = total
-        self.label = label
-        self.done = 0
-
-    def update(self, done: int) -> None:
-        if not self.enabled:
-            return
-        self.done = done
-        width = 30
-        filled = int(width * done / max(self.total, 1))
-        sys.stderr.write(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] {done}/{self.total}")
-        sys.stderr.flush()
-
-    def close(self) -> None:
-        if self.enabled:
-            sys.stderr.write("\n")
 
 
 def recordable(fn: Callable[..., None]) -> Callable[..., None]:
@@ -136,11 +114,11 @@ def run_cmd(scenario: str | None, seed: int, script: Path | None, faults: tuple[
     from emulator.experiments.run import report_text, run_job
 
     fault_specs = _faults(faults)
-    bar = _Progress("running", 1, not as_json)
+    bar = Progress("running", 1, enabled=not as_json)
 
     def on_line(i: int, total: int) -> None:
         bar.total = total
-        bar.update(i)
+        bar.update(i, f"script line {i + 1}")
 
     try:
         report, rec = run_job(scenario, seed=seed, script=script, faults=fault_specs,
@@ -200,8 +178,8 @@ def _cell(v: Any) -> str:
     return "-" if v is None else str(v)
 
 
-def _bar(label: str, as_json: bool) -> tuple[_Progress, Callable[[int, int], None]]:
-    bar = _Progress(label, 1, not as_json)
+def _bar(label: str, as_json: bool) -> tuple[Progress, Callable[[int, int], None]]:
+    bar = Progress(label, 1, enabled=not as_json)
 
     def update(done: int, total: int) -> None:
         bar.total = total
