@@ -21,11 +21,12 @@ BAR_WIDTH = 30
 class Progress:
     """``update(done)`` as work ends, ``close()`` at the end (also after an error)."""
 
-    def __init__(self, label: str, total: int, *, enabled: bool = True,
+    def __init__(self, label: str, total: int, unit: str = "", *, enabled: bool = True,
                  stream: TextIO | None = None, tty: bool | None = None,
                  every_s: float = EVERY_S, now: Callable[[], float] = time.monotonic) -> None:
         self.label = label
         self.total = total
+        self.unit = f" {unit}" if unit else ""  # what is counted: "runs", "checks"
         self.done = 0
         self.detail = ""
         self.enabled = enabled
@@ -60,17 +61,17 @@ class Progress:
     def _elapsed_s(self) -> float:
         return self._now() - self._t0
 
-    def _eta(self) -> str:
+    def _eta(self, sep: str) -> str:
         if not 0 < self.done < self.total:
             return ""
         left_s = self._elapsed_s() / self.done * (self.total - self.done)
-        return f"  ETA {left_s:.0f} s"
+        return f"{sep}ETA {left_s:.0f} s"
 
     def _bar(self) -> str:
         filled = BAR_WIDTH * min(self.done, self.total) // max(self.total, 1)
         detail = f"  {self.detail}" if self.detail else ""
         return (f"{self.label} [{'#' * filled}{'.' * (BAR_WIDTH - filled)}] "
-                f"{self.done}/{self.total}{detail}{self._eta()}")
+                f"{self.done}/{self.total}{self.unit}{detail}{self._eta('  ')}")
 
     def _draw(self, text: str) -> None:
         pad = " " * max(self._drawn - len(text), 0)
@@ -80,8 +81,8 @@ class Progress:
 
     def _log_line(self) -> None:
         detail = f", {self.detail}" if self.detail else ""
-        self.stream.write(f"{self.label}: {self.done}/{self.total}{detail}, "
-                          f"{self._elapsed_s():.0f} s{self._eta()}\n")
+        self.stream.write(f"{self.label}: {self.done}/{self.total}{self.unit}{detail}, "
+                          f"{self._elapsed_s():.0f} s{self._eta(', ')}\n")
         self.stream.flush()
         self._last_line_s = self._now()
         self._logged_done = self.done

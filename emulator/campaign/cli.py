@@ -48,7 +48,7 @@ class _Progress:
             click.echo(f"resuming: {skipped} of {total} runs already in the results", err=True)
         if total == skipped:
             return
-        self.bar = Progress(f"campaign {total - skipped} runs", total - skipped)
+        self.bar = Progress("campaign", total - skipped, "runs")
         self.bar.update(0, self._status())
 
     def _status(self) -> str:

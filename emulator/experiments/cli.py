@@ -114,11 +114,11 @@ def run_cmd(scenario: str | None, seed: int, script: Path | None, faults: tuple[
     from emulator.experiments.run import report_text, run_job
 
     fault_specs = _faults(faults)
-    bar = Progress("running", 1, enabled=not as_json)
+    bar = Progress("robot-emu run", 1, "commands", enabled=not as_json)
 
-    def on_line(i: int, total: int) -> None:
+    def on_line(done: int, total: int) -> None:
         bar.total = total
-        bar.update(i, f"script line {i + 1}")
+        bar.update(done)
 
     try:
         report, rec = run_job(scenario, seed=seed, script=script, faults=fault_specs,
@@ -126,6 +126,8 @@ def run_cmd(scenario: str | None, seed: int, script: Path | None, faults: tuple[
                                                  calibration_samples=calibration_samples),
                               capture=capture,
                               on_line=on_line)
+        if report["outcome"] == "completed":
+            bar.update(bar.total)
     finally:
         bar.close()
     if plot is not None:
@@ -179,7 +181,7 @@ def _cell(v: Any) -> str:
 
 
 def _bar(label: str, as_json: bool) -> tuple[Progress, Callable[[int, int], None]]:
-    bar = Progress(label, 1, enabled=not as_json)
+    bar = Progress(label, 1, "runs", enabled=not as_json)
 
     def update(done: int, total: int) -> None:
         bar.total = total
@@ -223,7 +225,7 @@ def drift_cmd(t_s: float, beta: float, n: int, scenario: str | None, seed: int, 
     from emulator.experiments.procedures import drift
     from emulator.experiments.thesis import DRIFT_TABLE
 
-    bar, update = _bar("drift runs", as_json)
+    bar, update = _bar("experiment drift", as_json)
     try:
         r = drift(t_s, beta, n, seed=seed, scenario=scenario, progress=update)
     finally:
@@ -306,7 +308,7 @@ def rotate_cmd(angle_deg: float, n: int, speed_mm_s: float, correction_factor: f
     from emulator.experiments.rotation import rotate
 
     mode = "turns" if independent else "cycles"
-    bar, update = _bar("rotation runs", as_json)
+    bar, update = _bar("experiment rotate", as_json)
     try:
         r = rotate(angle_deg, n, speed_mm_s, correction_factor, direction, seed=seed, runs=runs,
                    scenario=scenario, mode=mode, stop=stop, progress=update)
@@ -350,7 +352,7 @@ def square_cmd(side_mm: float, n: int, speed_mm_s: float, stop: str, paths_plot:
     before each run; centres of gravity and E_max,syst."""
     from emulator.experiments.procedures import square
 
-    bar, update = _bar("UMBmark runs", as_json)
+    bar, update = _bar("experiment square", as_json)
     try:
         r = square(side_mm, n, speed_mm_s, seed=seed, scenario=scenario, stop=stop,
                    progress=update)

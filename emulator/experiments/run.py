@@ -31,7 +31,8 @@ def run_job(
     capture: Path | None = None,
     on_line: Callable[[int, int], None] | None = None,
 ) -> tuple[dict[str, Any], RunRecord]:
-    """Build the robot, start the host, run the script; return the report and the record."""
+    """Build the robot, start the host, run the script; return the report and the record.
+    ``on_line(done, total)``: a command began, ``done`` of the ``total`` before it."""
     script_path = script or shipped_script()
     lines = load_script(script_path)  # a bad script is rejected before anything is built
     wall0 = time.perf_counter()
@@ -43,8 +44,10 @@ def run_job(
         cap = PcapCapture(capture).attach(rig.emu.i2c)
     try:
         total = len(lines)
-        rec = rig.run_script(lines, on_line=(lambda i: on_line(i, total)) if on_line else None,
-                             allow_abort=True)
+        # the executor names a command by its line in the file; progress counts commands
+        before = {item.line: k for k, item in enumerate(lines)}
+        rec = rig.run_script(lines, on_line=(lambda ln: on_line(before.get(ln, 0), total))
+                             if on_line else None, allow_abort=True)
     finally:
         if cap is not None:
             cap.close()

@@ -87,12 +87,12 @@ class _Progress:
 
     def __init__(self, modules: tuple[str, ...], enabled: bool) -> None:
         total = sum(1 for m in modules for c in all_checks() if m in c.modules)
-        self.bar = Progress("robot-conformance", total, enabled=enabled)
+        self.bar = Progress("robot-conformance", total, "checks", enabled=enabled)
         self.failed = 0
 
     def __call__(self, r: Result) -> None:
         self.failed += r.status == FAIL
-        self.bar.update(self.bar.done + 1, f"{r.module}.{r.check}, {self.failed} failed")
+        self.bar.update(self.bar.done + 1, f"{self.failed} failed, last {r.module}.{r.check}")
 
 
 @click.command(context_settings={"help_option_names": ["-h", "--help"]})

@@ -17,17 +17,17 @@ class FakeClock:
 
 def make(tty: bool, total: int = 10, enabled: bool = True):
     clock, out = FakeClock(), io.StringIO()
-    return Progress("campaign", total, stream=out, tty=tty, every_s=5.0, now=clock,
+    return Progress("campaign", total, "runs", stream=out, tty=tty, every_s=5.0, now=clock,
                     enabled=enabled), clock, out
 
 
 # (seconds after the start, done) of each update, and the lines a log then holds
 LOG_CASES = [
-    ([(1, 1), (2, 2), (3, 3)], ["campaign: 3/10, 3 s  ETA 7 s"]),  # quick: only the last
+    ([(1, 1), (2, 2), (3, 3)], ["campaign: 3/10 runs, 3 s, ETA 7 s"]),  # quick: only the last
     ([(1, 1), (6, 2), (7, 3), (12, 4)],
-     ["campaign: 2/10, 6 s  ETA 24 s", "campaign: 4/10, 12 s  ETA 18 s"]),
-    ([(5, 5), (10, 10)], ["campaign: 5/10, 5 s  ETA 5 s", "campaign: 10/10, 10 s"]),
-    ([], ["campaign: 0/10, 0 s"]),  # nothing done yet still says where it stood
+     ["campaign: 2/10 runs, 6 s, ETA 24 s", "campaign: 4/10 runs, 12 s, ETA 18 s"]),
+    ([(5, 5), (10, 10)], ["campaign: 5/10 runs, 5 s, ETA 5 s", "campaign: 10/10 runs, 10 s"]),
+    ([], ["campaign: 0/10 runs, 0 s"]),  # nothing done yet still says where it stood
 ]
 
 
@@ -50,8 +50,8 @@ def test_a_terminal_line_is_redrawn_and_erased_at_the_end():
     text = out.getvalue()
     assert "\n" not in text  # nothing left behind for the command's own output to follow
     first, second, last = text.split("\r")[1:4]
-    assert first == f"campaign [{'#' * 7}{'.' * 23}] 1/4  0 failed  ETA 6 s"
-    assert second.startswith(f"campaign [{'#' * 15}{'.' * 15}] 2/4  1 failed (1 timeout)  ETA 2 s")
+    assert first == f"campaign [{'#' * 7}{'.' * 23}] 1/4 runs  0 failed  ETA 6 s"
+    assert second == f"campaign [{'#' * 15}{'.' * 15}] 2/4 runs  1 failed (1 timeout)  ETA 2 s"
     assert last == " " * len(second)  # the longest line drawn, blanked
 
 
@@ -59,7 +59,7 @@ def test_detail_goes_into_the_log_line():
     progress, clock, out = make(tty=False)
     clock.t = 106.0
     progress.update(3, "1 failed")
-    assert out.getvalue() == "campaign: 3/10, 1 failed, 6 s  ETA 14 s\n"
+    assert out.getvalue() == "campaign: 3/10 runs, 1 failed, 6 s, ETA 14 s\n"
 
 
 @pytest.mark.parametrize("tty", [True, False])

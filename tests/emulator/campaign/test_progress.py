@@ -6,8 +6,8 @@ from emulator.campaign.cli import _Progress
 
 
 @pytest.mark.parametrize(("outcomes", "last"), [
-    (["completed"] * 3, "campaign 3 runs: 3/3, 0 failed, "),
-    (["completed", "timeout", "error"], "campaign 3 runs: 3/3, 2 failed (1 error, 1 timeout), "),
+    (["completed"] * 3, "campaign: 3/3 runs, 0 failed, "),
+    (["completed", "timeout", "error"], "campaign: 3/3 runs, 2 failed (1 error, 1 timeout), "),
 ])
 def test_a_campaign_in_a_log_ends_with_where_it_stood(capsys, outcomes, last):
     progress = _Progress()

@@ -112,7 +112,7 @@ def test_progress_in_a_log_is_not_a_second_list_of_the_checks():
     res = CliRunner().invoke(main, ["--emulated", "--module", "adc"])  # stderr is no terminal
     assert res.exit_code == 0
     progress = [ln for ln in res.stderr.splitlines() if ln.startswith("robot-conformance: ")]
-    assert progress == [progress[-1]] and progress[-1].startswith("robot-conformance: 3/3, ")
+    assert progress == [progress[-1]] and progress[-1].startswith("robot-conformance: 3/3 checks, 0 failed, ")
     assert "adc.present" not in res.stderr  # the table, on stdout, names every check once
     assert res.stdout.count("adc.present") == 1
 
