@@ -220,14 +220,19 @@ def rotate_section(results: dict[tuple[str, Any], Any]) -> list[str]:
 
 
 def rotate_plot(results: dict[tuple[str, Any], Any], path: Path) -> None:
+    """One panel per speed on the same square axes (so the wander compares across speeds),
+    the y label on the first panel only, each panel's legend below it, off the paths."""
     from emulator.experiments.plots import _pyplot
 
     plt = _pyplot()
-    fig, axes = plt.subplots(1, len(ROTATE_SPEEDS), figsize=(12, 5.5))
     n = ROTATE_NS[-1]
+    runs = {v: [results[("rotate", (n, v, s))] for s in range(ROTATE_SEEDS)] for v in ROTATE_SPEEDS}
+    reach_mm = max(abs(c) for rs in runs.values() for r in rs for p in r["path_mm"] for c in p)
+    lim_mm = 1.08 * reach_mm
+    fig, axes = plt.subplots(1, len(ROTATE_SPEEDS), figsize=(13, 6.2), sharex=True, sharey=True,
+                             layout="constrained")
     for ax, v in zip(axes, ROTATE_SPEEDS, strict=True):
-        for s in range(ROTATE_SEEDS):
-            r = results[("rotate", (n, v, s))]
+        for s, r in enumerate(runs[v]):
             color = f"C{s}"
             ax.plot([p[0] for p in r["path_mm"]], [p[1] for p in r["path_mm"]], color=color,
                     lw=0.7, alpha=0.5)
@@ -235,19 +240,20 @@ def rotate_plot(results: dict[tuple[str, Any], Any], path: Path) -> None:
             ax.plot([0.0] + [c["displacement_mm"][0] for c in cyc],
                     [0.0] + [c["displacement_mm"][1] for c in cyc], "o-", color=color, ms=3,
                     label=f"seed {s}: e_theta {r['final_error_deg']:+.1f} deg")
-            last = cyc[-1]["displacement_mm"]
-            ax.annotate(f"n={n}", last, fontsize=7, color=color, xytext=(3, 3),
-                        textcoords="offset points")
         ax.plot([0.0], [0.0], "k+", ms=12)
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.set_title(f"{n} cycles of +-{ROTATE_ANGLE:g} deg at {v:g} mm/s")
+        ax.set_xlim(-lim_mm, lim_mm)
+        ax.set_ylim(-lim_mm, lim_mm)
+        ax.set_aspect("equal", adjustable="box")
+        ax.set_title(f"{n} cycles of +-{ROTATE_ANGLE:g} deg at {v:g} mm/s", fontsize=10)
         ax.set_xlabel("dx [mm]")
-        ax.set_ylabel("dy [mm]")
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=7)
-    fig.suptitle("Centre of the robot over the rotation cycles (dots: at the target after each cycle)")
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2,
+                  frameon=False)
+    axes[0].set_ylabel("dy [mm]")
+    fig.suptitle("Centre of the robot over the rotation cycles (dots: at the target after each "
+                 "cycle; +: the start)")
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100, bbox_inches="tight")
+    fig.savefig(path, dpi=100)
     plt.close(fig)
 
 

@@ -124,12 +124,26 @@ def run_cmd(spec_path: Path, out: Path, workers: int | None, scheduler: str | No
 @click.argument("results", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="write the outcome counts and metric distributions to this PNG")
+@click.option("--metric", "metrics", multiple=True, metavar="COLUMN",
+              help="a column to plot (repeatable, in this order) [default: those that vary, "
+                   "the spec's own first, at most 11]")
 @click.option("--json", "as_json", is_flag=True, help="machine-readable summary on stdout")
-def report_cmd(results: Path, plot: Path | None, as_json: bool) -> None:
+def report_cmd(results: Path, plot: Path | None, metrics: tuple[str, ...], as_json: bool) -> None:
     """Per variant: outcome counts and median / p90 / max of the errors and counters."""
     from emulator.campaign.jobs import COLUMNS
-    from emulator.campaign.report import plot_report, report_dict, report_text, summarize
+    from emulator.campaign.report import (
+        UnknownMetric,
+        plot_metrics,
+        plot_report,
+        report_dict,
+        report_text,
+        summarize,
+    )
     from emulator.campaign.store import read_results
+
+    if metrics and plot is None:
+        raise click.BadParameter("chooses what --plot shows: give --plot too",
+                                 param_hint="--metric")
 
     try:
         t = read_results(results, COLUMNS)
@@ -138,14 +152,26 @@ def report_cmd(results: Path, plot: Path | None, as_json: bool) -> None:
     if len(t) == 0:
         raise click.ClickException(f"{results}: no runs in it")
     summaries = summarize(t)
+    shown: list[str] = []
+    left_out: list[str] = []
     if plot is not None:
-        plot_report(summaries, plot, f"campaign {results.name}")
+        try:
+            shown, left_out = plot_metrics(summaries, list(metrics))
+        except UnknownMetric as e:
+            raise click.BadParameter(str(e), param_hint="--metric") from None
+        plot_report(summaries, plot, f"campaign {results.name}", shown)
     if as_json:
         d = report_dict(str(results), t, summaries)
         if plot is not None:
             d["plot"] = str(plot)
+            d["plot_metrics"] = shown
         click.echo(json.dumps(d, indent=2))
         return
     click.echo(report_text(str(results), t, summaries))
     if plot is not None:
-        click.echo(f"plot: {plot}")
+        click.echo(f"plot: {plot}: outcomes, {', '.join(shown) or 'no metric that varies'}")
+        if left_out:
+            some = ", ".join(left_out[:5]) + (f" and {len(left_out) - 5} more"
+                                              if len(left_out) > 5 else "")
+            click.echo(f"  not plotted (constant, or past {len(shown)} panels): {some}; "
+                       "choose with --metric")

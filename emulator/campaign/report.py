@@ -10,15 +10,17 @@ from typing import Any
 import pyarrow as pa
 import pyarrow.compute as pc
 
-from emulator.campaign.columns import OUTCOMES
+from emulator.campaign.columns import BASE, FAULTS, LINK, OUTCOMES
 
 # what the report shows of each metric
 STATS = ("median", "p90", "max")
 _NOT_METRICS = {"seed"}
-# plotted first when present: what the campaigns are about
-_PLOT_FIRST = ("final_position_error_m", "window_heading_error_deg", "window_position_error_m",
-               "e_max_syst_mm", "ex_mm", "ey_mm", "mean_error_deg", "mean_abs_dpsi_deg",
-               "fault_corruptions")
+# the errors every campaign is judged by, plotted after the spec's own columns
+_ERRORS = ("final_position_error_m", "final_heading_error_deg", "window_position_error_m",
+           "window_heading_error_deg")
+_FAULT_COLUMNS = tuple(c.name for c in FAULTS)
+_NOT_FIGURES = frozenset(c.name for c in BASE + LINK + FAULTS)
+MAX_PANELS = 11  # metric panels by default: with the outcomes, a 4 x 3 grid that still reads
 
 
 @dataclass
@@ -103,22 +105,52 @@ def report_dict(source: str, t: pa.Table, summaries: list[VariantSummary]) -> di
                           "metrics": s.metrics} for s in summaries]}
 
 
+class UnknownMetric(ValueError):
+    """A ``--metric`` the results have no values of; the message lists those they have."""
+
+
+def plot_metrics(summaries: list[VariantSummary], chosen: list[str] | None = None,
+                 max_panels: int = MAX_PANELS) -> tuple[list[str], list[str]]:
+    """The metrics to plot, and those left out. ``chosen``: exactly these, in this order.
+    By default the ones that vary across the runs (a constant draws a flat box that says
+    nothing): the spec's own first (its experiment's figures, the fault counters), then the
+    errors, the other counters, the times; at most ``max_panels``."""
+    present = list(dict.fromkeys(m for s in summaries for m in s.metrics))
+    if chosen:
+        unknown = [m for m in chosen if m not in present]
+        if unknown:
+            raise UnknownMetric(f"no values of {', '.join(unknown)} in these results; "
+                                f"metrics with values: {', '.join(present)}")
+        return list(dict.fromkeys(chosen)), [m for m in present if m not in chosen]
+    varying = [m for m in present if len({v for s in summaries for v in s.values.get(m, [])}) > 1]
+
+    def rank(m: str) -> int:
+        if m not in _NOT_FIGURES:
+            return 0  # a figure of the spec's experiment
+        if m in _FAULT_COLUMNS:
+            return 1
+        if m in _ERRORS:
+            return 2
+        return 4 if m.endswith("_time_s") else 3
+
+    ordered = sorted(varying, key=rank)  # stable: the table's own order within a rank
+    shown = ordered[:max_panels]
+    return shown, [m for m in present if m not in shown]
+
+
 def plot_report(summaries: list[VariantSummary], path: Path, title: str,
-                max_metrics: int = 8) -> None:
+                metrics: list[str]) -> None:
     """Outcome counts per variant, then one box plot per metric (a box per variant)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    present = list(dict.fromkeys(m for s in summaries for m in s.metrics))
-    metrics = [m for m in _PLOT_FIRST if m in present]
-    metrics += [m for m in present if m not in metrics and not m.endswith("_time_s")]
-    metrics = (metrics + [m for m in present if m.endswith("_time_s")])[:max_metrics]
     n = 1 + len(metrics)
-    cols = min(3, n)
+    cols = min(4, n)
     rows = (n + cols - 1) // cols
-    fig, axes = plt.subplots(rows, cols, figsize=(5.0 * cols, 3.6 * rows), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.4 * cols, 3.7 * rows), squeeze=False,
+                             layout="constrained")
     flat = list(axes.flat)
     labels = [s.name for s in summaries]
     ax = flat[0]
@@ -144,6 +176,5 @@ def plot_report(summaries: list[VariantSummary], path: Path, title: str,
     for ax in flat[n:]:
         ax.set_visible(False)
     fig.suptitle(title)
-    fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

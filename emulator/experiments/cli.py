@@ -270,9 +270,10 @@ def straight_cmd(v_mm_s: float, s_mm: float, n: int, stop: str, scenario: str | 
     result = r.as_dict()
     result["thesis"] = None if ref is None else {"ex_mm": ref.ex_mm, "ey_mm": ref.ey_mm}
     if plot is not None:
-        from emulator.experiments.plots import plot_trajectories
+        from emulator.experiments.plots import plot_straight
 
-        plot_trajectories([("straight", r.samples)], plot, f"{n} x {s_mm:g} mm at {v_mm_s:g} mm/s")
+        plot_straight(r, plot, f"straight: {n} x {s_mm:g} mm at {v_mm_s:g} mm/s, seed {seed}",
+                      None if ref is None else (ref.ex_mm, ref.ey_mm))
         result["plot"] = str(plot)
     rows = [[v_mm_s, s_mm, n, r.ex_mm, r.ey_mm,
              None if ref is None else ref.ex_mm, None if ref is None else ref.ey_mm]]
@@ -368,7 +369,8 @@ def square_cmd(side_mm: float, n: int, speed_mm_s: float, stop: str, paths_plot:
     if paths_plot is not None:
         from emulator.experiments.plots import plot_trajectories
 
-        plot_trajectories(r.paths, paths_plot, title)
+        plot_trajectories(r.paths, paths_plot, title,
+                          groups=[run.direction.upper() for run in r.result.runs])
         result["paths_plot"] = str(paths_plot)
     rows = [[run["direction"], run["seed"], run["ex_mm"], run["ey_mm"]] for run in result["runs"]]
     u = r.result

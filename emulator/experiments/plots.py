@@ -19,13 +19,24 @@ def _pyplot() -> Any:
 
 
 def _save_plane(fig: Any, ax: Any, path: str | Path, title: str, xlabel: str, ylabel: str) -> Path:
-    """Finish a plot in the plane (equal axes, grid, legend) and write it."""
+    """Finish a plot in the plane (equal axes, grid, legend below the axes) and write it."""
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, loc="best")
+    _legend_below(ax)
+    return _save(fig, path)
+
+
+def _legend_below(ax: Any) -> None:
+    # below the axes, not on them: on the axes a legend hides the paths it names
+    n = len(ax.get_legend_handles_labels()[0])
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.1), frameon=False,
+              ncol=min(3, max(n, 1)))
+
+
+def _save(fig: Any, path: str | Path) -> Path:
     out = Path(path)
     fig.savefig(out, dpi=110, bbox_inches="tight")
     _pyplot().close(fig)
@@ -33,21 +44,73 @@ def _save_plane(fig: Any, ax: Any, path: str | Path, title: str, xlabel: str, yl
 
 
 def plot_trajectories(
-    runs: Sequence[tuple[str, Sequence[Sample]]], path: str | Path, title: str
+    runs: Sequence[tuple[str, Sequence[Sample]]], path: str | Path, title: str,
+    groups: Sequence[str] | None = None,
 ) -> Path:
-    """Truth (solid) and host estimate (dashed) of each run, in the world frame, in mm."""
+    """Truth (solid) and host estimate (dashed) of each run, in the world frame, in mm.
+
+    ``groups`` (one name per run, e.g. its direction) colours the runs by group, with one
+    legend entry per group and line kind, so that 50 runs do not make 100 entries."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7, 7))
-    for i, (label, samples) in enumerate(runs):
-        color = f"C{i % 10}"
+    names = list(groups) if groups is not None else [label for label, _ in runs]
+    order = list(dict.fromkeys(names))
+    counts = {g: names.count(g) for g in order}
+    named: set[str] = set()
+    for (_, samples), group in zip(runs, names, strict=True):
+        color = f"C{order.index(group) % 10}"
+        first = group not in named
+        named.add(group)
+        runs_note = f" ({counts[group]} runs)" if groups is not None else ""
         ax.plot([s.true_x_m * 1000 for s in samples], [s.true_y_m * 1000 for s in samples],
-                color=color, lw=1.6, label=f"{label} truth")
+                color=color, lw=1.4, alpha=0.8,
+                label=f"{group} truth{runs_note}" if first else None)
         ax.plot([s.est_x_m * 1000 for s in samples], [s.est_y_m * 1000 for s in samples],
-                color=color, lw=1.0, ls="--", label=f"{label} estimate")
+                color=color, lw=0.9, ls="--", alpha=0.8,
+                label=f"{group} host estimate" if first else None)
     if runs and runs[0][1]:
         s0 = runs[0][1][0]
         ax.plot([s0.true_x_m * 1000], [s0.true_y_m * 1000], "ko", ms=5, label="start")
     return _save_plane(fig, ax, path, title, "x [mm]", "y [mm]")
+
+
+def plot_straight(result: Any, path: str | Path, title: str,
+                  thesis: tuple[float, float] | None = None) -> Path:
+    """The legs in the start frame, the cross-track axis stretched: the errors that matter
+    are millimetres over a leg of hundreds, which axes to scale would draw as one line."""
+    import math
+
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(9, 4.5))
+    s0 = result.samples[0]
+    c, s = math.cos(s0.true_heading_rad), math.sin(s0.true_heading_rad)
+
+    def start_frame(xs: list[float], ys: list[float]) -> tuple[list[float], list[float]]:
+        dx = [(x - s0.true_x_m) * 1000 for x in xs]
+        dy = [(y - s0.true_y_m) * 1000 for y in ys]
+        return ([c * a + s * b for a, b in zip(dx, dy, strict=True)],
+                [-s * a + c * b for a, b in zip(dx, dy, strict=True)])
+
+    samples = result.samples
+    along, across = start_frame([p.true_x_m for p in samples], [p.true_y_m for p in samples])
+    ax.plot(along, across, color="C0", lw=1.6, label="truth (centre)")
+    along, across = start_frame([p.est_x_m for p in samples], [p.est_y_m for p in samples])
+    ax.plot(along, across, color="C1", lw=1.0, ls="--", label="host estimate (centre)")
+    end_mm = result.s_mm if result.n % 2 else 0.0
+    ax.axhline(0.0, color="k", lw=0.6, alpha=0.5)
+    ax.plot([0.0], [0.0], "ko", ms=5, label="start")
+    ax.plot([end_mm], [0.0], "kx", ms=9, mew=2, label=f"commanded end ({end_mm:g} mm)")
+    ref = f"; thesis {thesis[0]:g}, {thesis[1]:g} mm" if thesis is not None else ""
+    ax.text(0.01, 0.97, f"rear marker, final minus commanded: ex {result.ex_mm:+.2f} mm, "
+            f"ey {result.ey_mm:+.2f} mm{ref}", transform=ax.transAxes, va="top", fontsize=9,
+            bbox={"boxstyle": "round", "fc": "white", "alpha": 0.8})
+    ax.margins(y=0.35)
+    ax.set_xlabel("along the first leg [mm]")
+    ax.set_ylabel("across [mm] (stretched)")
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    _legend_below(ax)
+    return _save(fig, path)
 
 
 def plot_series(
@@ -64,10 +127,7 @@ def plot_series(
     ax.grid(True, alpha=0.3)
     if len(series) <= 12:
         ax.legend(fontsize=7, loc="best")
-    out = Path(path)
-    fig.savefig(out, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return out
+    return _save(fig, path)
 
 
 def plot_rotation(result: Any, path: str | Path) -> Path:
