@@ -229,7 +229,7 @@ def rotate_plot(results: dict[tuple[str, Any], Any], path: Path) -> None:
     runs = {v: [results[("rotate", (n, v, s))] for s in range(ROTATE_SEEDS)] for v in ROTATE_SPEEDS}
     reach_mm = max(abs(c) for rs in runs.values() for r in rs for p in r["path_mm"] for c in p)
     lim_mm = 1.08 * reach_mm
-    fig, axes = plt.subplots(1, len(ROTATE_SPEEDS), figsize=(13, 6.2), sharex=True, sharey=True,
+    fig, axes = plt.subplots(1, len(ROTATE_SPEEDS), figsize=(13, 5.7), sharex=True, sharey=True,
                              layout="constrained")
     for ax, v in zip(axes, ROTATE_SPEEDS, strict=True):
         for s, r in enumerate(runs[v]):
@@ -253,7 +253,7 @@ def rotate_plot(results: dict[tuple[str, Any], Any], path: Path) -> None:
     fig.suptitle("Centre of the robot over the rotation cycles (dots: at the target after each "
                  "cycle; +: the start)")
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
+    fig.savefig(path, dpi=100, bbox_inches="tight")  # the legends below the panels included
     plt.close(fig)
 
 
