@@ -57,6 +57,7 @@ from emulator.chips import l3gd20  # noqa: E402
 from emulator.experiments import thesis  # noqa: E402
 from emulator.experiments.procedures import drift, straight  # noqa: E402
 from emulator.experiments.stats import mean_abs, miss_probability, within_band  # noqa: E402
+from host.progress import Progress  # noqa: E402
 
 TARGET = ROOT / "docs" / "fidelity.md"
 PLOT = ROOT / "docs" / "img" / "drift.png"
@@ -91,22 +92,6 @@ def _sim_cost(kind: str, args: tuple[Any, ...]) -> float:
         v, s, n, _ = args
         return n * (s / v + 1.0)
     return motion_cost(kind, args)
-
-
-class _Progress:
-    def __init__(self, total: int) -> None:
-        self.total = total
-        self.done = 0
-        self.t0 = time.perf_counter()
-
-    def step(self, label: str) -> None:
-        self.done += 1
-        el = time.perf_counter() - self.t0
-        sys.stderr.write(f"\r[{self.done}/{self.total}] {el:6.0f} s  {label:<40}")
-        sys.stderr.flush()
-
-    def close(self) -> None:
-        sys.stderr.write("\n")
 
 
 def _fmt(v: float, nd: int = 2) -> str:
@@ -166,14 +151,14 @@ def main(argv: list[str]) -> int:
             results[(kind, _tuple(key))] = value
         wall = float(results.pop(("meta", "wall_s"))["value"])
     else:
-        prog = _Progress(len(jobs))
+        prog = Progress("gen_fidelity", len(jobs), "runs")
         with ENGINES[args.engine](workers=max(1, args.jobs), scheduler=args.scheduler) as pool:
             futs: dict[Future[dict[str, Any]], tuple[str, Any, tuple[Any, ...]]] = {
                 pool.submit(fns[kind], *a): (kind, key, a) for kind, key, a in jobs}
             for f in as_completed(futs):
                 kind, key, a = futs[f]
                 results[(kind, key)] = f.result()
-                prog.step(f"{kind} {a}")
+                prog.update(prog.done + 1, f"last {kind} {a}")
         prog.close()
         wall = time.perf_counter() - t0
         if args.cache is not None:
