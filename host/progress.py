@@ -38,9 +38,11 @@ class Progress:
         self._last_line_s = self._t0
         self._drawn = 0  # characters of the redrawn line on the terminal
         self._logged_done = -1
+        self._started = False  # an update came: a run that failed before it says nothing
 
     def update(self, done: int, detail: str = "") -> None:
         self.done, self.detail = done, detail
+        self._started = True
         if not self.enabled:
             return
         if self.tty:
@@ -50,11 +52,11 @@ class Progress:
 
     def close(self) -> None:
         """Erase the terminal's line; in a log, the last state (unless just written)."""
-        if not self.enabled:
+        if not self.enabled or not self._started:
             return
         if self.tty:
             self._draw("")
-        elif self._logged_done != self.done and (self.done or self.total):
+        elif self._logged_done != self.done:
             self._log_line()
 
     # -- the two forms ----------------------------------------------------------------

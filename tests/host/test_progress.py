@@ -27,7 +27,8 @@ LOG_CASES = [
     ([(1, 1), (6, 2), (7, 3), (12, 4)],
      ["campaign: 2/10 runs, 6 s, ETA 24 s", "campaign: 4/10 runs, 12 s, ETA 18 s"]),
     ([(5, 5), (10, 10)], ["campaign: 5/10 runs, 5 s, ETA 5 s", "campaign: 10/10 runs, 10 s"]),
-    ([], ["campaign: 0/10 runs, 0 s"]),  # nothing done yet still says where it stood
+    ([(8, 0)], ["campaign: 0/10 runs, 8 s"]),  # nothing done yet still says where it stood
+    ([], []),  # no work began (a bad flag, say): nothing to report
 ]
 
 
