@@ -106,6 +106,8 @@ class Executor:
         self._gyro_z = 0.0
         self._dt = self._period
         self._turning = False
+        self._in_line = False  # in a straight line's loop (not its settling)
+        self._was_still = False
         self._deadline = math.inf
         self._budget_s = math.inf
         self._next_poll_t = -math.inf
@@ -177,6 +179,21 @@ class Executor:
             s = self._last_step
             self._check(self._imu_mon.turn((s.right_mm - s.left_mm) / self.config.track_mm,
                                            self._gyro_z, self._dt))
+        elif self._in_line:
+            m, track = self._moved_mm, self.config.track_mm  # left front, left rear, right ...
+            self._check(self._imu_mon.straight((m[2] - m[0]) / track, (m[3] - m[1]) / track,
+                                               self._gyro_z, self._dt))
+        if not self._turning and self._still():
+            self._check(self._imu_mon.rest(self._gyro_z, self._dt))
+
+    def _still(self) -> bool:
+        """Commanded still, and no encoder moved this tick nor the one before (the tick a
+        wheel stops in may still hold some of its motion)."""
+        moved = self._moved_mm
+        still = (self._speeds == (0, 0, 0, 0) and moved[0] == 0.0 and moved[1] == 0.0
+                 and moved[2] == 0.0 and moved[3] == 0.0)
+        was_still, self._was_still = self._was_still, still
+        return still and was_still
 
     def _command_failed(self, exc: LinkError) -> None:
         self._cmd_failures += 1
@@ -265,20 +282,25 @@ class Executor:
             dx, dy = est.x_mm - x0, est.y_mm - y0
             return sign * (dx * math.cos(h0) + dy * math.sin(h0))
 
-        while (rem := dist_mm - progress()) > 0.0:
-            self._remaining = rem
-            v = self._profile(v, speed_mm_s, rem)
+        self._in_line = True
+        self._imu_mon.reset_straight()
+        try:
+            while (rem := dist_mm - progress()) > 0.0:
+                self._remaining = rem
+                v = self._profile(v, speed_mm_s, rem)
 
-            def speeds(v: float = v) -> tuple[int, int, int, int]:
-                err = math.atan2(math.sin(h0 - est.heading_rad), math.cos(h0 - est.heading_rad))
-                dv = c.heading_hold_gain_per_s * err * c.track_mm / 2.0
-                lim = c.heading_hold_max_fraction * v
-                dv = max(-lim, min(lim, dv))
-                left, right = sign * v - dv, sign * v + dv
-                lc, rc = self._clip(left), self._clip(right)
-                return (lc, lc, rc, rc)
+                def speeds(v: float = v) -> tuple[int, int, int, int]:
+                    err = math.atan2(math.sin(h0 - est.heading_rad), math.cos(h0 - est.heading_rad))
+                    dv = c.heading_hold_gain_per_s * err * c.track_mm / 2.0
+                    lim = c.heading_hold_max_fraction * v
+                    dv = max(-lim, min(lim, dv))
+                    left, right = sign * v - dv, sign * v + dv
+                    lc, rc = self._clip(left), self._clip(right)
+                    return (lc, lc, rc, rc)
 
-            self._tick(speeds)
+                self._tick(speeds)
+        finally:
+            self._in_line = False
         self._settle()
 
     def _turn(self, angle_deg: float, speed_mm_s: float, sign: float) -> None:

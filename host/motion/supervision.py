@@ -8,8 +8,9 @@ mission cannot go on:
   for the settling and the creep into the target;
 - ``StallMonitor``: a wheel commanded to turn whose encoder does not move
   (a locked wheel, a lost encoder, bridges without supply);
-- ``ImuMonitor``: an IMU whose sample counter stops advancing, and a turn the
-  encoders see while the gyro does not (a stuck or failed gyro).
+- ``ImuMonitor``: an IMU whose sample counter stops advancing, a turn the
+  encoders see while the gyro does not (a stuck or failed gyro), and a gyro that
+  reads a turn while the wheels stand still (its bias changed after calibration).
 
 ``MissionAborted`` carries the reason; ``PowerLost`` is the undervoltage cutoff,
 which the executor hands to its power-loss policy (resume or abort).
@@ -74,6 +75,20 @@ class SupervisionConfig:
     """In turns, every time the encoders' heading change adds up to this much ..."""
     turn_gyro_fraction: float = 0.15
     """... the gyro must have seen at least this fraction of it (skid makes it 0.5-0.8)."""
+    rest_gyro_window_s: float = 0.3
+    """With all four wheels still (and commanded still), the gyro's mean yaw rate over
+    this much rest time, gathered across the stops between commands ..."""
+    rest_gyro_max_dps: float = 1.0
+    """... must stay under this: a robot whose wheels do not move does not turn, so more
+    is the gyro's bias moved since calibration (L3GD20 noise over the window: ~0.05 dps;
+    its zero-rate level drifts ~0.03 dps/degC, datasheet)."""
+    straight_gyro_window_s: float = 1.0
+    """In straight lines, over this much time, the gyro's heading change and the one both
+    wheel pairs (front, rear) give ..."""
+    straight_gyro_max_dps: float = 1.0
+    """... may differ by at most this much on average (0.2 dps at most in fault-free runs
+    of the square, seeds 0-5): the heading hold keeps both near zero, so a gyro whose bias
+    moved reads a turn the wheels do not make, or makes the robot turn against it."""
     health_poll_s: float = 0.5
     """GET_STATUS of both modules and the battery's logic line this often."""
     max_consecutive_command_failures: int = 20
@@ -177,11 +192,59 @@ class ImuMonitor:
         self._seq: int | None = None
         self._seq_t = 0.0
         self._advanced = False  # fakes without a counter report seq 0 for ever
+        self._rest_s = 0.0
+        self._rest_rad = 0.0
         self.reset_turn()
+        self.reset_straight()
 
     def reset_turn(self) -> None:
         self._odo_rad = 0.0
         self._gyro_rad = 0.0
+
+    def straight(self, front_rad: float, rear_rad: float, gyro_rate_rad_s: float,
+                 dt_s: float) -> str | None:
+        """Feed one tick of a straight line: the heading change the front wheels give, the
+        one the rear wheels give, and the gyro's yaw rate. When the two wheel pairs agree
+        with each other but not with the gyro over the window, the gyro is wrong; when they
+        disagree with each other, an encoder (or a slipping wheel) is, and there is no
+        verdict on the gyro."""
+        self._line_s += dt_s
+        self._line_front_rad += front_rad
+        self._line_rear_rad += rear_rad
+        self._line_gyro_rad += gyro_rate_rad_s * dt_s
+        if self._line_s < self.cfg.straight_gyro_window_s:
+            return None
+        t = self._line_s
+        front_dps, rear_dps = math.degrees(self._line_front_rad / t), math.degrees(self._line_rear_rad / t)
+        gyro_dps = math.degrees(self._line_gyro_rad / t)
+        self.reset_straight()
+        limit = self.cfg.straight_gyro_max_dps
+        if abs(front_dps - rear_dps) > limit:
+            return None
+        odo_dps = (front_dps + rear_dps) / 2.0
+        if abs(gyro_dps - odo_dps) > limit:
+            return (f"gyro and wheels disagree in a straight line: gyro {gyro_dps:+.1f} deg/s, "
+                    f"all four encoders {odo_dps:+.1f} deg/s over {t:.1f} s (limit {limit:g}): "
+                    "the gyro's bias moved since calibration, or the gyro is failing")
+        return None
+
+    def reset_straight(self) -> None:
+        self._line_s = self._line_front_rad = self._line_rear_rad = self._line_gyro_rad = 0.0
+
+    def rest(self, gyro_rate_rad_s: float, dt_s: float) -> str | None:
+        """Feed one tick with the wheels still: the gyro's yaw rate must average ~0."""
+        self._rest_s += dt_s
+        self._rest_rad += gyro_rate_rad_s * dt_s
+        if self._rest_s < self.cfg.rest_gyro_window_s:
+            return None
+        rate_dps = math.degrees(self._rest_rad / self._rest_s)
+        rest_s = self._rest_s
+        self._rest_s = self._rest_rad = 0.0
+        if abs(rate_dps) > self.cfg.rest_gyro_max_dps:
+            return (f"gyro reads {rate_dps:+.1f} deg/s with the wheels still for {rest_s:.2f} s "
+                    f"(limit {self.cfg.rest_gyro_max_dps:g}): its bias moved since calibration, "
+                    "or the gyro is failing")
+        return None
 
     def sample(self, seq: int, now_s: float) -> str | None:
         if seq != self._seq:

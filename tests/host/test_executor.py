@@ -5,7 +5,7 @@ import math
 import pytest
 
 from host.localization import PoseEstimator, PoseMethod
-from host.motion import Executor, MotionConfig, MotionError, TickRecord
+from host.motion import Executor, MissionAborted, MotionConfig, MotionError, TickRecord
 from host.motion.script import (
     Backward,
     Brake,
@@ -17,6 +17,7 @@ from host.motion.script import (
     Stop,
     parse_script,
 )
+from host.motion.supervision import SupervisionConfig
 from tests.host.fakes import FakeRobot
 
 
@@ -105,15 +106,35 @@ def test_gives_up_when_modules_stay_silent() -> None:
 
 
 def test_fusion_heading_drift_shows_on_straight_line() -> None:
-    # a gyro bias bends the fusion estimate while thesis-mode odometry stays straight
+    # a gyro bias bends the fusion estimate while thesis-mode odometry stays straight (the
+    # supervision's gyro check is off: this is about the estimators)
     results = {}
+    unchecked = MotionConfig(supervision=SupervisionConfig(straight_gyro_max_dps=math.inf))
     for method in ("thesis", "fusion"):
         robot = FakeRobot()
         est = PoseEstimator(PoseMethod(method))
-        ex = Executor(robot, _BiasedImu(robot, 0.02), robot, est)  # type: ignore[arg-type]
+        ex = Executor(robot, _BiasedImu(robot, 0.02), robot, est, config=unchecked)  # type: ignore[arg-type]
         ex.run([Forward(500.0, 100.0)])
         results[method] = abs(ex.pose.heading_deg - math.degrees(robot.heading_rad))
     assert results["thesis"] < 0.5 < results["fusion"]
+
+
+@pytest.mark.parametrize("bias_dps, aborts", [(0.5, False), (1.5, True), (20.0, True)])
+def test_a_gyro_bias_the_wheels_do_not_see_ends_the_mission(bias_dps: float, aborts: bool) -> None:
+    robot = FakeRobot()
+    ex = Executor(robot, _BiasedImu(robot, math.radians(bias_dps)), robot)  # type: ignore[arg-type]
+    if not aborts:
+        ex.run([Forward(500.0, 100.0)])
+        return
+    with pytest.raises(MissionAborted, match="gyro and wheels disagree in a straight line"):
+        ex.run([Forward(500.0, 100.0)])
+
+
+def test_a_gyro_that_reads_a_turn_at_rest_ends_the_mission() -> None:
+    robot = FakeRobot()
+    ex = Executor(robot, _BiasedImu(robot, math.radians(3.0)), robot)  # type: ignore[arg-type]
+    with pytest.raises(MissionAborted, match=r"gyro reads \+3.0 deg/s with the wheels still"):
+        ex.run([DelayMs(1000)])
 
 
 class _BiasedImu:

@@ -35,7 +35,7 @@ EVERY_KIND: dict[str, tuple[list[str], str, str | None]] = {
     "nack": (["nack:address=0x11,start_s=2,duration_s=0.3"], "completed", None),
     "reset_module": (["reset_module:module=motor,at_s=2"], "completed", None),
     "sensor_bias": (['[[faults]]\ntype = "sensor_bias"\nchip = "l3gd20_0"\nbias = [0.0, 0.0, 2.0]\n'
-                     'at_s = 2.0\n'], "completed", None),
+                     'at_s = 2.0\n'], "aborted", "gyro and wheels disagree"),
     "sensor_stuck": (["sensor_stuck:chip=l3gd20_0,start_s=2"], "aborted", "gyro"),
     "slow_module": (["slow_module:module=sensor,factor=10,at_s=2"], "completed", None),
     "wheel_slip": (["wheel_slip:wheel=3,grip=0.3,start_s=2,duration_s=2"], "completed", None),
