@@ -10,7 +10,10 @@ Faults acted on (protocol-v1.md sections 5, 6):
   in use; WATCHDOG is not a failure (the next SET_SPEED clears it), nor is
   INTERNAL_BUS_ERROR (the proximity sweep's, counted since boot);
 - the logic line near 0 V while the AS1540 still answers: the undervoltage cutoff
-  (``PowerLost``).
+  (``PowerLost``);
+- the AS1540 not answering ``battery_adc_lost_polls`` power checks in a row: an event
+  (the cutoff is no longer seen), and ``on_battery_adc_lost`` says whether the mission
+  goes on (``warn``, the default) or ends (``abort``).
 """
 
 from __future__ import annotations
@@ -18,7 +21,7 @@ from __future__ import annotations
 from host.clock import Clock
 from host.drivers import BatteryMonitor, MotorController, SensorModule
 from host.link import LinkError
-from host.motion.supervision import WHEEL_NAMES, PowerLost, SupervisionConfig
+from host.motion.supervision import ADC_LOST_POLICIES, WHEEL_NAMES, PowerLost, SupervisionConfig
 from host.robot_constants import BRIDGE_MIN_SUPPLY_V, IMU_PRESENCE_BITS
 
 
@@ -35,15 +38,37 @@ class RobotHealth:
         self._clears = 0
         self._supply_low_since: float | None = None
         self._stale_polls = 0
+        self._adc_misses = 0
+        self._adc_lost = False
+        if self.config.on_battery_adc_lost not in ADC_LOST_POLICIES:
+            raise ValueError(f"on_battery_adc_lost must be one of {ADC_LOST_POLICIES}, "
+                             f"got {self.config.on_battery_adc_lost!r}")
 
     # -- power -----------------------------------------------------------------------
-    def power_check(self) -> None:
+    def power_check(self) -> str | None:
+        """Raises PowerLost at the cutoff; returns a reason to end the mission when the
+        battery ADC is lost and the policy says abort."""
         try:
             r = self.battery.read()
-        except LinkError:
-            return  # the ADC itself not answering says nothing about the cutoff
+        except LinkError as exc:
+            # the ADC itself not answering says nothing about the cutoff, but from now on
+            # the host is blind to it: an event, and the policy
+            self._adc_misses += 1
+            if self._adc_misses == self.config.battery_adc_lost_polls:
+                self._adc_lost = True
+                what = (f"battery ADC lost at {self.clock.now():.1f} s ({exc}): the pack "
+                        "voltage and the cutoff are no longer seen")
+                if self.config.on_battery_adc_lost == "abort":
+                    return what
+                self.log.append(f"{what}; carrying on (on_battery_adc_lost = warn)")
+            return None
+        self._adc_misses = 0
+        if self._adc_lost:
+            self._adc_lost = False
+            self.log.append(f"battery ADC answers again at {self.clock.now():.1f} s")
         if not r.logic_on and r.pack_v > 1.0:
             raise PowerLost(self.clock.now(), r.pack_v)
+        return None
 
     def after_link_failure(self) -> None:
         self.power_check()
@@ -60,7 +85,9 @@ class RobotHealth:
     def poll(self, urgent: bool = False) -> str | None:
         """``urgent``: the loop already sees the wheels stalled, so a low motor supply is the
         explanation at once rather than after ``supply_low_s``."""
-        self.power_check()
+        lost = self.power_check()
+        if lost is not None:
+            return lost
         try:
             return self._motor(urgent) or self._sensor()
         except LinkError:

@@ -36,6 +36,7 @@ from host.motion.script import (
 from host.robot_constants import MM_PER_COUNT
 
 WHEEL_NAMES: Final = ("left front", "left rear", "right front", "right rear")
+ADC_LOST_POLICIES: Final = ("warn", "abort")
 
 
 class MotionError(HostError):
@@ -89,6 +90,11 @@ class SupervisionConfig:
     """... may differ by at most this much on average (0.2 dps at most in fault-free runs
     of the square, seeds 0-5): the heading hold keeps both near zero, so a gyro whose bias
     moved reads a turn the wheels do not make, or makes the robot turn against it."""
+    battery_adc_lost_polls: int = 3
+    """The battery ADC not answering this many power checks in a row is lost ..."""
+    on_battery_adc_lost: str = "warn"
+    """... and then: ``"warn"`` carries on with an event in the run's log (the modules
+    still stop at the cutoff and the host sees them go), ``"abort"`` ends the mission."""
     health_poll_s: float = 0.5
     """GET_STATUS of both modules and the battery's logic line this often."""
     max_consecutive_command_failures: int = 20

@@ -7,6 +7,7 @@ import pytest
 
 from host.health import RobotHealth
 from host.motion import PowerLost
+from host.motion.supervision import SupervisionConfig
 from tests.host.emu_helpers import make_emulator, make_robot
 
 FAST_GYRO = {"accel_fs_g": 2, "gyro_fs_dps": 2000, "odr_hz": 100}
@@ -74,6 +75,37 @@ def test_cutoff_is_seen_on_the_logic_line_while_the_adc_answers() -> None:
     emu.power.set_battery_voltage(9.2)
     with pytest.raises(PowerLost, match=r"^undervoltage cutoff at \d+\.\d s, pack 9\.\d\d V$"):
         health.power_check()
+
+
+@pytest.mark.timeout(60)
+@pytest.mark.parametrize("policy", ["warn", "abort"])
+def test_a_lost_battery_adc_is_an_event_and_the_policy_says_what_follows(policy: str) -> None:
+    emu = make_emulator()
+    robot = make_robot(emu)
+    robot.start()
+    cfg = SupervisionConfig(on_battery_adc_lost=policy, battery_adc_lost_polls=3)
+    health = RobotHealth(robot.motor, robot.sensors, robot.battery, robot.clock, cfg)
+    emu.faults.nack(address=0x48, start_s=emu.clock.now(), duration_s=1.0)
+    said = [health.power_check() for _ in range(4)]
+    lost = "battery ADC lost at"
+    if policy == "abort":
+        assert said[:2] == [None, None] and said[2] is not None and said[2].startswith(lost)
+        assert health.log == []
+    else:
+        assert said == [None] * 4
+        assert len(health.log) == 1 and health.log[0].startswith(lost)
+        assert "carrying on (on_battery_adc_lost = warn)" in health.log[0]
+    robot.clock.sleep(1.1)  # the ADC answers again
+    assert health.power_check() is None
+    assert health.log[-1].startswith("battery ADC answers again at")
+
+
+def test_an_unknown_adc_lost_policy_is_refused() -> None:
+    emu = make_emulator()
+    robot = make_robot(emu)
+    with pytest.raises(ValueError, match="on_battery_adc_lost must be one of"):
+        RobotHealth(robot.motor, robot.sensors, robot.battery, robot.clock,
+                    SupervisionConfig(on_battery_adc_lost="ignore"))
 
 
 # (last uptime ms, its host time s, now s, new uptime ms, taken for a reboot)

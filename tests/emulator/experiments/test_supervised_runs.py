@@ -168,3 +168,22 @@ def test_human_output_says_outcome_and_reason(script: Path) -> None:
     assert res.exit_code == 4
     line = next(ln for ln in res.output.splitlines() if ln.startswith("outcome:"))
     assert line.startswith("outcome: aborted: ") and "wheel" in line
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize("bias_dps", [5, 20])
+def test_a_gyro_bias_after_calibration_ends_the_default_run_with_a_reason(bias_dps: int) -> None:
+    # issue 31's reproducer: it used to end "completed", 0.96 m and 84.5 deg off
+    code, r = run(["--seed", "2", "--fault", f"sensor_bias:chip=l3gd20_0,bias=0;0;{bias_dps},at_s=20"])
+    assert_ended(code, r)
+    assert r["outcome"] == "aborted" and "gyro and wheels disagree" in r["reason"], r["reason"]
+    assert r["error"]["position_m"] < 0.05, r["error"]
+
+
+@pytest.mark.timeout(60)
+def test_a_lost_battery_adc_is_an_event_of_the_run(script: Path) -> None:
+    code, r = run(["--script", str(script), "--calibration-samples", "100",
+                   "--fault", "nack:address=0x48"])
+    assert_ended(code, r)
+    assert r["outcome"] == "completed"
+    assert [e for e in r["events"] if e.startswith("battery ADC lost at")], r["events"]
