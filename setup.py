@@ -1,5 +1,8 @@
 """Build hook: compile the hot modules with mypyc (docs/dev/compiled.md).
 
+The modules compiled are exactly those pyproject.toml's ``[tool.robot-fil] compiled`` lists;
+every other module is interpreted.
+
 ``ROBOT_FIL_PURE=1`` at install time builds nothing. A build that fails (no C compiler, a
 mypyc error) installs the pure-Python package with a message instead of failing the
 install. ``protocol/_native.py`` decides at import time whether the compiled modules are
@@ -22,6 +25,7 @@ import os
 import re
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
 from typing import Any
 
@@ -30,21 +34,7 @@ from setuptools.command.build_ext import build_ext
 
 ROOT = Path(__file__).parent
 PACKAGES = ("protocol", "emulator", "host")
-# Interpreted on purpose, because they are not on the hot path of a run (compiling them
-# would only lengthen the build): package __init__ files (they choose the build before
-# anything is imported), command lines and their option tables, the devnode (GObject
-# callbacks), experiments and plots, campaigns, the conformance suite, the async
-# drivers, the pytest plugin, the backends registry, the GPIO and control servers, the
-# served robot's clock (a socket round trip per call), the
-# scenario (read once, before a run: its dataclasses answer unknown sections through
-# __getattr__ and __dict__) and the fault registry (it builds one method per fault kind
-# onto its class), the recording's worker plumbing (a subprocess and its pipes: nothing
-# per message that is not C already), and the build chooser itself.
-SKIP_DIRS = {"devnode", "experiments", "campaign", "scenarios", "scripts", "conformance",
-             "aio", "scenario"}
-SKIP_FILES = {"__init__.py", "cli.py", "pytest_plugin.py", "_native.py", "backends.py", "gpio.py",
-              "control.py", "aio.py", "capture.py", "cli_params.py", "injector.py", "worker.py",
-              "served_clock.py"}
+PYPROJECT = ROOT / "pyproject.toml"  # [tool.robot-fil] compiled: the modules mypyc compiles
 MANIFEST = ROOT / "protocol" / "_native_manifest.json"
 BUILD_LOG = ROOT / "protocol" / "_native_build.txt"  # the last build's outcome, one line
 # pyproject's [tool.mypy] lists whole packages, which mypyc would compile too: the
@@ -64,14 +54,23 @@ def pure_requested() -> bool:
     return os.environ.get("ROBOT_FIL_PURE", "") not in ("", "0")
 
 
-def compiled_sources() -> list[Path]:
+class BuildListError(Exception):
+    """pyproject.toml's list of compiled modules names something that cannot be compiled."""
+
+
+def compiled_sources(pyproject: Path = PYPROJECT) -> list[Path]:
+    """The source files of the modules ``[tool.robot-fil] compiled`` lists, in its order."""
+    names = tomllib.loads(pyproject.read_text())["tool"]["robot-fil"]["compiled"]
     out = []
-    for pkg in PACKAGES:
-        for p in sorted((ROOT / pkg).rglob("*.py")):
-            rel = p.relative_to(ROOT)
-            if set(rel.parts[:-1]) & SKIP_DIRS or rel.name in SKIP_FILES:
-                continue
-            out.append(rel)
+    for name in names:
+        rel = Path(*name.split(".")).with_suffix(".py")
+        if rel.parts[0] not in PACKAGES or rel.name in ("__init__.py", "_native.py"):
+            # the package __init__ files and _native choose the build before anything is imported
+            raise BuildListError(f"pyproject.toml lists {name}, which cannot be compiled "
+                                 f"(only modules of {', '.join(PACKAGES)}; no __init__, no _native)")
+        if not (pyproject.parent / rel).is_file():
+            raise BuildListError(f"pyproject.toml lists {name}, which has no source ({rel})")
+        out.append(rel)
     return out
 
 
@@ -162,11 +161,15 @@ def ext_modules(argv: list[str]) -> list[Any]:
         MANIFEST.unlink(missing_ok=True)
         record_build("pure Python: ROBOT_FIL_PURE is set")
         return []
+    try:
+        sources = compiled_sources()
+    except BuildListError as e:
+        pure_fallback(str(e))
+        return []
     said = io.StringIO()  # mypyc prints its errors on stdout, then exits
     try:
         from mypyc.build import mypycify
 
-        sources = compiled_sources()
         remove_leftover_extensions(sources)
         BuildCompiled.manifest = manifest_text(sources)
         try:

@@ -103,14 +103,49 @@ def test_with_no_compiled_build_the_reason_repeats_what_the_install_said(tree) -
         assert native.choose({}, root / "absent.json", root, log)[0] == "pure"
 
 
-def copy_build_tree(dest: Path) -> None:
-    """setup.py and pyproject.toml beside three one-module packages: builds in seconds."""
-    for name in ("setup.py", "pyproject.toml", "README.md"):
+TINY = ["protocol.tiny", "emulator.tiny", "host.tiny"]
+
+
+def copy_build_tree(dest: Path, compiled: list[str] = TINY) -> None:
+    """setup.py and pyproject.toml beside three one-module packages: builds in seconds.
+    pyproject.toml's list of compiled modules is ``compiled``."""
+    for name in ("setup.py", "README.md"):
         shutil.copy(ROOT / name, dest / name)
+    text = (ROOT / "pyproject.toml").read_text()
+    listed = re.compile(r"^compiled = \[.*?^\]$", re.M | re.S)
+    assert listed.search(text), "pyproject.toml has no [tool.robot-fil] compiled list"
+    (dest / "pyproject.toml").write_text(listed.sub(f"compiled = {json.dumps(compiled)}", text))
     for pkg in ("protocol", "emulator", "host"):
         (dest / pkg).mkdir()
         (dest / pkg / "__init__.py").write_text("")
         (dest / pkg / "tiny.py").write_text("def twice(x: int) -> int:\n    return 2 * x\n")
+
+
+def test_the_compiled_list_names_modules_that_exist() -> None:
+    import tomllib
+
+    names = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["robot-fil"]["compiled"]
+    assert names and len(set(names)) == len(names)
+    missing = [n for n in names if not ROOT.joinpath(*n.split(".")).with_suffix(".py").is_file()]
+    assert missing == []
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize(("listed", "said"), [
+    ("emulator.gone", "pyproject.toml lists emulator.gone, which has no source (emulator/gone.py)"),
+    ("host.__init__", "pyproject.toml lists host.__init__, which cannot be compiled"),
+    ("protocol._native", "pyproject.toml lists protocol._native, which cannot be compiled"),
+    ("tests.helpers", "pyproject.toml lists tests.helpers, which cannot be compiled"),
+])
+def test_a_bad_entry_in_the_compiled_list_installs_pure_python_and_says_which(
+        tmp_path: Path, listed: str, said: str) -> None:
+    copy_build_tree(tmp_path, [*TINY, listed])
+    res = setup_py(tmp_path, "build_ext", "--inplace")
+    assert res.returncode == 0, res.stdout + res.stderr  # the pure package still installs
+    log = (tmp_path / "protocol" / "_native_build.txt").read_text()
+    assert log.startswith(f"pure Python: {said}"), log
+    assert len(log.splitlines()) == 1
+    assert not (tmp_path / "protocol" / "_native_manifest.json").exists()
 
 
 def setup_py(cwd: Path, *args: str, **env: str) -> subprocess.CompletedProcess[str]:
