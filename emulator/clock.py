@@ -78,10 +78,9 @@ def _before(a: Event, b: Event) -> bool:
     return a.seq < b.seq
 
 
-# The queue is a binary heap of Events ordered by their own fields, not heapq over
-# (time, priority, seq, event) tuples: heapq compares tuples through generic rich
-# compares and every push builds a tuple, where these compare native ints (compiled).
-# The keys are unique, so the run order is the same for any correct heap.
+# The queue is a binary heap of Events ordered by their own fields (time, priority, seq),
+# not heapq over tuples of them: no tuple per push, the keys compared as ints. The keys are
+# unique, so the run order is the same for any correct heap.
 def _sift_up(heap: list[Event], pos: int) -> None:
     ev = heap[pos]
     while pos > 0:

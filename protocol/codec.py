@@ -66,8 +66,7 @@ def request(
 
 def build_request(cmd: Command, fields: dict[str, Any], check: FrameCheck = checksum,
                   validate: bool = True) -> bytes:
-    """``request`` with the fields as a dict (the link's form: a compiled call with
-    ``**fields`` goes through the generic Python call)."""
+    """``request`` with the fields as a dict (the link's form)."""
     values = _values(cmd, fields, "request")
     if validate:
         bad = cmd.request_layout.first_out_of_range(values)

@@ -119,8 +119,7 @@ class Layout:
         # and response of the link is packed and unpacked here, ~500 a simulated second
         self._plan = tuple((f.name, f.count, f.is_array) for f in self.fields)
         self._names = tuple(f.name for f in self.fields)
-        # the struct's bound methods, looked up once (a compiled call of a bound method
-        # attribute would look it up on every pack and unpack)
+        # the struct's bound methods, looked up once per layout
         self._pack = self._struct.pack
         self._unpack = self._struct.unpack
         self._bounded = tuple(f for f in self.fields

@@ -18,7 +18,6 @@ from typing import Final
 
 from construct import Byte, Bytes, Checksum, RawCopy, Rebuild, Struct, len_, this
 
-from protocol._native import BUILD
 from protocol.errors import BadChecksum, LengthMismatch, ShortFrame
 
 MAX_DATA: Final = 29  # 32-byte SMBus block minus CODE, LEN, CHK
@@ -27,8 +26,6 @@ OVERHEAD: Final = 3
 ERROR_FLAG: Final = 0x80
 NO_CODE: Final = 0x80  # CODE of an error answer to a request too short to carry one
 _BYTE: Final = tuple(bytes((i,)) for i in range(256))  # every one-byte bytes, built once
-_POPCOUNT: Final = bytes(i.bit_count() for i in range(256))
-_COMPILED: Final = BUILD == "compiled"
 
 
 FrameCheck = Callable[[bytes], int]
@@ -37,11 +34,6 @@ FrameCheck = Callable[[bytes], int]
 
 def checksum(data: bytes) -> int:
     """Version 1's check: the number of 1 bits in ``data`` (at most 31 x 8 = 248, never wraps)."""
-    if _COMPILED:  # in C a loop over a table is 4x faster than a big int; interpreted, 4x slower
-        n = 0
-        for i in range(len(data)):
-            n += _POPCOUNT[data[i]]
-        return n
     return int.from_bytes(data, "big").bit_count()
 
 

@@ -99,7 +99,7 @@ class HMC5883L(MeasuringChip):
 
     @property
     def gain_lsb_per_gauss(self) -> int:
-        crb: int = self.regs[0x01]  # an int, not a bytearray item object: native operations
+        crb = self.regs[0x01]
         return GAIN_LSB_PER_GAUSS[crb >> 5]
 
     @property
@@ -134,8 +134,8 @@ class HMC5883L(MeasuringChip):
         m = self.model.measure(bx, by, bz, self.truth.temperature_c(), self.clock.now_ns())
         gain = float(self.gain_lsb_per_gauss)
         regs = self.regs
-        for k in range(3):  # range(), constant indexes: native when compiled
-            v = m[0] if k == 0 else m[2] if k == 1 else m[1]  # _ORDER: X, Z, Y
+        for k in range(3):
+            v = m[_ORDER[k]]
             n = quantise(v, 1.0 / gain, -4096, 4096)
             if n < -2048 or n > 2047:
                 n = -4096  # ADC overflow of this channel

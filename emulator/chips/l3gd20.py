@@ -52,7 +52,6 @@ BW_HZ = ((12.5, 25.0, 25.0, 25.0), (12.5, 25.0, 50.0, 70.0),
 FULL_SCALE_DPS = (250, 500, 2000, 2000)                    # FS[5:4]
 SENSITIVITY_MDPS: Final[tuple[float, ...]] = (8.75, 17.5, 70.0, 70.0)
 FS_CODE = {250: 0, 500: 1, 2000: 2}
-# Final: C constants when compiled, not module dict lookups on the sample path
 _OUT: Final = 0x28
 _STATUS: Final = 0x27
 
@@ -132,7 +131,7 @@ class L3GD20(MeasuringChip):
         self.regs[_STATUS] = (self._overrun << 4) | (0x80 if self._overrun else 0) | (0x08 if u else 0) | u
 
     def _enabled_mask(self) -> int:
-        c: int = self.regs[0x20]  # an int, not a bytearray item object: native bit operations
+        c = self.regs[0x20]
         return (1 if c & 0x02 else 0) | (2 if c & 0x01 else 0) | (4 if c & 0x04 else 0)
 
     def truth_sample(self) -> tuple[float, float, float, float]:
@@ -144,10 +143,10 @@ class L3GD20(MeasuringChip):
 
     def write_out(self, m: tuple[float, float, float], temp_c: float) -> None:
         regs = self.regs
-        ctrl4: int = regs[0x23]  # ints, not bytearray item objects: native bit operations
-        ctrl1: int = regs[0x20]
+        ctrl4 = regs[0x23]
+        ctrl1 = regs[0x20]
         fs = (ctrl4 >> 4) & 3
-        if fs != self._lsb_fs:  # kept per full scale: a variable index boxes a Final tuple
+        if fs != self._lsb_fs:  # computed once per full scale
             self._lsb = SENSITIVITY_MDPS[fs] * 1e-3
             self._lsb_fs = fs
         lsb = self._lsb
@@ -156,12 +155,10 @@ class L3GD20(MeasuringChip):
             store_words(regs, _OUT, ble, s16_word(m[0], lsb), s16_word(m[1], lsb),
                         s16_word(m[2], lsb))
         else:
-            # range(), one store per statement: native when compiled
             for i in range(3):
                 if not ctrl1 & (0x02 if i == 0 else 0x01 if i == 1 else 0x04):  # X b1, Y b0, Z b2
                     continue
-                v = m[0] if i == 0 else m[1] if i == 1 else m[2]  # a constant index: no boxed tuple
-                store_word(regs, _OUT + 2 * i, ble, s16_word(v, lsb))
+                store_word(regs, _OUT + 2 * i, ble, s16_word(m[i], lsb))
         regs[0x26] = round_half_even(self.model.params.t_ref_c - temp_c) & 0xFF
 
     def status_burst(self) -> int:

@@ -64,7 +64,7 @@ SENSITIVITY_MG = {
     10: (4.0, 8.0, 16.0, 48.0),   # normal
     8: (16.0, 32.0, 64.0, 192.0),  # low power
 }
-_OUT: Final = 0x28  # Final: a C constant when compiled, not a module dict lookup
+_OUT: Final = 0x28
 _STATUS: Final = 0x27
 
 
@@ -141,9 +141,7 @@ class LIS3DH(MeasuringChip):
             self._latched = idx
             self._latch_sample()
             self._unread = 7
-        # annotated: a bytearray item is an object to mypyc, and the bit operations on it
-        # generic; as an int they are machine instructions
-        ctrl1: int = self.regs[0x20]
+        ctrl1 = self.regs[0x20]
         u = self._unread & ctrl1 & 7
         self.regs[_STATUS] = (self._overrun << 4) | (0x80 if self._overrun else 0) | (0x08 if u else 0) | u
 
@@ -176,13 +174,10 @@ class LIS3DH(MeasuringChip):
             store_words(regs, _OUT, ble, _word(m[0], lsb, fs, lo, hi, shift),
                         _word(m[1], lsb, fs, lo, hi, shift), _word(m[2], lsb, fs, lo, hi, shift))
             return
-        # range(), one store per statement: native loops when compiled (a tuple iterated,
-        # a tuple assignment are generic Python operations there)
         for i in range(3):
             if not enabled & (1 << i):
                 continue  # a disabled axis keeps its last value
-            v = m[0] if i == 0 else m[1] if i == 1 else m[2]  # a constant index: no boxed tuple
-            store_word(regs, _OUT + 2 * i, ble, _word(v, lsb, fs, lo, hi, shift))
+            store_word(regs, _OUT + 2 * i, ble, _word(m[i], lsb, fs, lo, hi, shift))
 
     def status_burst(self) -> int:
         # STATUS_REG .. OUT_Z_H: reading every high byte consumes every new-data and overrun flag

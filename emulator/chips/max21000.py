@@ -139,9 +139,9 @@ class MAX21000(MeasuringChip):
         return wx * k, wy * k, wz * k, temp_c
 
     def write_out(self, m: tuple[float, float, float], temp_c: float) -> None:
-        cfg0: int = self.regs[0x00]  # an int, not a bytearray item object: native bit operations
+        cfg0 = self.regs[0x00]
         fs = cfg0 >> 6
-        if fs != self._lsb_fs:  # kept per full scale: a variable index boxes a Final tuple
+        if fs != self._lsb_fs:  # computed once per full scale
             self._lsb = 1.0 / LSB_PER_DPS[fs]
             self._lsb_fs = fs
         lsb = self._lsb
@@ -149,12 +149,10 @@ class MAX21000(MeasuringChip):
         if cfg0 & 7 == 7:  # every axis on (the firmware's setting): one store
             store_words(regs, 0x23, True, s16_word(m[0], lsb), s16_word(m[1], lsb), s16_word(m[2], lsb))
         else:
-            # range(), one store per statement: native when compiled
             for i in range(3):
                 if not cfg0 & (1 << i):
                     continue
-                v = m[0] if i == 0 else m[1] if i == 1 else m[2]  # a constant index: no boxed tuple
-                raw = s16_word(v, lsb)
+                raw = s16_word(m[i], lsb)
                 regs[0x23 + 2 * i] = raw >> 8
                 regs[0x24 + 2 * i] = raw & 0xFF
         t = round_half_even(temp_c * 256) & 0xFFFF

@@ -24,7 +24,6 @@ from emulator.clock import VirtualClock
 from emulator.interfaces import Truth
 from emulator.sensors.inertial import InertialModel
 from emulator.sensors.params import InertialParams
-from emulator.world.truth import WorldTruth
 
 TRUTH_FORCE: Final = 0  # truth_now's quantities: specific force (m/s^2), the accelerometers'
 TRUTH_RATE: Final = 1   # angular rate (rad/s), the gyros'
@@ -88,12 +87,8 @@ class MeasuringChip(RegisterChip):
 
     def truth_now(self, quantity: int) -> tuple[float, float, float, float]:
         """The Truth's ``quantity`` (TRUTH_FORCE or TRUTH_RATE) on x, y, z and the temperature,
-        now; the emulator's own WorldTruth through native calls when compiled (any other
-        Truth through the protocol, the same calls in the same order)."""
+        now."""
         t = self.truth
-        if isinstance(t, WorldTruth):
-            x, y, z = t.specific_force_mps2() if quantity == TRUTH_FORCE else t.angular_rate_rad_s()
-            return x, y, z, t.temperature_c()
         x, y, z = t.specific_force_mps2() if quantity == TRUTH_FORCE else t.angular_rate_rad_s()
         return x, y, z, t.temperature_c()
 

@@ -26,7 +26,6 @@ from emulator.clock import VirtualClock, round_half_even
 from emulator.interfaces import Truth
 from emulator.sensors.noise import NormalPool
 from emulator.sensors.params import ProximityParams
-from emulator.world.truth import WorldTruth
 
 ADDRESS = 0x13
 PRODUCT_ID = 0x21
@@ -104,8 +103,6 @@ class VCNL4020(RegisterChip):
         self._target_from: Callable[[int, Any], tuple[float, float]] | None = getattr(
             truth, "proximity_target_from", None)
         self.can_defer = self._snapshot is not None and self._target_from is not None
-        # the emulator's own truth, bound when the others are: its snapshot a native call
-        self._world = truth if isinstance(truth, WorldTruth) else None
         self._deferring = False
         self._prox_deferred: DeferredProx | None = None  # PROX_RESULT not yet written
 
@@ -197,8 +194,7 @@ class VCNL4020(RegisterChip):
         return self._counts_at(distance_m, angle_rad, self._led_ma())
 
     def _led_ma(self) -> int:
-        # an int, not a bytearray item object: native operations (every measurement)
-        code: int = self.regs[0x83] & 0x3F
+        code = self.regs[0x83] & 0x3F
         return (20 if code > 20 else code) * 10
 
     def _counts_at(self, distance_m: float, angle_rad: float, led: int) -> float:
@@ -212,7 +208,7 @@ class VCNL4020(RegisterChip):
     def _measure_prox(self) -> None:
         self.measurements += 1
         if self._deferring and self._snapshot is not None:
-            snap = self._world.proximity_snapshot() if self._world is not None else self._snapshot()
+            snap = self._snapshot()
             self._prox_deferred = DeferredProx(self, snap, self._pool.take(), self._led_ma())
             self._ready |= 0x20
             return

@@ -247,7 +247,7 @@ class FirmwareModel:
         return True
 
     def _on_write(self, data: bytes) -> None:
-        if len(data):  # (compiled, a truth test of bytes is a generic call)
+        if data:
             self._pending = data
             self._pending_end_ns = self.clock.now_ns()
 

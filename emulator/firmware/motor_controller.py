@@ -41,27 +41,10 @@ from emulator.firmware.base import FirmwareModel
 from emulator.firmware.motor_params import MotorControllerParams
 from emulator.firmware.pid import Pid
 from emulator.interfaces import BridgeMode, MotorSupply, WheelIO
-from emulator.plant.wheel import Wheel
-from emulator.power.rails import Power
 from protocol import ALL_WHEELS, N_WHEELS, DriveMode, ErrorCode, Module, MotorFault
 
 _I32: Final = 1 << 32
 _I32_HALF: Final = 1 << 31
-# the fault bits as plain ints, not IntFlag members: ``int & IntFlag`` runs enum's Python
-# ``__and__`` (SET_SPEED tests and clears them on every host tick)
-_BRIDGE_ALERT: Final = int(MotorFault.BRIDGE_ALERT)
-_OVERCURRENT: Final = int(MotorFault.OVERCURRENT)
-_WATCHDOG: Final = int(MotorFault.WATCHDOG)
-_MOTOR_SUPPLY_LOW: Final = int(MotorFault.MOTOR_SUPPLY_LOW)
-# the modes the control tick tests, as C statics when compiled (``DriveMode.SPEED`` is a
-# module dict lookup and an attribute read of the enum class there)
-_SPEED: Final = DriveMode.SPEED
-_DUTY: Final = DriveMode.DUTY
-_COAST: Final = DriveMode.COAST
-# the bridge inputs likewise (every tick in SPEED mode writes one per wheel)
-_OFF: Final = BridgeMode.OFF
-_FORWARD: Final = BridgeMode.FORWARD
-_REVERSE: Final = BridgeMode.REVERSE
 
 
 def _wrap_i32(x: int) -> int:
@@ -116,24 +99,24 @@ class MotorControllerFirmware(FirmwareModel):
             16 * p.acs712_zero_v * p.acs712_divider / p.adc_vref_v * (1 << p.adc_bits)
         )
         self._init_state()
-        # named base, not super(): mypyc (2.4) passes the ** dict positionally in a super()
-        # call to a base that allows interpreted subclasses
-        FirmwareModel.__init__(self, clock, rng=rng, **base_kwargs)
+        super().__init__(clock, rng=rng, **base_kwargs)
 
     # -- state ------------------------------------------------------------------
     def _init_state(self) -> None:
         """Every variable from its boot default (the C firmware's .data/.bss)."""
         p = self.params
         self.mode = DriveMode.COAST
-        self._faults = 0
+        # the latched faults (GET_STATUS; MOTOR_SUPPLY_LOW is not latched: ``faults``)
+        self._bridge_alert = False
+        self._overcurrent = False
+        self._watchdog_tripped = False
         self._supply_mv = 0
         self.watchdog_ms = p.watchdog_ms
         self._gains = [(p.kp, p.ki, p.kd) for _ in range(N_WHEELS)]
         self._pids = [Pid(p.kp, p.ki, p.kd, self.period_us) for _ in range(N_WHEELS)]
         self._setpoints = [0] * N_WHEELS
         self._duty = [0] * N_WHEELS  # applied, signed per mille
-        # the inputs last written to each bridge pair (mode None: none yet), as two lists: a
-        # list of (mode, duty) tuples is a generic tuple compare per write when compiled
+        # the inputs last written to each bridge pair (mode None: none yet)
         self._bridge_mode: list[BridgeMode | None] = [None] * N_WHEELS
         self._bridge_duty: list[int] = [0] * N_WHEELS
         self._enc_base = [0] * N_WHEELS
@@ -173,10 +156,16 @@ class MotorControllerFirmware(FirmwareModel):
         self._init_state()
 
     def faults(self) -> int:
-        f = self._faults
+        f = 0
+        if self._bridge_alert:
+            f |= MotorFault.BRIDGE_ALERT
+        if self._overcurrent:
+            f |= MotorFault.OVERCURRENT
+        if self._watchdog_tripped:
+            f |= MotorFault.WATCHDOG
         if self._supply_mv < self.params.supply_low_mv:
-            f |= _MOTOR_SUPPLY_LOW
-        return f
+            f |= MotorFault.MOTOR_SUPPLY_LOW
+        return int(f)
 
     def state(self) -> int:
         return int(self.mode)
@@ -188,15 +177,10 @@ class MotorControllerFirmware(FirmwareModel):
     # -- bridges ------------------------------------------------------------------------
     def _write(self, i: int, mode: BridgeMode, duty: int) -> None:
         # Only touch the bridge when its inputs change (a register write on the MCU).
-        # ``is not``: the members are singletons, and ``!=`` on an IntEnum is a generic compare
         if self._bridge_mode[i] is not mode or self._bridge_duty[i] != duty:
             self._bridge_mode[i] = mode
             self._bridge_duty[i] = duty
-            w = self.wheels[i]
-            if isinstance(w, Wheel):  # the emulator's own wheel: a native call when compiled
-                w.set_bridge(mode, duty)
-            else:
-                w.set_bridge(mode, duty)
+            self.wheels[i].set_bridge(mode, duty)
 
     def _write_all(self, mode: BridgeMode, duty: int) -> None:
         for i in range(N_WHEELS):
@@ -207,34 +191,26 @@ class MotorControllerFirmware(FirmwareModel):
         """Signed duty per mille to wheel i's bridge pair."""
         self._duty[i] = duty
         if duty >= 0:
-            self._write(i, _FORWARD, duty)
+            self._write(i, BridgeMode.FORWARD, duty)
         else:
-            self._write(i, _REVERSE, -duty)
+            self._write(i, BridgeMode.REVERSE, -duty)
 
     def _coast(self) -> None:
-        self.mode = _COAST
-        self._write_all(_OFF, 0)
+        self.mode = DriveMode.COAST
+        self._write_all(BridgeMode.OFF, 0)
         for pid in self._pids:
             pid.reset()
         self._setpoints = [0] * N_WHEELS
 
     # -- measurement ----------------------------------------------------------------------
     def _read_supply_mv(self) -> int:
-        supply = self.supply
-        if isinstance(supply, Power):  # the emulator's own power: a native call when compiled
-            v = supply.motor_supply_v()
-        else:
-            v = supply.motor_supply_v()
-        mv = round_half_even(v * 1000)
+        mv = round_half_even(self.supply.motor_supply_v() * 1000)
         return 0 if mv < 0 else (0xFFFF if mv > 0xFFFF else mv)
 
     def _alert_bits(self) -> int:
         bits = 0
         for i, w in enumerate(self.wheels):
-            if isinstance(w, Wheel):  # the emulator's own wheel: a native call when compiled
-                if w.alert:
-                    bits |= 1 << i
-            elif w.alert:
+            if w.alert:
                 bits |= 1 << i
         return bits
 
@@ -252,14 +228,8 @@ class MotorControllerFirmware(FirmwareModel):
         zero16 = self._zero16
         for i in range(N_WHEELS):
             w = wheels[i]
-            # the emulator's own wheels through native calls (compiled), any other WheelIO
-            # through the protocol; the same calls in the same order
-            if isinstance(w, Wheel):
-                enc = w.encoder_count()
-                adc = w.read_current_adc()
-            else:
-                enc = w.encoder_count()
-                adc = w.read_current_adc()
+            enc = w.encoder_count()
+            adc = w.read_current_adc()
             c = _wrap_i32(enc - self._enc_base[i])
             d = _wrap_i32(c - counts[i])
             counts[i] = c
@@ -270,8 +240,7 @@ class MotorControllerFirmware(FirmwareModel):
             x = (adc * 16 - zero16[i]) * ma_q16
             ma = x >> 20 if x >= 0 else -((-x) >> 20)
             cur[i] = ma
-            # not ``+=``: a list item's augmented assignment is a generic add when compiled
-            filt[i] = filt[i] + ((ma - filt[i]) >> shift)
+            filt[i] += (ma - filt[i]) >> shift
         self._latch_ms = self.uptime_ms()
         self._supply_mv = self._read_supply_mv()
 
@@ -279,16 +248,16 @@ class MotorControllerFirmware(FirmwareModel):
         if alert:
             # A tripped bridge: latch the fault and stop the whole robot (one dead
             # wheel on a skid-steer base would make it veer).
-            self._faults |= _BRIDGE_ALERT
-            if self.mode is _SPEED or self.mode is _DUTY:
+            self._bridge_alert = True
+            if self.mode is DriveMode.SPEED or self.mode is DriveMode.DUTY:
                 self._coast()
         limit = self.params.overcurrent_ma
         for f in filt:
             if f > limit or -f > limit:
-                self._faults |= _OVERCURRENT
+                self._overcurrent = True
                 break
 
-        if self.mode is _SPEED:
+        if self.mode is DriveMode.SPEED:
             if self._supply_mv < self.params.supply_low_mv:
                 # The bridges cannot drive below 10 V: hold the loop at rest rather
                 # than let the integrators wind up and lurch when the line returns.
@@ -310,7 +279,7 @@ class MotorControllerFirmware(FirmwareModel):
     def _arm_watchdog(self) -> None:
         """Make sure a check is scheduled for the current deadline (if the watchdog matters)."""
         self._cancel_watchdog()
-        if self.watchdog_ms and (self.mode is _SPEED or self.mode is _DUTY):
+        if self.watchdog_ms and (self.mode is DriveMode.SPEED or self.mode is DriveMode.DUTY):
             due = self._last_rx_ns + self.watchdog_ms * 1_000_000
             self._wd_event = self.clock.schedule_at_ns(
                 max(due, self.clock.now_ns()), self._watchdog_check, priority=PRIORITY_FIRMWARE
@@ -318,12 +287,13 @@ class MotorControllerFirmware(FirmwareModel):
 
     def _watchdog_check(self) -> None:
         self._wd_event = None
-        if not self.running or not self.watchdog_ms or not (self.mode is _SPEED or self.mode is _DUTY):
+        if not self.running or not self.watchdog_ms or not (
+                self.mode is DriveMode.SPEED or self.mode is DriveMode.DUTY):
             return
         due = self._last_rx_ns + self.watchdog_ms * 1_000_000
         if self.clock.now_ns() >= due:
             self._coast()
-            self._faults |= _WATCHDOG
+            self._watchdog_tripped = True
         else:
             # fed since the timer was armed: wait for the new deadline
             self._wd_event = self.clock.schedule_at_ns(
@@ -332,22 +302,22 @@ class MotorControllerFirmware(FirmwareModel):
 
     # -- commands of section 5 --------------------------------------------------------------------
     def cmd_set_speed(self, speeds_mm_s: list[int]) -> ErrorCode | None:
-        if self._faults & _BRIDGE_ALERT:
+        if self._bridge_alert:
             return ErrorCode.NOT_ALLOWED
-        if self.mode is not _SPEED:
+        if self.mode is not DriveMode.SPEED:
             # entering closed loop: fresh integrators, derivative history primed on
             # the first tick, so no bump from a previous mode
             for pid in self._pids:
                 pid.reset()
             self.mode = DriveMode.SPEED
         self._setpoints = list(speeds_mm_s)
-        self._faults &= ~_WATCHDOG
+        self._watchdog_tripped = False
         self._last_rx_ns = self.clock.now_ns()
         self._arm_watchdog()
         return None
 
     def cmd_set_duty(self, duties_permille: list[int]) -> ErrorCode | None:
-        if self._faults & _BRIDGE_ALERT:
+        if self._bridge_alert:
             return ErrorCode.NOT_ALLOWED
         self.mode = DriveMode.DUTY
         for pid in self._pids:
@@ -356,7 +326,7 @@ class MotorControllerFirmware(FirmwareModel):
         # open loop: the PWM registers are written right away, not at the next tick
         for i, d in enumerate(duties_permille):
             self._drive(i, d)
-        self._faults &= ~_WATCHDOG
+        self._watchdog_tripped = False
         self._last_rx_ns = self.clock.now_ns()
         self._arm_watchdog()
         return None
@@ -387,7 +357,7 @@ class MotorControllerFirmware(FirmwareModel):
 
     def cmd_clear_faults(self) -> ErrorCode | None:
         # Check every cause before changing anything (a rejected request changes no state).
-        if self._faults & _OVERCURRENT:
+        if self._overcurrent:
             limit = self.params.overcurrent_ma
             if any(f > limit or -f > limit for f in self._current_filt):
                 return ErrorCode.NOT_ALLOWED
@@ -397,7 +367,7 @@ class MotorControllerFirmware(FirmwareModel):
             released = [w.clear_alert() for w in self.wheels if w.alert]
             if not all(released) or self._alert_bits():
                 return ErrorCode.NOT_ALLOWED
-        self._faults = 0
+        self._bridge_alert = self._overcurrent = self._watchdog_tripped = False
         return None
 
     def cmd_get_encoders(self) -> dict[str, Any]:

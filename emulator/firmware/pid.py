@@ -42,7 +42,6 @@ _US_PER_S: Final = 1_000_000
 
 def _div_trunc(num: int, den: int) -> int:
     """Integer division rounding toward zero, as C's ``/`` does (Python's ``//`` floors)."""
-    # not abs(): the builtin is a generic call when compiled (twice per wheel every tick)
     return num // den if num >= 0 else -(-num // den)
 
 

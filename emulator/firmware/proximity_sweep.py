@@ -32,8 +32,6 @@ MIN_STEP_NS: Final = 100_000  # a sweep step never re-runs at the same instant
 VCNL_COMMAND: Final = 0x07    # self-timed, proximity and ALS periodic
 _VCNL_READ_LEN: Final = 11     # COMMAND 0x80 .. LOW_THRESHOLD_H 0x8A
 # plain ints: ``int & IntFlag`` runs enum's Python ``__and__`` (every step tests one)
-_SWITCH_PRESENT: Final = tuple(int(Presence.of("MAX4562", k)) for k in range(N_SWITCHES))
-_SENSOR_PRESENT: Final = tuple(int(Presence.of("VCNL4020", i)) for i in range(N_PROXIMITY))
 # The sweep's messages never change: built once (the bus does not modify messages),
 # not three or four dataclass constructions per sweep step
 _OPEN_SWITCH = tuple(I2CMessage(mux.BASE_ADDRESS + k, False, bytes((mux.SWITCHSET,)), 1)
@@ -71,14 +69,13 @@ class BranchSwitches:
         if self.unknown:
             present = self.present()
             msgs = [_OPEN_SWITCH[k] for k in range(N_SWITCHES)
-                    if k != j and present & _SWITCH_PRESENT[k]]
+                    if k != j and present & Presence.of("MAX4562", k)]
             self.unknown = False
             self.closed = None
         closed = self.closed
         if closed is not None and closed[0] != j:
             msgs.append(_OPEN_SWITCH[closed[0]])
-        # element by element, not ``closed != (j, b)`` (a generic tuple compare when compiled)
-        if closed is None or closed[0] != j or closed[1] != b:
+        if closed != (j, b):
             msgs.append(_CLOSE_BRANCH[j][b])
             self.closed = (j, b)
         return msgs
@@ -97,7 +94,7 @@ class BranchSwitches:
         if self.unknown:
             present = self.present()
             for k in range(N_SWITCHES):
-                if present & _SWITCH_PRESENT[k]:
+                if present & Presence.of("MAX4562", k):
                     self.master.write(mux.BASE_ADDRESS + k, bytes((mux.SWITCHSET,)))
             self.unknown = False
             self.closed = None
@@ -127,6 +124,7 @@ class ProximitySweep:
         self._led = led_code(params)
         self._rate_code = params.vcnl_prox_rate & 7  # what every read is checked against
         self._present = 0  # the presence bits, read at the start of each sweep
+        self._fitted = [False] * N_PROXIMITY  # per sensor: found at boot (from _present)
         # published: the latest complete sweep
         self.valid = 0
         self.prox_counts = [0] * N_PROXIMITY
@@ -182,7 +180,11 @@ class ProximitySweep:
         i = self._pos
         if i == 0:
             # found at boot, before the first sweep: once per sweep, not a call per step
-            self._present = self.switches.present()
+            present = self.switches.present()
+            if present != self._present:
+                self._present = present
+                self._fitted = [bool(present & Presence.of("VCNL4020", k))
+                                for k in range(N_PROXIMITY)]
             self._started_ns = max(self.clock.now_ns(), master.free_ns)
             self._valid = 0
             self._corrupt = False
@@ -192,7 +194,7 @@ class ProximitySweep:
                 self._corrupt = True
                 self.stuck_detected += 1
                 master.errors += 1
-        if self._present & _SENSOR_PRESENT[i] and (self.eager or not self._read_deferred(i)):
+        if self._fitted[i] and (self.eager or not self._read_deferred(i)):
             self._read(i)
         i += 1
         if i < N_PROXIMITY:

@@ -24,11 +24,6 @@ from emulator.chips.measuring import MeasuringChip
 from emulator.firmware.sensor_bus import BusMaster, InternalBus
 from protocol import IMU_UNITS, Presence
 
-# plain ints: ``int & IntFlag`` goes through enum's Python ``__and__`` (thousands of
-# instructions per test in the compiled build, several tests per tick)
-_LIS3DH: Final = tuple(int(Presence.of("LIS3DH", k)) for k in range(IMU_UNITS))
-_L3GD20: Final = tuple(int(Presence.of("L3GD20", k)) for k in range(IMU_UNITS))
-_MAX21000: Final = tuple(int(Presence.of("MAX21000", k)) for k in range(IMU_UNITS))
 # three axes of a burst read in one call (the IMU task decodes six chips every 10 ms)
 _XYZ_S16LE = struct.Struct("<3h")
 _XYZ_S16BE = struct.Struct(">3h")
@@ -51,13 +46,15 @@ class ImuReads:
         self.bus = bus
         plan: list[PlanEntry] = []
         for k in range(IMU_UNITS):
-            if present & _LIS3DH[k]:
+            if present & Presence.of("LIS3DH", k):
                 plan.append((ACCEL, k, lis.ADDRESSES[k], 0xA7))   # STATUS_REG + OUT, bit 7 = increment
-            if present & _L3GD20[k]:
+            if present & Presence.of("L3GD20", k):
                 plan.append((GYRO, k, l3g.ADDRESSES[k], 0xA7))
-            if present & _MAX21000[k]:
+            if present & Presence.of("MAX21000", k):
                 plan.append((AUX, k, mx.ADDRESSES[k], 0x22))   # SYSTEM_STATUS + GYRO, burst
         self.plan = plan  # fixed at boot: one message pair per fitted inertial chip
+        # per unit: an accelerometer paces its samples (else its gyro does)
+        self.has_accel = [bool(present & Presence.of("LIS3DH", k)) for k in range(IMU_UNITS)]
         # the plan's columns, for the per-tick loops (no tuple unpacking there)
         self._kinds = [e[0] for e in plan]
         self._units = [e[1] for e in plan]

@@ -64,17 +64,6 @@ from protocol import (
 )
 
 STALE_PERIODS: Final = 5  # IMU_STALE after this many sample periods without a new sample
-# plain ints, not IntFlag members: ``int & IntFlag`` runs enum's Python ``__and__``
-_LIS3DH: Final = tuple(int(Presence.of("LIS3DH", k)) for k in range(IMU_UNITS))
-_L3GD20: Final = tuple(int(Presence.of("L3GD20", k)) for k in range(IMU_UNITS))
-_MAX21000: Final = tuple(int(Presence.of("MAX21000", k)) for k in range(IMU_UNITS))
-_MAX4562: Final = tuple(int(Presence.of("MAX4562", k)) for k in range(N_SWITCHES))
-_VCNL4020: Final = tuple(int(Presence.of("VCNL4020", i)) for i in range(N_PROXIMITY))
-_HMC5883L: Final = int(Presence.HMC5883L)
-_TEMPERATURE: Final = int(Presence.TEMPERATURE)
-_SENSOR_MISSING: Final = int(SensorFault.SENSOR_MISSING)
-_INTERNAL_BUS_ERROR: Final = int(SensorFault.INTERNAL_BUS_ERROR)
-_IMU_STALE: Final = int(SensorFault.IMU_STALE)
 
 
 def _s16be(hi: int, lo: int) -> int:
@@ -107,9 +96,7 @@ class SensorModuleFirmware(FirmwareModel):
         self._eager: bool = self.params.eager_sensors if eager is None else eager
         self._reset_firmware_state()
         base_kwargs.setdefault("protocol_version", self.params.protocol)
-        # named base, not super(): mypyc (2.4) passes the ** dict positionally in a super()
-        # call to a base that allows interpreted subclasses
-        FirmwareModel.__init__(self, clock, rng=rng, **base_kwargs)
+        super().__init__(clock, rng=rng, **base_kwargs)
         self.board = SensorBoard(clock, truth, self.params, self.rng, unit_rng)
         self.internal_bus = self.board.bus
         self._new_drivers()
@@ -194,10 +181,10 @@ class SensorModuleFirmware(FirmwareModel):
         self._configure_imu()
         self._configure_others()
         self._start_imu_task()
-        if self.present & _HMC5883L:
+        if self.present & Presence.HMC5883L:
             period = 1.0 / self.params.mag_odr_hz
             self.every(period, self._mag_task, start_s=self.clock.now() + 1.5 * period)
-        if self.present & _TEMPERATURE:
+        if self.present & Presence.TEMPERATURE:
             self.every(self.params.temp_period_s, self._temp_task, start_s=self.clock.now() + 0.130)
         self._state = SensorState.RUNNING
         # the probe and configuration traffic belongs to the 200 ms boot window
@@ -209,12 +196,12 @@ class SensorModuleFirmware(FirmwareModel):
     def faults(self) -> int:
         f = 0
         if self.present != ALL_PRESENT:
-            f |= _SENSOR_MISSING
+            f |= SensorFault.SENSOR_MISSING
         if self.bus.errors:
-            f |= _INTERNAL_BUS_ERROR
+            f |= SensorFault.INTERNAL_BUS_ERROR
         if self.clock.now_ns() - self._last_imu_ns > STALE_PERIODS * self._imu_period_ns():
-            f |= _IMU_STALE
-        return f
+            f |= SensorFault.IMU_STALE
+        return int(f)
 
     def state(self) -> int:
         return int(self._state)
@@ -229,27 +216,27 @@ class SensorModuleFirmware(FirmwareModel):
 
         for k in range(IMU_UNITS):
             if ident(lis.ADDRESSES[k], 0x0F, bytes((lis.WHO_AM_I_VALUE,))):
-                present |= _LIS3DH[k]
+                present |= Presence.of("LIS3DH", k)
             if ident(l3g.ADDRESSES[k], 0x0F, bytes((l3g.WHO_AM_I_VALUE,))):
-                present |= _L3GD20[k]
+                present |= Presence.of("L3GD20", k)
             if ident(mx.ADDRESSES[k], 0x20, bytes((mx.WHO_AM_I_VALUE,))):
-                present |= _MAX21000[k]
+                present |= Presence.of("MAX21000", k)
         if ident(hmc.ADDRESS, 0x0A, hmc.IDENTITY):
-            present |= _HMC5883L
+            present |= Presence.HMC5883L
         if (ident(tmp.ADDRESS, 0xFE, bytes((tmp.MANUFACTURER_ID,)))
                 and ident(tmp.ADDRESS, 0xFF, bytes((tmp.DEVICE_ID,)))):
-            present |= _TEMPERATURE
+            present |= Presence.TEMPERATURE
         for j in range(N_SWITCHES):
             # write-only: present when it acknowledges "all switches open"
             if bus.write(mux.BASE_ADDRESS + j, bytes((mux.SWITCHSET,)), count_error=False):
-                present |= _MAX4562[j]
+                present |= Presence.of("MAX4562", j)
         self.switches.closed = None
         for i in range(N_PROXIMITY):
-            if not present & _MAX4562[i // mux.BRANCHES]:
+            if not present & Presence.of("MAX4562", i // mux.BRANCHES):
                 continue
             self.switches.select(i)
             if ident(vcnl.ADDRESS, 0x81, bytes((vcnl.PRODUCT_ID,))):
-                present |= _VCNL4020[i]
+                present |= Presence.of("VCNL4020", i)
         self.present = int(present)
         self.switches.deselect()
 
@@ -262,14 +249,14 @@ class SensorModuleFirmware(FirmwareModel):
         odr_m = mx.odr_code_for(self.odr_hz)
         write = self.bus.write
         for k in range(IMU_UNITS):
-            if self.present & _LIS3DH[k]:
+            if self.present & Presence.of("LIS3DH", k):
                 # CTRL_REG1..4 in one auto-increment write: ODR, XYZ on; HR + BDU, full scale
                 write(lis.ADDRESSES[k], bytes((0xA0, (odr_a << 4) | 0x07, 0x00, 0x00,
                                                 0x80 | (fs_a << 4) | 0x08)))
-            if self.present & _L3GD20[k]:
+            if self.present & Presence.of("L3GD20", k):
                 write(l3g.ADDRESSES[k], bytes((0xA0, (dr_g << 6) | 0x0F, 0x00, 0x00,
                                                 0x80 | (fs_g << 4))))
-            if self.present & _MAX21000[k]:
+            if self.present & Presence.of("MAX21000", k):
                 write(mx.ADDRESSES[k], bytes((0x21, 0x00)))  # user bank 0
                 write(mx.ADDRESSES[k], bytes((0x00, (fs_m << 6) | (mx.PW_NORMAL << 3) | 0x07,
                                                0x00, odr_m)))
@@ -277,15 +264,15 @@ class SensorModuleFirmware(FirmwareModel):
     def _configure_others(self) -> None:
         p = self.params
         write = self.bus.write
-        if self.present & _HMC5883L:
+        if self.present & Presence.HMC5883L:
             # CRA, CRB, MODE from register 0: rate, default gain, continuous
             rate = hmc.RATE_CODE.get(p.mag_odr_hz, 4)
             write(hmc.ADDRESS, bytes((0x00, rate << 2, 0x20, 0x00)))
-        if self.present & _TEMPERATURE:
+        if self.present & Presence.TEMPERATURE:
             write(tmp.ADDRESS, bytes((0x09, 0x00)))  # running, standard range
         led = led_code(p)
         for i in range(N_PROXIMITY):
-            if not self.present & _VCNL4020[i]:
+            if not self.present & Presence.of("VCNL4020", i):
                 continue
             self.switches.select(i)
             write(vcnl.ADDRESS, bytes((0x82, p.vcnl_prox_rate & 7, led)))
@@ -315,15 +302,14 @@ class SensorModuleFirmware(FirmwareModel):
         got_accel = got[ACCEL]
         got_gyro = got[GYRO]
         got_aux = got[AUX]
-        present = self.present
+        has_accel = self.imu.has_accel
         new = False
         for k in range(IMU_UNITS):
             if got_aux[k]:
                 self.aux_seq[k] = (self.aux_seq[k] + 1) & 0xFFFF
             # a unit's sample is paced by its accelerometer (100 Hz), the gyro's 95 Hz
             # data rides along; without an accelerometer the gyro paces it
-            has_accel = present & _LIS3DH[k]
-            if got_accel[k] or (got_gyro[k] and not has_accel):
+            if got_accel[k] or (got_gyro[k] and not has_accel[k]):
                 self.imu_seq[k] = (self.imu_seq[k] + 1) & 0xFFFF
                 new = True
         if new:

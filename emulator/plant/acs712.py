@@ -40,8 +40,7 @@ class ACS712:
         self.sens_v_per_a = sensitivity_v_per_a * gain
         self.zero_v = ZERO_CURRENT_V + float(rng.normal(0.0, offset_sigma_v)) if offset_sigma_v else ZERO_CURRENT_V
         self.noise_sigma_v = noise_pp_v / 6.0
-        # NormalPool over rng, made at the first reading; typed, so that its take() is a
-        # native call when compiled (an Any attribute is a generic method call per read)
+        # NormalPool over rng, made at the first reading
         self._pool: NormalPool | None = None
 
 

@@ -23,7 +23,6 @@ CELL_OCV_TABLE: tuple[tuple[float, float], ...] = (
     (0.40, 3.79), (0.50, 3.83), (0.60, 3.87), (0.70, 3.92), (0.80, 4.00), (0.90, 4.08),
     (1.00, 4.20),
 )
-# Final: the compiled module keeps them in C statics (read every physics step), no dict lookup
 _SOC: Final[tuple[float, ...]] = tuple(p[0] for p in CELL_OCV_TABLE)
 _OCV: Final[tuple[float, ...]] = tuple(p[1] for p in CELL_OCV_TABLE)
 
@@ -38,9 +37,8 @@ def cell_ocv_v(soc: float) -> float:
 
 def _segment(soc: float, i: int) -> int:
     """bisect.bisect_right(_SOC, soc) for 0 < soc < 1, searched from the segment ``i`` (1..12):
-    the state of charge moves slowly, so a battery keeps its last segment as the start. A
-    loop: the bisect call is generic (boxed floats) in the compiled build and runs every
-    physics step; 0 = _SOC[0] < soc < 1 = _SOC[-1] ends both loops."""
+    the state of charge moves slowly, so a battery keeps its last segment as the start
+    (runs every physics step); 0 = _SOC[0] < soc < 1 = _SOC[-1] ends both loops."""
     while i > 1 and _SOC[i - 1] > soc:
         i -= 1
     while _SOC[i] <= soc:
@@ -87,8 +85,7 @@ class Battery:
         self._ocv_offset_v = 0.0
         self.current_a = 0.0
         self._segment = 1  # where step() starts looking up the OCV curve
-        # that segment's ends (SoC, cell OCV) as typed fields: step() stays in it for
-        # thousands of steps, and the tables' items are boxed floats when compiled
+        # that segment's ends (SoC, cell OCV): step() stays in it for thousands of steps
         self._s0 = self._s1 = self._v0 = self._v1 = 0.0
         self._set_segment(1)
         self._ocv_v = self.cells * cell_ocv_v(soc)

@@ -193,7 +193,7 @@ class FrameDecoder:
             fields = protocol.parse_response(cmd, record[4], answer)
         except protocol.FrameError as e:
             return self._failed(record, t, cmd, "response", False, str(e))
-        except protocol.ProtocolError as answered:  # not ``e``: mypyc types a name once
+        except protocol.ProtocolError as answered:
             return self._failed(record, t, cmd, "error", True, _error_name(int(answered.code)))
         encoded = self._dumps(fields)
         if cmd.response:

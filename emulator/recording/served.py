@@ -42,11 +42,9 @@ def served_recording(robot: Any, record: str | None, foxglove_port: int | None) 
         _sdk()  # here, not as the worker's first answer: the install hint is the user's fix
         with robot.lock:
             session = EmulatorRecording(robot.emulator, record, foxglove_port=foxglove_port)
-    # each clause its own name: compiled, clauses that share one get the first one's class
-    except RecordingUnavailable as missing:
-        raise click.ClickException(str(missing)) from None
-    except OSError as refused:  # the file cannot be written, the port is taken
-        raise click.ClickException(str(refused)) from None
+    # the SDK is missing, the file cannot be written, the port is taken
+    except (RecordingUnavailable, OSError) as e:
+        raise click.ClickException(str(e)) from None
     if session.port is not None:
         click.echo(f"robot-emu: Foxglove live view on ws://127.0.0.1:{session.port}", err=True)
     try:

@@ -39,8 +39,7 @@ class InertialModel:
         p = params
         self._pool = NormalPool(rng)
         # draws in a fixed order so the same seed gives the same chip
-        # typed: ``tolist()`` is Any, and lists built from it would be lists of objects to
-        # mypyc (generic arithmetic in every sample); the values are the same Python floats
+        # typed: ``tolist()`` is Any (docs/dev/compiled.md, "rules")
         g: list[float] = rng.standard_normal(3 + 3 + 6 + 3 + 3).tolist()
         if unit_rng is not None:
             # the properties fixed when the chip was made (scale, cross-axis, bias tempco)
@@ -58,8 +57,7 @@ class InertialModel:
         self.bias_tempco: list[float] = [p.bias_tempco[i] + p.bias_tempco_sigma * g[12 + i]
                                          for i in range(3)]
         # Gauss-Markov state starts in its stationary distribution
-        # as three typed fields (``gm`` is their list): every sample steps them, and list
-        # items are boxed floats when compiled
+        # as three fields (``gm`` is their list): every sample steps them
         self._gm0 = p.bias_instability * g[15]
         self._gm1 = p.bias_instability * g[16]
         self._gm2 = p.bias_instability * g[17]
@@ -75,14 +73,13 @@ class InertialModel:
         self._run_n = 0
         self._pend_runs: list[int] = []  # the closed runs, flat: interval ns, count, ...
         # the latest deferred sample's inputs (x, y, z, temp_c, t_ns), none while _pin_t_ns < 0
-        # (instants are >= 0): typed fields, not a tuple (boxed floats per sample when compiled)
+        # (instants are >= 0)
         self._pin_x = 0.0
         self._pin_y = 0.0
         self._pin_z = 0.0
         self._pin_temp_c = 0.0
         self._pin_t_ns = -1
-        # the latest sample's value, as typed fields (a tuple attribute is a tuple and three
-        # floats allocated per sample when compiled)
+        # the latest sample's value
         self._lx = 0.0
         self._ly = 0.0
         self._lz = 0.0
@@ -215,7 +212,6 @@ class InertialModel:
             if self._has_t_last and t_ns > self._t_last_ns:
                 # samples come at the output rate: the step's decay and drive repeat, so
                 # they are kept for the last (interval, tau, sigma) instead of exp + sqrt
-                # (the key as three typed fields: a tuple compare is generic when compiled)
                 dt_ns = t_ns - self._t_last_ns
                 tau_s = p.bias_tau_s
                 sigma = p.bias_instability

@@ -57,7 +57,6 @@ class RateLowPass:
         b0, b1, b2 = self._y
         x0, x1, x2 = x
         # x(t) = a + s t  ->  y(dt) = x(dt) - s tau + (b - a + s tau) e^(-dt / tau), per axis
-        # (written out: a generator over zip() is a Python iterator in the compiled build)
         y = (x0 - (x0 - a0) / dt * tau + (b0 - a0 + (x0 - a0) / dt * tau) * e,
              x1 - (x1 - a1) / dt * tau + (b1 - a1 + (x1 - a1) / dt * tau) * e,
              x2 - (x2 - a2) / dt * tau + (b2 - a2 + (x2 - a2) / dt * tau) * e)

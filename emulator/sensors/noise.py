@@ -33,7 +33,7 @@ class NormalPool:
 
     def skip(self, n: int) -> None:
         """Pass over the next ``n`` variates, as ``n`` ``take()`` calls would (the same draws
-        from the Generator, none of them boxed into a result)."""
+        from the Generator)."""
         i = self._i
         size = len(self._buf)
         while n > 0:
