@@ -154,7 +154,7 @@ class VirtualClock:
         t_ns = self._now_ns + dt_ns
         heap = self._heap
         # fast path: the bus advances the clock three times per message, and
-        # most of those steps have no event due (the next is the 1 ms physics step)
+        # most of those steps have no event due (the next is the physics step, 2 ms by default)
         if dt_ns >= 0 and not self._running and (not heap or heap[0].time_ns > t_ns):
             self._now_ns = t_ns
             return

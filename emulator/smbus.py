@@ -145,11 +145,6 @@ class SMBus:
             raise OSError(errno.EBADF, "bus is closed")
         return self._bus
 
-    def _xfer(self, addr: int, msgs: list[I2CMessage]) -> list[bytes]:
-        bus = self.i2c_bus
-        self.address = addr
-        return bus.transfer(msgs)
-
     # -- SMBus transfers: the kernel's message sequences (emulator/smbus_xfer.py) -------
     def _smbus(self, addr: int, read_write: int, command: int, size: int,
                data: bytearray) -> bytearray:

@@ -26,6 +26,7 @@ OVERHEAD: Final = 3
 ERROR_FLAG: Final = 0x80
 NO_CODE: Final = 0x80  # CODE of an error answer to a request too short to carry one
 _BYTE: Final = tuple(bytes((i,)) for i in range(256))  # every one-byte bytes, built once
+_POPCOUNT: Final = bytes(i.bit_count() for i in range(256))
 
 
 FrameCheck = Callable[[bytes], int]
@@ -34,7 +35,17 @@ FrameCheck = Callable[[bytes], int]
 
 def checksum(data: bytes) -> int:
     """Version 1's check: the number of 1 bits in ``data`` (at most 31 x 8 = 248, never wraps)."""
-    return int.from_bytes(data, "big").bit_count()
+    return popcount_by_table(data)
+
+
+def popcount_by_table(data: bytes) -> int:
+    """``int.from_bytes(data, "big").bit_count()``, counted byte by byte from a table: the same
+    number (tested), for a fifth of the instructions in the compiled build, where the big int
+    cost 5 % of the default mission (every frame is checked; benchmarks/instructions.py)."""
+    n = 0
+    for i in range(len(data)):
+        n += _POPCOUNT[data[i]]
+    return n
 
 
 def check_matches(raw: bytes, check: FrameCheck = checksum) -> bool:

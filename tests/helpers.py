@@ -7,6 +7,7 @@ from typing import Any
 
 import protocol
 from emulator.firmware.base import FirmwareModel
+from emulator.interfaces import Truth
 from protocol import Command, ErrorCode, Field, Module
 
 G = 9.80665
@@ -97,7 +98,7 @@ def module_call(emu: Any, address: int, name: str, wait_s: float | None = None,
     return protocol.parse_response(name, bytes(r))
 
 
-class FakeTruth:
+class FakeTruth(Truth):
     """Settable ground truth (body frame), the seam the chips read."""
 
     def __init__(self, field: tuple[float, float, float] = (0.2, 0.0, -0.4)) -> None:

@@ -81,12 +81,6 @@ class BranchBus:
         proxy._cache.clear()
         self.generation += 1
 
-    def closed_populated_branches(self, addr: int) -> list[tuple[int, int]]:
-        proxy = self._proxies.get(addr)
-        if proxy is None:
-            return []
-        return [(sw, br) for sw, br, _ in proxy.members if self.switches[sw].branch_closed(br)]
-
     def sole_device(self, switch: int, branch: int, addr: int) -> I2CDevice | None:
         """The device at ``addr`` on branch ``branch`` of switch ``switch`` if it is the only one
         there and the branch's proxy is what the main bus has at ``addr``; else None."""

@@ -214,11 +214,6 @@ def child_rng(rng: np.random.Generator, name: str) -> np.random.Generator:
     return np.random.default_rng(child)
 
 
-def s16(value: int) -> int:
-    """Clamp an integer to the signed 16-bit range (a register pair)."""
-    return -32768 if value < -32768 else 32767 if value > 32767 else value
-
-
 class OdrTimer:
     """Output-data-rate ticks of a chip, counted from the moment it was started.
 

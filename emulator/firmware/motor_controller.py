@@ -75,6 +75,9 @@ class MotorControllerFirmware(FirmwareModel):
     ) -> None:
         if len(wheels) != N_WHEELS:
             raise ValueError(f"the motor controller drives 4 wheels, got {len(wheels)}")
+        if not all(isinstance(w, WheelIO) for w in wheels) or not isinstance(supply, MotorSupply):
+            raise TypeError("the motor controller's wheels and supply derive from "
+                            "emulator.interfaces.WheelIO and MotorSupply")
         self.wheels = list(wheels)
         self.supply = supply
         self.params = params if params is not None else MotorControllerParams()

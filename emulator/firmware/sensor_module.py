@@ -88,6 +88,8 @@ class SensorModuleFirmware(FirmwareModel):
         eager: bool | None = None,
         **base_kwargs: Any,
     ) -> None:
+        if not isinstance(truth, Truth):
+            raise TypeError("the sensor module's truth derives from emulator.interfaces.Truth")
         self.truth = truth
         self.params = params if params is not None else SensorModuleParams()
         # eager: every chip sample computed when the firmware reads it off the internal bus;

@@ -62,7 +62,3 @@ class ACS712:
             return 0.0
         return SUPPLY_V if v > SUPPLY_V else v
 
-
-def nominal_current_a(output_v: float) -> float:
-    """What firmware computes from the sensor output with the datasheet's nominal figures."""
-    return (output_v - ZERO_CURRENT_V) / SENSITIVITY_V_PER_A

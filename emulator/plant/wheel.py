@@ -18,7 +18,7 @@ from typing import Final
 
 import numpy as np
 
-from emulator.interfaces import BridgeMode
+from emulator.interfaces import BridgeMode, WheelIO
 from emulator.plant.acs712 import ACS712
 from emulator.plant.adc import CURRENT_DIVIDER, KinetisADC
 from emulator.plant.encoder import QuadratureEncoder
@@ -33,7 +33,7 @@ _OFF: Final = BridgeMode.OFF
 _BRAKE: Final = BridgeMode.BRAKE
 
 
-class Wheel:
+class Wheel(WheelIO):
     __slots__ = ("name", "motor", "bridge", "acs712", "adc", "encoder", "radius_m",
                  "diameter_m", "inertia_kg_m2", "omega_rad_s", "angle_rad", "current_a",
                  "torque_nm", "battery_current_a", "motor_v", "locked", "grip")

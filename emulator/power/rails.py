@@ -17,6 +17,7 @@ from collections.abc import Callable, Mapping
 from types import MappingProxyType
 from typing import Protocol
 
+from emulator.interfaces import MotorSupply
 from emulator.power.battery import Battery
 from emulator.power.cutoff import UndervoltageCutoff
 from emulator.power.gpio import SWITCH_NAMES, EmulatedGPIO
@@ -36,7 +37,7 @@ class PoweredModule(Protocol):
     def power_off(self) -> None: ...
 
 
-class Power:
+class Power(MotorSupply):
     """Battery + cutoff + switches + rails. ``step()`` runs once per physics step."""
 
     def __init__(

@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from emulator.interfaces import Truth
 from emulator.world.arena import Arena, Box, ray_distances
 from emulator.world.body import SkidSteerBody
 
@@ -72,7 +73,7 @@ FIELD_INCLINATION_DEG = 68.0  # (A)
 AMBIENT_C = 22.0             # (A)
 
 
-class WorldTruth:
+class WorldTruth(Truth):
     def __init__(
         self,
         body: SkidSteerBody,

@@ -20,7 +20,7 @@ faults_mod = pytest.importorskip("emulator.faults", reason="emulator fault injec
 
 from emulator.bus import I2CBus  # noqa: E402
 from emulator.clock import NS_PER_S, VirtualClock  # noqa: E402
-from emulator.interfaces import BridgeMode  # noqa: E402
+from emulator.interfaces import BridgeMode, MotorSupply, WheelIO  # noqa: E402
 from emulator.smbus import SMBus  # noqa: E402
 from host.drivers import MotorController, PidGains  # noqa: E402
 from host.link import ModuleError, NoAcknowledge, ProtocolClient, RetriesExhausted  # noqa: E402
@@ -28,12 +28,11 @@ from host.link import ModuleError, NoAcknowledge, ProtocolClient, RetriesExhaust
 ADDR = 0x10
 
 
-class _Wheel:
+class _Wheel(WheelIO):
     """Encoder turning at a fixed rate while the bridge drives; ADC at zero current."""
 
     def __init__(self, clock: VirtualClock) -> None:
         self.clock = clock
-        self.alert = False
         self._pos = 0.0
         self._t = 0
         self._rate = 0.0
@@ -41,6 +40,10 @@ class _Wheel:
     def set_bridge(self, mode: BridgeMode, duty_permille: int) -> None:
         self._advance()
         self._rate = 0.0 if mode in (BridgeMode.OFF, BridgeMode.BRAKE) else 1000.0
+
+    @property
+    def alert(self) -> bool:
+        return False
 
     def clear_alert(self) -> bool:
         return True
@@ -58,7 +61,7 @@ class _Wheel:
         return math.floor(self._pos)
 
 
-class _Supply:
+class _Supply(MotorSupply):
     def motor_supply_v(self) -> float:
         return 12.0
 

@@ -20,6 +20,13 @@ def test_checksum_is_popcount(data, expected):
     assert protocol.checksum(data) == expected
 
 
+@given(data=st.binary(max_size=64))
+def test_the_table_popcount_equals_the_big_int_one(data):
+    from protocol.frame import popcount_by_table
+
+    assert popcount_by_table(data) == int.from_bytes(data, "big").bit_count()
+
+
 @given(code=st.integers(0, 255), data=st.binary(max_size=29))
 def test_frame_round_trip_and_construct_agreement(code, data):
     raw = protocol.encode_frame(code, data)

@@ -23,7 +23,7 @@ from emulator.firmware.motor_params import (
     DEFAULT_KP,
     MotorControllerParams,
 )
-from emulator.interfaces import BridgeMode
+from emulator.interfaces import BridgeMode, MotorSupply, WheelIO
 from protocol import DriveMode, ErrorCode, MotorFault
 
 ADDR = 0x10
@@ -35,20 +35,28 @@ ZERO = round(PARAMS.acs712_zero_v * PARAMS.acs712_divider / PARAMS.adc_vref_v * 
 CODES_PER_A = 0.185 * PARAMS.acs712_divider / PARAMS.adc_vref_v * FULL
 
 
-class FakeWheel:
+class FakeWheel(WheelIO):
     """One wheel as the MCU's peripherals see it; the encoder integrates a set rate."""
 
     def __init__(self, clock: VirtualClock) -> None:
         self.clock = clock
         self.bridge: tuple[BridgeMode, int] = (BridgeMode.OFF, 0)
         self.writes = 0
-        self.alert = False
+        self._alert = False
         self.cause_persists = False
         self.adc_code = ZERO
         self.base_count = 0
         self._rate = 0.0  # counts per second
         self._pos = 0.0
         self._t = 0
+
+    @property
+    def alert(self) -> bool:
+        return self._alert
+
+    @alert.setter
+    def alert(self, value: bool) -> None:  # the tests trip and release the bridge
+        self._alert = value
 
     def set_bridge(self, mode: BridgeMode, duty_permille: int) -> None:
         assert 0 <= duty_permille <= 1000
@@ -78,7 +86,7 @@ class FakeWheel:
         return self.base_count + math.floor(self._pos + 1e-9)
 
 
-class FakeSupply:
+class FakeSupply(MotorSupply):
     def __init__(self) -> None:
         self.v = 12.0
 
