@@ -48,6 +48,21 @@ _CLEAN = {
     "emulator/campaign/__init__.py": "",
     "emulator/campaign/jobs.py": "import emulator.experiments.run\nimport host.link\n",
     "emulator/cli.py": "import emulator.experiments.run\nimport emulator.campaign.jobs\n",
+    "emulator/interfaces.py": "",
+    "emulator/noise.py": "",
+    "emulator/chips/__init__.py": "",
+    "emulator/chips/lis3dh.py": "import emulator.interfaces\nimport emulator.sensors.inertial\n",
+    "emulator/firmware/motor_controller.py": "import emulator.interfaces\nimport emulator.firmware.base\n",
+    "emulator/plant/__init__.py": "",
+    "emulator/plant/wheel.py": "import emulator.interfaces\nimport emulator.noise\n",
+    "emulator/power/__init__.py": "",
+    "emulator/power/rails.py": "import emulator.interfaces\n",
+    "emulator/world/__init__.py": "",
+    "emulator/world/truth.py": "import emulator.interfaces\n",
+    "emulator/sensors/__init__.py": "",
+    "emulator/sensors/inertial.py": "import emulator.noise\n",
+    "emulator/scenario/__init__.py": "",
+    "emulator/scenario/sections.py": "import emulator.plant.wheel\nimport emulator.chips.lis3dh\n",
 }
 
 
@@ -60,6 +75,14 @@ _CLEAN = {
     ("emulator/bus.py", "import emulator.cli", "the emulator core never imports the top layer"),
     ("emulator/bus.py", "import emulator.campaign.jobs",
      "the emulator core never imports the top layer"),
+    ("emulator/chips/lis3dh.py", "import emulator.world.truth", "chips and firmware import no world"),
+    ("emulator/firmware/motor_controller.py", "import emulator.plant.wheel",
+     "chips and firmware import no world"),
+    ("emulator/firmware/motor_controller.py", "import emulator.power.rails",
+     "chips and firmware import no world"),
+    ("emulator/scenario/sections.py", "import emulator.firmware.motor_controller",
+     "the scenario never imports the firmware"),
+    ("emulator/plant/wheel.py", "import emulator.sensors.inertial", "the plant never imports the sensors"),
 ])
 def test_each_contract_breaks_on_its_forbidden_import(tmp_path: Path, module: str, bad_import: str,
                                                        contract: str) -> None:

@@ -19,7 +19,7 @@ import numpy as np
 from emulator.chips.regmap import OdrTimer, Reg, RegisterChip, RegMap
 from emulator.clock import VirtualClock
 from emulator.interfaces import Truth
-from emulator.sensors.noise import NormalPool
+from emulator.noise import NormalPool
 from emulator.sensors.params import TemperatureParams
 
 ADDRESS = 0x2A

@@ -24,7 +24,7 @@ import numpy as np
 from emulator.chips.regmap import OdrTimer, Reg, RegisterChip, RegMap
 from emulator.clock import VirtualClock, round_half_even
 from emulator.interfaces import Truth
-from emulator.sensors.noise import NormalPool
+from emulator.noise import NormalPool
 from emulator.sensors.params import ProximityParams
 
 ADDRESS = 0x13

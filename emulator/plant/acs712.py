@@ -8,12 +8,9 @@ offset (normal, OFFSET_SIGMA_V); noise is white gaussian with sigma = p-p / 6 pe
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
-if TYPE_CHECKING:  # imported at the first reading (see output_v)
-    from emulator.sensors.noise import NormalPool
+from emulator.noise import NormalPool
 
 SENSITIVITY_V_PER_A = 0.185   # (D)
 ZERO_CURRENT_V = 2.5          # (D) VCC / 2 at VCC = 5 V
@@ -53,9 +50,6 @@ class ACS712:
             # is built (its encoder phase) come first, as before.
             pool = self._pool
             if pool is None:
-                # imported here: emulator.sensors imports emulator.scenario, which imports us
-                from emulator.sensors.noise import NormalPool
-
                 pool = self._pool = NormalPool(self._rng)
             v += self.noise_sigma_v * pool.take()
         if v < 0.0:

@@ -1,7 +1,6 @@
 """Measurement models of the sensor module's chips: error model, noise, parameters."""
 
 from emulator.sensors.inertial import InertialModel, quantise
-from emulator.sensors.noise import NormalPool
 from emulator.sensors.params import (
     CHIP_NAMES,
     DigitalProximityParams,
@@ -28,7 +27,6 @@ __all__ = [
     "L3GD20Params",
     "LIS3DHParams",
     "MAX21000Params",
-    "NormalPool",
     "ProximityParams",
     "SensorModuleParams",
     "TemperatureParams",

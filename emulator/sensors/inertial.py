@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from emulator.sensors.noise import NormalPool
+from emulator.noise import NormalPool
 from emulator.sensors.params import InertialParams
 
 _MAX_PENDING = 1024  # runs of deferred samples kept before they are caught up anyway

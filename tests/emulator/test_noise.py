@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from emulator.sensors.noise import _BLOCK, NormalPool
+from emulator.noise import _BLOCK, NormalPool
 
 
 def _reference(n: int) -> list[float]:
