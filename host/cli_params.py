@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import os
+from pathlib import Path
 from typing import Any
 
 import click
@@ -41,3 +43,20 @@ class FiniteFloat(click.ParamType):
 
     def __repr__(self) -> str:
         return f"FiniteFloat{self._range()}"
+
+
+class OutputFile(click.Path):
+    """A file the command will write: its directory must exist and the path must not be a
+    directory, checked when the command line is read, so a mistake costs no run."""
+
+    def __init__(self) -> None:
+        super().__init__(dir_okay=False, path_type=Path)
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        path = Path(os.fsdecode(super().convert(value, param, ctx)))
+        parent = path.resolve().parent
+        if not parent.is_dir():
+            # one line, as a failure to write would be (not the usage of a mistyped flag)
+            flag = param.opts[0] if param is not None and param.opts else "output"
+            raise click.ClickException(f"{flag} {path}: no directory {parent}")
+        return path
