@@ -40,7 +40,6 @@ from emulator.smbus_xfer import (
 )
 
 I2C_M_TEN: Final = 0x0010
-_I2C_M_RD: Final[int] = I2C_M_RD  # read on every message: a C static, not a module lookup
 SMBUS_DATA_SIZE = I2C_SMBUS_BLOCK_MAX + 2  # union i2c_smbus_data: block[34]
 # struct i2c_msg as ctypes lays it out on a 64-bit little-endian host (linux/i2c.h): u16 addr,
 # flags, len, then the buffer pointer at 8; ``_MsgView`` reads it so, anything else the slow way
@@ -268,7 +267,7 @@ class SMBus:
             length = (head >> 32) & 0xFFFF
             if flags & I2C_M_TEN:
                 raise OSError(errno.EINVAL, "10-bit addresses are not supported")
-            if flags & _I2C_M_RD:
+            if flags & I2C_M_RD:
                 msgs.append(I2CMessage(addr, True, b"", length))
                 n_reads += 1
             else:

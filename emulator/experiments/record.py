@@ -63,7 +63,7 @@ class RunRecording:
         feed.json_channel(LINK_EVENTS_TOPIC, LINK_EVENT)
         self.links = LinkWatch({name: getattr(rig.robot, attr) for name, attr in _DRIVERS.items()},
                                on_change=self._link)
-        self.session.syncs.append(self.links.check)  # compiled: this module is not
+        self.session.syncs.append(self.links.check)
         self.on_tick = self.estimate.on_tick
         rig.tick_observers.append(self.on_tick)
         feed.flush()  # the host's channels, for a live viewer

@@ -39,7 +39,7 @@ class InertialModel:
         p = params
         self._pool = NormalPool(rng)
         # draws in a fixed order so the same seed gives the same chip
-        # typed: ``tolist()`` is Any (docs/dev/compiled.md, "rules")
+        # typed: ``tolist()`` is Any (docs/dev/compiled.md, the rules)
         g: list[float] = rng.standard_normal(3 + 3 + 6 + 3 + 3).tolist()
         if unit_rng is not None:
             # the properties fixed when the chip was made (scale, cross-axis, bias tempco)

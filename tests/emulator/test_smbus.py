@@ -147,3 +147,48 @@ def test_facade_has_the_smbus2_interface():
     ]
     for name in names:
         assert hasattr(smbus2.SMBus, name) and hasattr(SMBus, name), name
+
+
+def _rig_pair():
+    out = []
+    for _ in range(2):
+        clock = VirtualClock()
+        bus = I2CBus(clock)
+        dev = RegisterFile()
+        bus.attach(0x20, dev)
+        out.append((SMBus(bus), dev, clock))
+    return out
+
+
+# transactions as (write bytes | read length) per message, each run twice on the same messages
+# (the views are kept per message object, and the second run must see their current contents)
+@pytest.mark.parametrize("parts", [
+    [b"\x10", 4],
+    [b"\x05\xaa\xbb"],
+    [b"\x40", 1, b"\x41", 2],
+    [3],
+    [b"\x00", 32, b"\xf0\x01\x02"],
+    [b""],
+])
+def test_the_message_views_give_what_the_ctypes_fields_give(parts):
+    """``SMBus.i2c_rdwr`` reads reused ``i2c_msg`` structs through memory views; the plain
+    path (``_i2c_rdwr_ctypes``, the ctypes fields) must give the same transfers and reads."""
+    (fast, fast_dev, fast_clock), (plain, plain_dev, plain_clock) = _rig_pair()
+
+    def messages():
+        return [i2c_msg.write(0x20, p) if isinstance(p, bytes) else i2c_msg.read(0x20, p)
+                for p in parts]
+
+    fast_msgs, plain_msgs = messages(), messages()
+    for round_ in range(2):
+        if round_:  # the same message objects, their first written byte changed
+            for msgs in (fast_msgs, plain_msgs):
+                for m in msgs:
+                    if not m.flags and m.len:
+                        m.buf[0] = bytes(((m.buf[0][0] + 7) & 0xFF,))
+        fast.i2c_rdwr(*fast_msgs)
+        plain._i2c_rdwr_ctypes(plain_msgs)
+        assert [bytes(m) for m in fast_msgs] == [bytes(m) for m in plain_msgs]
+        assert fast_dev.writes == plain_dev.writes
+        assert fast_dev.regs == plain_dev.regs
+        assert fast_clock.now_ns() == plain_clock.now_ns()
