@@ -13,6 +13,7 @@ import click
 
 from emulator.campaign.engine import ENGINES, EngineError
 from host.cli_params import OutputFile
+from host.progress import Progress
 
 
 class _CampaignGroup(click.Group):
@@ -36,10 +37,11 @@ def campaign_grp() -> None:
 
 
 class _Progress:
-    """Runs done / total, failures so far and the ETA, on stderr when it is a terminal."""
+    """Runs done / total, failures so far and the ETA on stderr (host.progress: a redrawn
+    line on a terminal, a line every few seconds in a log)."""
 
     def __init__(self) -> None:
-        self.bar: Any = None
+        self.bar: Progress | None = None
         self.failures: Counter[str] = Counter()
 
     def start(self, total: int, skipped: int) -> None:
@@ -47,25 +49,22 @@ class _Progress:
             click.echo(f"resuming: {skipped} of {total} runs already in the results", err=True)
         if total == skipped:
             return
-        label = f"campaign {total - skipped} runs"
-        self.bar = click.progressbar(length=total - skipped, label=label, show_eta=True,
-                                     show_pos=True, file=sys.stderr, item_show_func=self._status)
-        if sys.stderr.isatty():
-            self.bar.render_progress()
+        self.bar = Progress("campaign", total - skipped, "runs")
+        self.bar.update(0, self._status())
 
-    def _status(self, _: Any) -> str:
+    def _status(self) -> str:
         detail = ", ".join(f"{n} {o}" for o, n in sorted(self.failures.items()))
         return f"{sum(self.failures.values())} failed" + (f" ({detail})" if detail else "")
 
     def row(self, row: dict[str, Any]) -> None:
         if row["outcome"] != "completed":
             self.failures[row["outcome"]] += 1
-        if self.bar is not None and sys.stderr.isatty():
-            self.bar.update(1, row)
+        if self.bar is not None:
+            self.bar.update(self.bar.done + 1, self._status())
 
     def close(self) -> None:
-        if self.bar is not None and sys.stderr.isatty():
-            self.bar.render_finish()
+        if self.bar is not None:
+            self.bar.close()
 
 
 def _interrupt(signum: int, frame: Any) -> None:
@@ -126,13 +125,26 @@ def run_cmd(spec_path: Path, out: Path, workers: int | None, scheduler: str | No
 @click.argument("results", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--plot", type=OutputFile(), default=None,
               help="write the outcome counts and metric distributions to this PNG")
+@click.option("--metric", "metrics", multiple=True, metavar="COLUMN",
+              help="a column to plot (repeatable, in this order) [default: those that vary, "
+                   "the spec's own first, at most 11]")
 @click.option("--json", "as_json", is_flag=True, help="machine-readable summary on stdout")
-def report_cmd(results: Path, plot: Path | None, as_json: bool) -> None:
+def report_cmd(results: Path, plot: Path | None, metrics: tuple[str, ...], as_json: bool) -> None:
     """Per variant: outcome counts and median / p90 / max of the errors and counters."""
     from emulator.campaign.jobs import COLUMNS
-    from emulator.campaign.report import plot_report, report_dict, report_text, summarize
+    from emulator.campaign.report import (
+        UnknownMetric,
+        plot_metrics,
+        plot_report,
+        report_dict,
+        report_text,
+        summarize,
+    )
     from emulator.campaign.store import ResultsUnreadable, parts_dir, read_results
 
+    if metrics and plot is None:
+        raise click.BadParameter("chooses what --plot shows: give --plot too",
+                                 param_hint="--metric")
     if not results.exists() and not parts_dir(results).is_dir():  # parts: a running campaign
         raise click.ClickException(f"{results}: no such results file")
     try:
@@ -142,14 +154,26 @@ def report_cmd(results: Path, plot: Path | None, as_json: bool) -> None:
     if len(t) == 0:
         raise click.ClickException(f"{results}: no runs in it")
     summaries = summarize(t)
+    shown: list[str] = []
+    left_out: list[str] = []
     if plot is not None:
-        plot_report(summaries, plot, f"campaign {results.name}")
+        try:
+            shown, left_out = plot_metrics(summaries, list(metrics))
+        except UnknownMetric as e:
+            raise click.BadParameter(str(e), param_hint="--metric") from None
+        plot_report(summaries, plot, f"campaign {results.name}", shown)
     if as_json:
         d = report_dict(str(results), t, summaries)
         if plot is not None:
             d["plot"] = str(plot)
+            d["plot_metrics"] = shown
         click.echo(json.dumps(d, indent=2))
         return
     click.echo(report_text(str(results), t, summaries))
     if plot is not None:
-        click.echo(f"plot: {plot}")
+        click.echo(f"plot: {plot}: outcomes, {', '.join(shown) or 'no metric that varies'}")
+        if left_out:
+            some = ", ".join(left_out[:5]) + (f" and {len(left_out) - 5} more"
+                                              if len(left_out) > 5 else "")
+            click.echo(f"  not plotted (constant, or past {len(shown)} panels): {some}; "
+                       "choose with --metric")

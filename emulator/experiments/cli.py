@@ -14,6 +14,7 @@ import click
 # only what the options need at import: the models, the host and the MCAP stack are
 # imported by the command that runs (`robot-emu --help` starts in a fraction of the time)
 from host.cli_params import FiniteFloat, OutputFile
+from host.progress import Progress
 from host.robot_constants import GYRO_CALIBRATION_SAMPLES
 
 EXIT_ABORTED = 4
@@ -30,29 +31,6 @@ def _faults(specs: tuple[str, ...]) -> list[tuple[str, dict[str, Any]]]:
         return fault_flags(specs)
     except FaultError as e:
         raise click.ClickException(str(e)) from None
-
-
-class _Progress:
-    """A progress bar on stderr for long runs; silent when stderr is not a terminal or --json."""
-
-    def __init__(self, label: str, total: int, enabled: bool) -> None:
-        self.enabled = enabled and sys.stderr.isatty()
-        self.total = total
-        self.label = label
-        self.done = 0
-
-    def update(self, done: int) -> None:
-        if not self.enabled:
-            return
-        self.done = done
-        width = 30
-        filled = int(width * done / max(self.total, 1))
-        sys.stderr.write(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] {done}/{self.total}")
-        sys.stderr.flush()
-
-    def close(self) -> None:
-        if self.enabled:
-            sys.stderr.write("\n")
 
 
 def recordable(fn: Callable[..., None]) -> Callable[..., None]:
@@ -141,11 +119,11 @@ def run_cmd(scenario: str | None, seed: int, script: Path | None, faults: tuple[
     from emulator.experiments.run import report_text, run_job
 
     fault_specs = _faults(faults)
-    bar = _Progress("running", 1, not as_json)
+    bar = Progress("robot-emu run", 1, "commands", enabled=not as_json)
 
-    def on_line(i: int, total: int) -> None:
+    def on_line(done: int, total: int) -> None:
         bar.total = total
-        bar.update(i)
+        bar.update(done)
 
     try:
         report, rec = run_job(scenario, seed=seed, script=script, faults=fault_specs,
@@ -153,6 +131,8 @@ def run_cmd(scenario: str | None, seed: int, script: Path | None, faults: tuple[
                                                  calibration_samples=calibration_samples),
                               capture=capture,
                               on_line=on_line)
+        if report["outcome"] == "completed":
+            bar.update(bar.total)
     finally:
         bar.close()
     if plot is not None:
@@ -164,7 +144,8 @@ def run_cmd(scenario: str | None, seed: int, script: Path | None, faults: tuple[
     if as_json:
         click.echo(json.dumps(report, indent=2))
     else:
-        click.echo(report_text(report))
+        injected = [kind for kind, _ in fault_specs]
+        click.echo(report_text(report, injected, rec.startup_nacks))
         if plot is not None:
             click.echo(f"plot: {plot}")
     if report["outcome"] != "completed":
@@ -204,8 +185,8 @@ def _cell(v: Any) -> str:
     return "-" if v is None else str(v)
 
 
-def _bar(label: str, as_json: bool) -> tuple[_Progress, Callable[[int, int], None]]:
-    bar = _Progress(label, 1, not as_json)
+def _bar(label: str, as_json: bool) -> tuple[Progress, Callable[[int, int], None]]:
+    bar = Progress(label, 1, "runs", enabled=not as_json)
 
     def update(done: int, total: int) -> None:
         bar.total = total
@@ -249,7 +230,7 @@ def drift_cmd(t_s: float, beta: float, n: int, scenario: str | None, seed: int, 
     from emulator.experiments.procedures import drift
     from emulator.experiments.thesis import DRIFT_TABLE
 
-    bar, update = _bar("drift runs", as_json)
+    bar, update = _bar("experiment drift", as_json)
     try:
         r = drift(t_s, beta, n, seed=seed, scenario=scenario, progress=update)
     finally:
@@ -294,9 +275,10 @@ def straight_cmd(v_mm_s: float, s_mm: float, n: int, stop: str, scenario: str | 
     result = r.as_dict()
     result["thesis"] = None if ref is None else {"ex_mm": ref.ex_mm, "ey_mm": ref.ey_mm}
     if plot is not None:
-        from emulator.experiments.plots import plot_trajectories
+        from emulator.experiments.plots import plot_straight
 
-        plot_trajectories([("straight", r.samples)], plot, f"{n} x {s_mm:g} mm at {v_mm_s:g} mm/s")
+        plot_straight(r, plot, f"straight: {n} x {s_mm:g} mm at {v_mm_s:g} mm/s, seed {seed}",
+                      None if ref is None else (ref.ex_mm, ref.ey_mm))
         result["plot"] = str(plot)
     rows = [[v_mm_s, s_mm, n, r.ex_mm, r.ey_mm,
              None if ref is None else ref.ex_mm, None if ref is None else ref.ey_mm]]
@@ -332,7 +314,7 @@ def rotate_cmd(angle_deg: float, n: int, speed_mm_s: float, correction_factor: f
     from emulator.experiments.rotation import rotate
 
     mode = "turns" if independent else "cycles"
-    bar, update = _bar("rotation runs", as_json)
+    bar, update = _bar("experiment rotate", as_json)
     try:
         r = rotate(angle_deg, n, speed_mm_s, correction_factor, direction, seed=seed, runs=runs,
                    scenario=scenario, mode=mode, stop=stop, progress=update)
@@ -376,7 +358,7 @@ def square_cmd(side_mm: float, n: int, speed_mm_s: float, stop: str, paths_plot:
     before each run; centres of gravity and E_max,syst."""
     from emulator.experiments.procedures import square
 
-    bar, update = _bar("UMBmark runs", as_json)
+    bar, update = _bar("experiment square", as_json)
     try:
         r = square(side_mm, n, speed_mm_s, seed=seed, scenario=scenario, stop=stop,
                    progress=update)
@@ -392,7 +374,8 @@ def square_cmd(side_mm: float, n: int, speed_mm_s: float, stop: str, paths_plot:
     if paths_plot is not None:
         from emulator.experiments.plots import plot_trajectories
 
-        plot_trajectories(r.paths, paths_plot, title)
+        plot_trajectories(r.paths, paths_plot, title,
+                          groups=[run.direction.upper() for run in r.result.runs])
         result["paths_plot"] = str(paths_plot)
     rows = [[run["direction"], run["seed"], run["ex_mm"], run["ey_mm"]] for run in result["runs"]]
     u = r.result
