@@ -62,7 +62,9 @@ _CLEAN = {
     "emulator/sensors/__init__.py": "",
     "emulator/sensors/inertial.py": "import emulator.noise\n",
     "emulator/scenario/__init__.py": "",
-    "emulator/scenario/sections.py": "import emulator.plant.wheel\nimport emulator.chips.lis3dh\n",
+    "emulator/firmware/motor_params.py": "",
+    "emulator/scenario/sections.py": ("import emulator.plant.wheel\nimport emulator.chips.lis3dh\n"
+                                      "import emulator.firmware.motor_params\n"),
 }
 
 
@@ -94,7 +96,7 @@ def test_each_contract_breaks_on_its_forbidden_import(tmp_path: Path, module: st
     (tmp_path / ".importlinter").write_text(_ini(config))
     r = _lint(tmp_path, tmp_path / ".importlinter")
     assert r.returncode == 1, r.stdout + r.stderr
-    broken = [line for line in r.stdout.splitlines() if line.endswith("BROKEN")]
+    broken = [line for line in r.stdout.splitlines() if " BROKEN" in line]  # "BROKEN (1 ignored ...)"
     assert any(line.startswith(contract) for line in broken), r.stdout + r.stderr
 
 

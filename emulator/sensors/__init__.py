@@ -28,6 +28,7 @@ __all__ = [
     "L3GD20Params",
     "LIS3DHParams",
     "MAX21000Params",
+    "NormalPool",
     "ProximityParams",
     "SensorModuleParams",
     "TemperatureParams",

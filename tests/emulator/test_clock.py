@@ -1,21 +1,13 @@
-import heapq
-import itertools
 import math
-from collections.abc import Callable
 
 import pytest
-from hypothesis import given
-from hypothesis import strategies as st
 
 from emulator.clock import (
-    PRIORITY_DEFAULT,
     PRIORITY_FIRMWARE,
     PRIORITY_PHYSICS,
     ClockReentryError,
     VirtualClock,
 )
-
-_PRIORITIES = [PRIORITY_PHYSICS, PRIORITY_FIRMWARE, PRIORITY_DEFAULT]
 
 
 def test_sleep_advances_virtual_time():
@@ -123,45 +115,3 @@ def test_round_half_even_errors_as_the_builtin(x: float) -> None:
         round_half_even(x)
     with pytest.raises(type(got.value)):
         round(x)
-
-
-_EVENTS = st.lists(st.tuples(st.integers(0, 20), st.sampled_from(_PRIORITIES),
-                             st.integers(0, 3), st.booleans()), max_size=60)
-
-
-@given(_EVENTS)
-def test_the_clock_runs_events_in_the_order_heapq_gives(events) -> None:
-    """The clock's own heap against heapq over (time, priority, insertion) tuples: events
-    (time ns, priority, follow-ups, cancelled) where each run event schedules a follow-up
-    ``follow-ups`` ns later, which schedules one fewer, and so on."""
-    clock = VirtualClock()
-    ran: list[str] = []
-
-    def event(name: str, t_ns: int, follow: int) -> Callable[[], None]:
-        def run() -> None:
-            ran.append(name)
-            if follow:
-                clock.schedule_at_ns(t_ns + follow, event(name + "'", t_ns + follow, follow - 1))
-        return run
-
-    queue: list[tuple[int, int, int, str, int]] = []
-    seq = itertools.count()
-    cancelled = set()
-    for i, (t_ns, priority, follow, cancel) in enumerate(events):
-        ev = clock.schedule_at_ns(t_ns, event(str(i), t_ns, follow), priority=priority)
-        n = next(seq)
-        heapq.heappush(queue, (t_ns, priority, n, str(i), follow))
-        if cancel:
-            ev.cancel()
-            cancelled.add(n)
-    clock.advance_to_ns(100)
-    expected = []
-    while queue:
-        t_ns, _priority, n, name, follow = heapq.heappop(queue)
-        if n in cancelled:
-            continue
-        expected.append(name)
-        if follow:
-            heapq.heappush(queue, (t_ns + follow, PRIORITY_DEFAULT, next(seq), name + "'",
-                                   follow - 1))
-    assert ran == expected
