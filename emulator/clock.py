@@ -78,10 +78,9 @@ def _before(a: Event, b: Event) -> bool:
     return a.seq < b.seq
 
 
-# The queue is a binary heap of Events ordered by their own fields, not heapq over
-# (time, priority, seq, event) tuples: heapq compares tuples through generic rich
-# compares and every push builds a tuple, where these compare native ints (compiled).
-# The keys are unique, so the run order is the same for any correct heap.
+# The queue is a binary heap of Events ordered by their own fields (time, priority, seq),
+# not heapq over tuples of them: no tuple per push, the keys compared as ints. The keys are
+# unique, so the run order is the same for any correct heap.
 def _sift_up(heap: list[Event], pos: int) -> None:
     ev = heap[pos]
     while pos > 0:
@@ -155,7 +154,7 @@ class VirtualClock:
         t_ns = self._now_ns + dt_ns
         heap = self._heap
         # fast path: the bus advances the clock three times per message, and
-        # most of those steps have no event due (the next is the 1 ms physics step)
+        # most of those steps have no event due (the next is the physics step, 2 ms by default)
         if dt_ns >= 0 and not self._running and (not heap or heap[0].time_ns > t_ns):
             self._now_ns = t_ns
             return
