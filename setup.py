@@ -35,7 +35,7 @@ PACKAGES = ("protocol", "emulator", "host")
 # anything is imported), command lines and their option tables, the devnode (GObject
 # callbacks), experiments and plots, campaigns, the conformance suite, the async
 # drivers, the pytest plugin, the backends registry, the GPIO and control servers, the
-# served robot's clock (a socket round trip per call), the
+# served robot's clock (a socket round trip per call), the CLIs' progress lines, the
 # scenario (read once, before a run: its dataclasses answer unknown sections through
 # __getattr__ and __dict__) and the fault registry (it builds one method per fault kind
 # onto its class), the recording's worker plumbing (a subprocess and its pipes: nothing
@@ -44,7 +44,7 @@ SKIP_DIRS = {"devnode", "experiments", "campaign", "scenarios", "scripts", "conf
              "aio", "scenario"}
 SKIP_FILES = {"__init__.py", "cli.py", "pytest_plugin.py", "_native.py", "backends.py", "gpio.py",
               "control.py", "aio.py", "capture.py", "cli_params.py", "injector.py", "worker.py",
-              "served_clock.py"}
+              "served_clock.py", "progress.py"}
 MANIFEST = ROOT / "protocol" / "_native_manifest.json"
 BUILD_LOG = ROOT / "protocol" / "_native_build.txt"  # the last build's outcome, one line
 # pyproject's [tool.mypy] lists whole packages, which mypyc would compile too: the
