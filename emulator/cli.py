@@ -45,6 +45,11 @@ from emulator.campaign.cli import campaign_grp  # noqa: E402
 
 main.add_command(campaign_grp)
 
+# explore: search fault schedules for the smallest that breaks a property (docs/explore.md)
+from emulator.explore.cli import explore_cmd  # noqa: E402
+
+main.add_command(explore_cmd)
+
 
 if __name__ == "__main__":
     main()

@@ -138,7 +138,7 @@ def _run(job: RunJob) -> dict[str, Any]:
     from emulator.experiments.rig import RigOptions
     from emulator.experiments.run import run_job
 
-    report, _ = run_job(job.scenario, seed=job.seed, script=_script_file(job),
+    report, _ = run_job(job.scenario, seed=job.seed, script=script_file(job),
                         faults=job.faults, options=RigOptions(method=job.method))
     goal, err = report["goal"], report["error"]
     return {
@@ -202,7 +202,7 @@ def _run_experiment(job: RunJob) -> dict[str, Any]:
     return row
 
 
-def _script_file(job: RunJob) -> Path:
+def script_file(job: RunJob) -> Path:
     """The job's script text as a file on this worker (run_job reads a path), once per text."""
     text = str(job.script_text)
     key = hashlib.sha256(text.encode()).hexdigest()[:16]

@@ -8,6 +8,8 @@ from emulator.faults.spec import FaultError, FaultKind, FaultParam
 from emulator.faults.text import (
     check_fault,
     fault_flags,
+    format_fault_flag,
+    format_fault_table,
     parse_fault_flag,
     parse_value,
     scenario_fault,
@@ -22,6 +24,8 @@ __all__ = [
     "Faults",
     "check_fault",
     "fault_flags",
+    "format_fault_flag",
+    "format_fault_table",
     "parse_fault_flag",
     "parse_value",
     "scenario_fault",

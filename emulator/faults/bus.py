@@ -10,6 +10,7 @@ from emulator.bus import BusTap, I2CBus
 from emulator.clock import seconds_to_ns
 from emulator.faults.oracle import corruption_verdict
 from emulator.faults.spec import FaultError, FaultKind, FaultParam, duration_param, time_param
+from protocol import BATTERY_ADC_ADDRESS, MOTOR_ADDRESS, SENSOR_ADDRESS
 
 if TYPE_CHECKING:
     from emulator.faults.injector import Faults
@@ -100,7 +101,9 @@ def _nack(f: Faults, p: dict[str, Any]) -> None:
     f.record("nack:armed", f"0x{p['address']:02X}", start_s=start_s, duration_s=duration_s)
 
 
-ADDRESS = FaultParam("address", "address", "7-bit host-bus address (0x10, 0x11, 0x48)")
+ADDRESS = FaultParam("address", "address", "7-bit host-bus address (0x10, 0x11, 0x48)",
+                     targets=(("motor", (MOTOR_ADDRESS,)), ("sensor", (SENSOR_ADDRESS,)),
+                              ("battery", (BATTERY_ADC_ADDRESS,))))
 
 KINDS: tuple[FaultKind, ...] = (
     FaultKind(
@@ -108,11 +111,13 @@ KINDS: tuple[FaultKind, ...] = (
         (ADDRESS,
          FaultParam("direction", "str", "which messages", default="response",
                     choices=("response", "request")),
-         FaultParam("rate", "float", "fraction of the messages hit", default=0.01, min=0.0, max=1.0),
-         FaultParam("bits", "int", "bits flipped per hit message", default=1, min=1),
+         FaultParam("rate", "float", "fraction of the messages hit", default=0.01, min=0.0, max=1.0,
+                    step=0.001),
+         # a search flips up to a byte's worth: more is a frame no check could be asked to catch
+         FaultParam("bits", "int", "bits flipped per hit message", default=1, min=1, search=(1, 8)),
          time_param("start_s", "window start"),
          time_param("end_s", "window end (none: to the end of the run)", optional=True,
-                    default=None)),
+                    default=None, after="start_s")),
         _corrupt),
     FaultKind(
         "nack", "`address` does not acknowledge from `start_s` for `duration_s` (none: for ever).",

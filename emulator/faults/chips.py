@@ -13,6 +13,8 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from emulator.faults.spec import FaultError, FaultKind, FaultParam, duration_param, time_param
+from emulator.sensors.params import CHIP_NAMES
+from protocol import N_PROXIMITY
 
 if TYPE_CHECKING:
     from emulator.faults.injector import Faults
@@ -71,24 +73,37 @@ def _branch_stuck_closed(f: Faults, p: dict[str, Any]) -> None:
     f.at(p["at_s"], fire)
 
 
+# the chips on the internal bus (the Sharp detectors are wired to GPIOs), and those of them
+# with a measurement to bias or freeze (the IMUs and the magnetometer: InertialModel)
+BUS_CHIPS = tuple(n for n in CHIP_NAMES if not n.startswith("gp2y0d340k"))
+MEASURING_CHIPS = tuple(n for n in BUS_CHIPS
+                        if n.rsplit("_", 1)[0] in ("lis3dh", "l3gd20", "max21000", "hmc5883l"))
+
 CHIP = FaultParam("chip", "str", "lis3dh_0/1, l3gd20_0/1, max21000_0/1, hmc5883l, tmp421, "
-                  "max4562_0..3, vcnl4020_0..11")
+                  "max4562_0..3, vcnl4020_0..11", targets=(("sensor", BUS_CHIPS),))
+MEASURING_CHIP = FaultParam("chip", "str", CHIP.doc, targets=(("sensor", MEASURING_CHIPS),))
 
 KINDS: tuple[FaultKind, ...] = (
     FaultKind("chip_fail", "The chip stops acknowledging on the internal bus (at 0 s: absent "
               "from boot).", (CHIP, time_param("start_s", "window start"),
                               duration_param("window length")), _chip_fail, needs="chips"),
     FaultKind("sensor_stuck", "The chip's measurement freezes at its last value (a hung ADC).",
-              (CHIP, time_param("start_s", "window start"), duration_param("window length")),
+              (MEASURING_CHIP, time_param("start_s", "window start"),
+               duration_param("window length")),
               _sensor_stuck, needs="chips"),
     FaultKind("sensor_bias", "A step in the chip's bias, in its measured unit (g, dps, gauss) "
               "per axis x, y, z.",
-              (CHIP, FaultParam("bias", "vec3", "x, y, z step", default=(0.0, 0.0, 0.0),
-                                unit="g, dps or gauss"), time_param("at_s", "when")),
+              # a search draws each axis within +-10 of the chip's unit: a large step for
+              # every chip (the LIS3DH's boot range is 2 g, the gyros' 250 dps)
+              (MEASURING_CHIP, FaultParam("bias", "vec3", "x, y, z step",
+                                          default=(0.0, 0.0, 0.0), unit="g, dps or gauss",
+                                          search=(0.0, 10.0), step=0.1),
+               time_param("at_s", "when")),
               _sensor_bias, needs="chips"),
     FaultKind("branch_stuck_closed", "The MAX4562 switch of proximity sensor `sensor`'s branch "
               "sticks closed.",
-              (FaultParam("sensor", "int", "proximity sensor index", min=0, max=11),
+              (FaultParam("sensor", "int", "proximity sensor index", min=0, max=11,
+                          targets=(("sensor", tuple(range(N_PROXIMITY))),)),
                time_param("at_s", "when")),
               _branch_stuck_closed, needs="chips"),
 )

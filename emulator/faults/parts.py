@@ -10,6 +10,7 @@ import numpy as np
 
 from emulator.clock import PRIORITY_POWER
 from emulator.faults.spec import FaultError, FaultKind, FaultParam, duration_param, time_param
+from emulator.plant.drivetrain import WHEEL_NAMES
 from emulator.plant.hbridge import ALERT_OVERCURRENT, ALERT_THERMAL
 from protocol import ResetCause
 
@@ -120,9 +121,10 @@ def _battery_profile(f: Faults, p: dict[str, Any]) -> None:
     ev = clock.schedule_every(p["step_s"], apply, start_s=start, priority=PRIORITY_POWER)
 
 
-MODULE = FaultParam("module", "target", "firmware module: motor or sensor")
+MODULE = FaultParam("module", "target", "firmware module: motor or sensor",
+                    targets=(("motor", ("motor",)), ("sensor", ("sensor",))))
 WHEEL = FaultParam("wheel", "target", "0..3 in protocol order, or left_front, left_rear, "
-                   "right_front, right_rear")
+                   "right_front, right_rear", targets=(("motor", WHEEL_NAMES),))
 AT = time_param("at_s", "when")
 START = time_param("start_s", "window start")
 
@@ -138,13 +140,15 @@ KINDS: tuple[FaultKind, ...] = (
     FaultKind(
         "slow_module",
         "From `at_s` the module needs `factor` x its ready times (a slower firmware build).",
-        (MODULE, FaultParam("factor", "float", "ready-time multiplier", default=10.0, gt=0.0), AT),
+        (MODULE, FaultParam("factor", "float", "ready-time multiplier", default=10.0, gt=0.0,
+                            search=(1.0, 20.0), step=0.1), AT),
         _slow_module, needs="modules"),
     FaultKind(
         "wheel_slip",
         "The wheel's tyre keeps only `grip` of its friction (oil, dust, a bump).",
         (WHEEL, FaultParam("grip", "float", "fraction of the friction kept", default=0.3,
-                           gt=0.0, max=1.0), START, duration_param("window length")),
+                           gt=0.0, max=1.0, search=(1.0, 0.05), step=0.01), START,
+         duration_param("window length")),
         _wheel_slip, needs="wheels"),
     FaultKind(
         "lock_wheel", "The wheel jams (a stone in the gearbox): it stops turning, its motor stalls.",
@@ -156,7 +160,8 @@ KINDS: tuple[FaultKind, ...] = (
         _encoder_dropout, needs="wheels"),
     FaultKind(
         "encoder_glitch", "Spurious edges: the MCU's count jumps by `counts` (signed) at `at_s`.",
-        (WHEEL, FaultParam("counts", "int", "signed count jump", default=100), AT),
+        (WHEEL, FaultParam("counts", "int", "signed count jump", default=100, search=(0, 1000)),
+         AT),
         _encoder_glitch, needs="wheels"),
     FaultKind(
         "bridge_alert",
@@ -167,7 +172,10 @@ KINDS: tuple[FaultKind, ...] = (
     FaultKind(
         "battery_profile",
         "Open-circuit volts over time, linear between `(t_s, volts)` points, held after the last.",
-        (FaultParam("points", "points", "(t_s, volts) pairs, times increasing", unit="s, V"),
+        # a search draws up to four points from a charged 3S pack (11.1 V nominal) down to
+        # below the 9.3 V cutoff of hardware.md
+        (FaultParam("points", "points", "(t_s, volts) pairs, times increasing", unit="s, V",
+                    targets=(("battery", ()),), search=(11.1, 8.0), step=0.1),
          FaultParam("step_s", "duration", "update period", default=0.01, unit="s", gt=0.0)),
         _battery_profile, needs="battery"),
 )

@@ -42,6 +42,15 @@ class FaultParam:
     gt: float | None = None
     choices: tuple[Any, ...] | None = None
     optional: bool = False  # None is accepted (an open end: "for ever")
+    # What a fault search draws (emulator.strategies), declared here beside the bounds:
+    # ``targets``: the values of a target per part of the robot ("motor", "sensor",
+    # "battery"), mildest first; ``search``: (mildest, worst) where the bounds leave the
+    # range open (the search shrinks toward the mildest); ``step``: the grid it draws on;
+    # ``after``: a time that is never before that parameter (a window's end).
+    targets: tuple[tuple[str, tuple[Any, ...]], ...] = ()
+    search: tuple[float, float] | None = None
+    step: float | None = None
+    after: str | None = None
 
     def __post_init__(self) -> None:
         if self.type not in TYPES:
@@ -148,11 +157,18 @@ class FaultKind:
         return out
 
 
-def time_param(name: str, doc: str, *, optional: bool = False, default: Any = 0.0) -> FaultParam:
-    """A virtual time in seconds, >= 0."""
-    return FaultParam(name, "time", doc, default=default, unit="s", min=0.0, optional=optional)
+TIME_STEP_S = 0.1
+"""The grid a fault search draws times and durations on: fine enough for a 10 Hz host loop,
+coarse enough that a shrink reaches the earliest failing time in a few runs."""
+
+
+def time_param(name: str, doc: str, *, optional: bool = False, default: Any = 0.0,
+               after: str | None = None) -> FaultParam:
+    """A virtual time in seconds, >= 0 (``after``: never before that parameter)."""
+    return FaultParam(name, "time", doc, default=default, unit="s", min=0.0, optional=optional,
+                      step=TIME_STEP_S, after=after)
 
 
 def duration_param(doc: str, default: Any = None) -> FaultParam:
     return FaultParam("duration_s", "duration", doc, default=default, unit="s", min=0.0,
-                      optional=True)
+                      optional=True, step=TIME_STEP_S)

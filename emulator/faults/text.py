@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from typing import Any
 
 from emulator.faults.spec import FaultError
@@ -84,3 +85,61 @@ def fault_flags(specs: tuple[str, ...] | list[str]) -> list[tuple[str, dict[str,
             raise FaultError(f"--fault {e}") from None
         out.append((kind, params))
     return out
+
+
+# -- the other way: a fault as text a user pastes --------------------------------------
+def format_fault_flag(kind: str, params: dict[str, Any]) -> str:
+    """The ``--fault`` text that ``parse_fault_flag`` reads back as ``(kind, params)``:
+    ``corrupt:address=0x10,rate=0.25``, ``sensor_bias:chip=l3gd20_0,bias=0;0;5``."""
+    types = _param_types(kind)
+    items = [f"{name}={_flag_value(value, types.get(name, ''))}" for name, value in params.items()]
+    return f"{kind}:{','.join(items)}" if items else kind
+
+
+def format_fault_table(kind: str, params: dict[str, Any]) -> str:
+    """The fault as a scenario file's ``[[faults]]`` table (``scenario_fault`` reads it)."""
+    types = _param_types(kind)
+    lines = ["[[faults]]", f"type = {json.dumps(kind)}"]
+    for name, value in params.items():
+        if value is not None:  # none is each optional parameter's default: the key left out
+            lines.append(f"{name} = {_toml_value(value, types.get(name, ''))}")
+    return "\n".join(lines) + "\n"
+
+
+def _param_types(kind: str) -> dict[str, str]:
+    from emulator.faults.injector import FAULT_KINDS
+
+    k = FAULT_KINDS.get(kind)
+    return {} if k is None else {p.name: p.type for p in k.params}
+
+
+def _number(v: Any) -> str:
+    """A number as short as it reads back exactly: 20 for 20.0, 0.25, 1e-05."""
+    if isinstance(v, float) and v.is_integer() and abs(v) < 1e15:
+        return str(int(v))
+    return repr(v)
+
+
+def _flag_value(v: Any, ptype: str) -> str:
+    if v is None:
+        return "none"
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if ptype == "address" and isinstance(v, int):
+        return f"0x{v:02X}"
+    if isinstance(v, list | tuple):
+        return ";".join("/".join(_number(x) for x in item) if isinstance(item, list | tuple)
+                        else _number(item) for item in v)
+    return _number(v) if isinstance(v, int | float) else str(v)
+
+
+def _toml_value(v: Any, ptype: str) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if ptype == "address" and isinstance(v, int):
+        return f"0x{v:02X}"
+    if isinstance(v, list | tuple):
+        return "[" + ", ".join(_toml_value(x, "") for x in v) + "]"
+    if isinstance(v, int | float):
+        return _number(v)
+    return json.dumps(str(v))  # a TOML basic string: JSON's escapes are TOML's
