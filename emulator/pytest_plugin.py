@@ -8,7 +8,8 @@ enough::
         ...
 
 ``emulated_robot`` is a seeded ``Emulator`` (default scenario unless the
-marker names one); ``robot_bus`` is its smbus2-compatible bus.
+marker names one); ``robot_bus`` is its smbus2-compatible bus;
+``emulated_robot_factory`` builds a fresh one per call (with faults: property tests).
 
 Async tests (pytest-asyncio, strict mode) run in the robot's virtual time when
 they use ``virtual_robot`` (or a fixture built on it: ``motor_client``,
@@ -69,6 +70,22 @@ def emulated_robot(request: pytest.FixtureRequest) -> Any:
 @pytest.fixture
 def robot_bus(emulated_robot: Any) -> Any:
     return emulated_robot.bus
+
+
+@pytest.fixture(scope="session")
+def emulated_robot_factory() -> Callable[..., Any]:
+    """``emulated_robot_factory(scenario=None, seed=0, faults=())``: a fresh Emulator with
+    those faults applied, one per call. Session-scoped, so a Hypothesis test can build a
+    robot per example (``emulator.strategies``; docs/explore.md)."""
+    from emulator import Emulator
+
+    def make(scenario: Any = None, seed: int = 0, faults: Any = ()) -> Any:
+        emu = Emulator(scenario=scenario, seed=seed)
+        for kind, params in faults:
+            emu.faults.apply(kind, params)
+        return emu
+
+    return make
 
 
 # -- virtual time for async tests ------------------------------------------------------

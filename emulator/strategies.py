@@ -54,7 +54,8 @@ def fault_schedules(*, kinds: Iterable[str] | None = None, exclude: Iterable[str
 def faults(*, kinds: Iterable[str] | None = None, exclude: Iterable[str] = (),
            span_s: tuple[float, float] = (0.0, 60.0),
            modules: Iterable[str] = PARTS) -> st.SearchStrategy[Fault]:
-    """One fault of ``kinds`` but ``exclude``; shrinks toward the registry's first kind."""
+    """One fault of ``kinds`` but ``exclude``; shrinks toward the kinds with the fewest
+    parameters to draw, then the registry's order."""
     names = kind_names(kinds, exclude, modules)
     return st.one_of([fault_of(n, span_s=span_s, modules=modules) for n in names])
 

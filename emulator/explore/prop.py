@@ -172,7 +172,9 @@ class _Eval:
         if isinstance(node, ast.Constant):
             return node.value
         if isinstance(node, ast.Name | ast.Attribute | ast.Subscript):
-            return self._lookup(node)
+            value = self._lookup(node)
+            self.names[ast.unparse(node)] = _plain(value)  # the whole name, not its parts
+            return value
         if isinstance(node, ast.BoolOp):
             is_and = isinstance(node.op, ast.And)
             value: Any = None
@@ -225,7 +227,6 @@ class _Eval:
             if not isinstance(inner, list):
                 raise PropertyError(f"{_dotted(node.value)} is not a list")
             value = inner[index]
-        self.names[ast.unparse(node)] = _plain(value)
         return value
 
 

@@ -60,8 +60,10 @@ class Runs:
     for is not counted anywhere; ``stop_ahead()`` cancels what is still pending."""
 
     def __init__(self, job_for: Callable[[list[Fault]], RunJob], label: str,
-                 executor: Executor | None = None, window: int = 0) -> None:
+                 executor: Executor | None = None, window: int = 0,
+                 run: Callable[[RunJob], dict[str, Any]] = run_schedule) -> None:
         self.job_for = job_for
+        self.run = run  # module-level (an engine pickles it); tests give a model of a run
         self.label = label  # the script as the report names it (a worker has a copy)
         self.executor = executor
         self.window = window
@@ -80,7 +82,7 @@ class Runs:
             return self.results[key]
         self._top_up(key)
         fut = self._ahead.pop(key, None)
-        report = fut.result() if fut is not None else run_schedule(self.job_for(schedule))
+        report = fut.result() if fut is not None else self.run(self.job_for(schedule))
         if "script" in report:
             report["script"] = self.label
         self.results[key] = report
@@ -92,7 +94,7 @@ class Runs:
         i = self._position[key]
         for k, s in self._order[i:i + 1 + self.window]:
             if k not in self.results and k not in self._ahead:
-                self._ahead[k] = self.executor.submit(run_schedule, self.job_for(s))
+                self._ahead[k] = self.executor.submit(self.run, self.job_for(s))
 
     def stop_ahead(self) -> None:
         for fut in self._ahead.values():
