@@ -31,13 +31,13 @@ class PropertyError(ValueError):
 
 FUNCTIONS: dict[str, Callable[..., Any]] = {"abs": abs, "min": min, "max": max, "len": len,
                                             "round": round}
-_BINARY = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
+_BINARY: dict[type, Callable[[Any, Any], Any]] = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
            ast.Div: operator.truediv, ast.FloorDiv: operator.floordiv, ast.Mod: operator.mod}
-_COMPARE = {ast.Eq: operator.eq, ast.NotEq: operator.ne, ast.Lt: operator.lt,
+_COMPARE: dict[type, Callable[[Any, Any], Any]] = {ast.Eq: operator.eq, ast.NotEq: operator.ne, ast.Lt: operator.lt,
             ast.LtE: operator.le, ast.Gt: operator.gt, ast.GtE: operator.ge,
             ast.Is: operator.is_, ast.IsNot: operator.is_not,
             ast.In: lambda a, b: a in b, ast.NotIn: lambda a, b: a not in b}
-_UNARY = {ast.Not: operator.not_, ast.USub: operator.neg, ast.UAdd: operator.pos}
+_UNARY: dict[type, Callable[[Any], Any]] = {ast.Not: operator.not_, ast.USub: operator.neg, ast.UAdd: operator.pos}
 _PREDICATE = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$")
 
 
@@ -172,9 +172,9 @@ class _Eval:
         if isinstance(node, ast.Constant):
             return node.value
         if isinstance(node, ast.Name | ast.Attribute | ast.Subscript):
-            value = self._lookup(node)
-            self.names[ast.unparse(node)] = _plain(value)  # the whole name, not its parts
-            return value
+            found = self._lookup(node)
+            self.names[ast.unparse(node)] = _plain(found)  # the whole name, not its parts
+            return found
         if isinstance(node, ast.BoolOp):
             is_and = isinstance(node.op, ast.And)
             value: Any = None
@@ -277,4 +277,4 @@ def _load_predicate(text: str) -> Callable[[dict[str, Any]], Any]:
     fn = getattr(module, fn_name, None)
     if not callable(fn):
         raise PropertyError(f"--property {text}: {module_name} has no function {fn_name!r}")
-    return fn  # type: ignore[no-any-return]
+    return fn

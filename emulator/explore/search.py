@@ -171,7 +171,7 @@ def _hypothesis(strategy: Any, config: SearchConfig) -> Callable[[Callable[[list
                  verbosity=Verbosity.quiet, print_blob=False)
 
     def decorate(fn: Callable[[list[Fault]], None]) -> Callable[[], None]:
-        return seed(config.seed)(s(given(strategy)(fn)))  # type: ignore[no-any-return]
+        return seed(config.seed)(s(given(strategy)(fn)))
 
     return decorate
 
