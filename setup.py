@@ -39,12 +39,14 @@ PACKAGES = ("protocol", "emulator", "host")
 # scenario (read once, before a run: its dataclasses answer unknown sections through
 # __getattr__ and __dict__) and the fault registry (it builds one method per fault kind
 # onto its class), the recording's worker plumbing (a subprocess and its pipes: nothing
-# per message that is not C already), and the build chooser itself.
+# per message that is not C already), the build chooser itself, and the fault search
+# (explore, strategies: Hypothesis reads the signatures of the functions it is given,
+# which compiled functions do not have; one run costs it far more than its own code).
 SKIP_DIRS = {"devnode", "experiments", "campaign", "scenarios", "scripts", "conformance",
-             "aio", "scenario"}
+             "aio", "scenario", "explore"}
 SKIP_FILES = {"__init__.py", "cli.py", "pytest_plugin.py", "_native.py", "backends.py", "gpio.py",
               "control.py", "aio.py", "capture.py", "cli_params.py", "injector.py", "worker.py",
-              "served_clock.py"}
+              "served_clock.py", "strategies.py"}
 MANIFEST = ROOT / "protocol" / "_native_manifest.json"
 BUILD_LOG = ROOT / "protocol" / "_native_build.txt"  # the last build's outcome, one line
 # pyproject's [tool.mypy] lists whole packages, which mypyc would compile too: the
