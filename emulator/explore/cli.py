@@ -180,6 +180,10 @@ def _explore(prop: Any, setup: dict[str, Any], *, budget: int, seed: int,
             found = search(prop, runs, config, progress)
     except (PropertyError, EngineError) as e:
         raise BadInput(str(e)) from None
+    except KeyboardInterrupt:
+        progress.close()
+        click.echo("interrupted: nothing written", err=True)
+        return 130
     finally:
         progress.close()
     scenario, script = setup["scenario"], setup["script"]
@@ -187,10 +191,10 @@ def _explore(prop: Any, setup: dict[str, Any], *, budget: int, seed: int,
         "seed": seed, "budget": budget, "kinds": setup["kinds"], "max_faults": max_faults,
         "workers": workers, "scheduler": scheduler}, scenario=scenario, script=script,
         seed=seed, out=out)
+    if found.minimal is not None:  # once more here: the plot, the recording, and a check
+        d["minimal"]["reproduced"] = _replay(job_for(found.minimal), found.minimal_result,
+                                             out, record, f"{prop.text}: minimal schedule")
     report.write(d, found, out, scenario, seed, script)
-    if record and found.minimal is not None:
-        d["files"]["record"] = str(_record(job_for(found.minimal), out / report.RECORD_FILE))
-        (out / report.SUMMARY_FILE).write_text(json.dumps(d, indent=2) + "\n", encoding="utf-8")
     click.echo(json.dumps(d, indent=2) if as_json else report.text(d))
     return EXIT_VIOLATION if found.minimal is not None else 0
 
@@ -205,11 +209,21 @@ def _check_recording() -> None:
         raise BadInput(str(e)) from None
 
 
-def _record(job: Any, path: Path) -> Path:
-    """The minimal run once more, recorded (the same seed and faults: the same run)."""
+def _replay(job: Any, result: dict[str, Any] | None, out: Path, record: bool,
+            title: str) -> bool:
+    """The minimal run once more, in this process: its paths plotted (``minimal.png``),
+    recorded with ``--record``; whether it gave the search's result again."""
+    from emulator.campaign.jobs import script_file
+    from emulator.experiments.plots import plot_trajectories
     from emulator.experiments.record import recording_rigs
-    from emulator.explore.runs import run_schedule
+    from emulator.experiments.rig import RigOptions
+    from emulator.experiments.run import run_job
+    from emulator.explore import report as rep
 
-    with recording_rigs(path):
-        run_schedule(job)
-    return path
+    out.mkdir(parents=True, exist_ok=True)
+    (out / rep.RECORD_FILE).unlink(missing_ok=True)  # an older search's
+    with recording_rigs(out / rep.RECORD_FILE if record else None):
+        again, rec = run_job(job.scenario, seed=job.seed, script=script_file(job),
+                             faults=job.faults, options=RigOptions(method=job.method))
+    plot_trajectories([("minimal", rec.samples)], out / rep.PLOT_FILE, title)
+    return rep.same_run(again, result or {})

@@ -21,6 +21,17 @@ SCENARIO_FILE = "minimal.toml"
 RUN_FILE = "run.json"
 SUMMARY_FILE = "explore.json"
 RECORD_FILE = "minimal.mcap"
+PLOT_FILE = "minimal.png"
+WALL_KEYS = ("wall_time_s", "realtime_factor")  # what differs between two runs of one job
+
+
+def same_run(a: dict[str, Any], b: dict[str, Any]) -> bool:
+    """Whether two reports are of the same run (all but the wall clock and the script's
+    path, which is a worker's copy)."""
+    def plain(r: dict[str, Any]) -> dict[str, Any]:
+        return {k: v for k, v in r.items() if k not in (*WALL_KEYS, "script")}
+
+    return plain(a) == plain(b)
 
 
 def run_command(schedule: list[Fault], *, scenario: str | None, script: str | None,
@@ -91,9 +102,12 @@ def write(d: dict[str, Any], found: SearchResult, out: Path, scenario: str | Non
     older reproducer in ``out`` is removed: it would answer another search)."""
     out.mkdir(parents=True, exist_ok=True)
     files: dict[str, str] = {}
-    for name in (COMMAND_FILE, SCENARIO_FILE, RUN_FILE, RECORD_FILE):
+    for name in (COMMAND_FILE, SCENARIO_FILE, RUN_FILE):
         (out / name).unlink(missing_ok=True)
-    if found.minimal is not None:
+    if found.minimal is None:  # the replay's files are of an older search
+        for name in (RECORD_FILE, PLOT_FILE):
+            (out / name).unlink(missing_ok=True)
+    else:
         m = d["minimal"]
         files["command"] = _put(out / COMMAND_FILE, m["command"] + "\n")
         files["scenario"] = _put(out / SCENARIO_FILE, scenario_text(found.minimal, scenario))
@@ -102,6 +116,9 @@ def write(d: dict[str, Any], found: SearchResult, out: Path, scenario: str | Non
         if script is not None:
             again += ["--script", script]
         m["scenario_command"] = " ".join(shlex.quote(a) for a in again)
+        for what, name in (("plot", PLOT_FILE), ("record", RECORD_FILE)):
+            if (out / name).exists():
+                files[what] = str(out / name)
     files["summary"] = str(out / SUMMARY_FILE)
     d["files"] = files
     _put(out / SUMMARY_FILE, json.dumps(d, indent=2) + "\n")
@@ -117,7 +134,7 @@ def text(d: dict[str, Any]) -> str:
     """The summary as the terminal shows it."""
     lines = [f"robot-emu explore: property {d['property']!r}, seed {d['seed']}, "
              f"budget {d['budget']}, kinds {', '.join(d['kinds'])}, at most {d['max_faults']} "
-             f"faults in {d['span_s'][0]:g}..{d['span_s'][1]:g} s"]
+             f"fault{'s' if d['max_faults'] != 1 else ''} in {d['span_s'][0]:g}..{d['span_s'][1]:g} s"]
     if d["minimal"] is None:
         lines.append(f"no violation: {d['tried']} schedules tried, the property held for each")
     else:
@@ -133,6 +150,8 @@ def text(d: dict[str, Any]) -> str:
         run = m["run"]
         lines.append(f"run: outcome {run.get('outcome')}"
                      + (f" ({run['reason']})" if run.get("reason") else ""))
+        if not m.get("reproduced", True):
+            lines.append("WARNING: the replay of the minimal schedule gave another result")
         lines.append(f"reproduce: {m['command']}")
         if "scenario_command" in m:
             lines.append(f"       or: {m['scenario_command']}")

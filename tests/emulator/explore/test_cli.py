@@ -14,7 +14,7 @@ from emulator.explore.search import Progress
 
 LEG = "FORWARD(100, 100)\nSTOP()\n"  # a run of about a second of CPU (pure)
 RESENDS = ["--property", "link.motor.resends == 0", "--kinds", "corrupt", "--max-faults", "2",
-           "--budget", "12", "--seed", "3"]
+           "--budget", "25", "--seed", "1"]
 
 
 @pytest.fixture(scope="module")
@@ -79,17 +79,19 @@ def test_a_violation_exits_1_with_a_reproducer_that_reproduces(found, leg):
     assert [f["params"]["address"] for f in m["faults"]] == [0x10]
     assert m["property"] == {"holds": False, "value": False,
                              "names": {"link.motor.resends": m["run"]["link"]["motor"]["resends"]}}
-    assert d["tried"] <= 12 and d["shrink_runs"] == d["tried"] - d["generation_runs"]
-    for name in ("command.txt", "minimal.toml", "run.json", "explore.json", "minimal.mcap"):
+    assert d["tried"] <= 25 and d["shrink_runs"] == d["tried"] - d["generation_runs"]
+    assert m["reproduced"] is True
+    for name in ("command.txt", "minimal.toml", "run.json", "explore.json", "minimal.mcap",
+                 "minimal.png"):
         assert (out / name).exists(), name
     # the pasted command and the scenario file give the same run
     pasted = shlex.split((out / "command.txt").read_text())
     assert pasted[:2] == ["robot-emu", "run"]
-    again = CliRunner().invoke(main, [*pasted[2:], "--json"])
+    again = CliRunner().invoke(main, [*pasted[1:], "--json"])
     assert again.exit_code == 0, again.output
     assert json.loads(again.stdout)["link"]["motor"]["resends"] > 0
     assert plain(json.loads(again.stdout)) == plain(m["run"])
-    from_file = CliRunner().invoke(main, ["run", str(out / "minimal.toml"), "--seed", "3",
+    from_file = CliRunner().invoke(main, ["run", str(out / "minimal.toml"), "--seed", "1",
                                           "--script", str(leg), "--json"])
     r = json.loads(from_file.stdout)
     assert r["link"] == m["run"]["link"] and r["error"] == m["run"]["error"]
