@@ -54,7 +54,9 @@ def scenario_text(schedule: list[Fault], scenario: str | None) -> str:
     head = (f"# {scenario} with the faults robot-emu explore found\n" if scenario is not None
             else "# the default robot with the faults robot-emu explore found\n")
     body = "\n".join(format_fault_table(kind, params) for kind, params in schedule)
-    return base + ("\n" if base and not base.endswith("\n") else "") + "\n" + head + body
+    if base:
+        base += ("\n" if not base.endswith("\n") else "") + "\n"
+    return base + head + body
 
 
 def faults_json(schedule: list[Fault] | None) -> list[dict[str, Any]] | None:
