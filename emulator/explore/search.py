@@ -3,9 +3,10 @@ that breaks the property and shrinks it, all within the budget of runs.
 
 Reproducible by construction: Hypothesis is seeded with ``--seed`` (``hypothesis.seed``),
 has no example database, runs only its generate and shrink phases, and sees the same
-answer for the same schedule every time (each is run once; ``Runs``). Its one wall-clock
-limit, five minutes of shrinking, is lifted for the search (``_no_shrink_deadline``):
-``--budget`` bounds the shrink instead, so a slow machine finds what a fast one finds.
+answer for the same schedule every time (each is run once; ``Runs``). What else its
+engine depends on (a wall-clock limit on shrinking, constants from the modules imported
+so far) is fixed while the search runs (``_reproducible``): ``--budget`` bounds the
+shrink, so a slow machine finds what a fast one finds.
 
 The budget counts distinct schedules run, the fault-free baseline first (it gives the
 time span faults are drawn in). Once it is spent while generating, the search ends; while
@@ -147,7 +148,7 @@ def search(prop: Property, runs: Runs, config: SearchConfig,
     if runs.executor is not None:
         runs.plan(_generation_order(strategy, config, seen))
     try:
-        with _no_shrink_deadline():
+        with _reproducible():
             _hypothesis(strategy, config)(ask)()
     except _Spent:
         out.budget_spent = True
@@ -191,24 +192,40 @@ def _generation_order(strategy: Any, config: SearchConfig, seen: set[Key]) -> li
         keys.add(key)
         order.append(schedule)
 
-    with contextlib.suppress(_Spent), _no_shrink_deadline():
+    with contextlib.suppress(_Spent), _reproducible():
         _hypothesis(strategy, config)(dry)()
     return order
 
 
 @contextlib.contextmanager
-def _no_shrink_deadline() -> Iterator[None]:
-    """Hypothesis stops shrinking after five minutes of wall clock (its engine's
-    MAX_SHRINKING_SECONDS, no setting): a result that depended on the machine's speed.
-    The budget bounds the shrink here, so the limit is lifted while the search runs."""
-    from hypothesis.internal.conjecture import engine
+def _reproducible() -> Iterator[None]:
+    """Two things of Hypothesis's engine that depend on more than the seed, fixed while
+    the search runs (neither has a setting):
 
-    old = getattr(engine, "MAX_SHRINKING_SECONDS", None)
-    if old is None:  # another Hypothesis: nothing to lift
-        yield
-        return
-    engine.MAX_SHRINKING_SECONDS = 10**9
+    - it stops shrinking after five minutes of wall clock (MAX_SHRINKING_SECONDS): a
+      slow machine would find another schedule. The budget bounds the shrink instead.
+    - it mixes into its draws constants read from the "local" modules imported so far
+      (``providers._get_local_constants``; an editable install is local): the same seed
+      would draw other schedules in a process that has imported other modules. The
+      search draws without them (Hypothesis's built-in constants stay)."""
+    from hypothesis.internal.conjecture import engine, providers
+
+    patches: list[tuple[Any, str, Any]] = []
+    if hasattr(engine, "MAX_SHRINKING_SECONDS"):
+        patches.append((engine, "MAX_SHRINKING_SECONDS", 10**9))
+    if hasattr(providers, "_get_local_constants") and hasattr(providers, "Constants"):
+        none = providers.Constants()
+        patches.append((providers, "_get_local_constants", lambda: none))
+    cache = getattr(getattr(providers, "CONSTANTS_CACHE", None), "cache", None)
+    old = [(obj, name, getattr(obj, name)) for obj, name, _ in patches]
+    for obj, name, value in patches:
+        setattr(obj, name, value)
+    if cache is not None:  # what it chose from the constants it had read so far
+        cache.clear()
     try:
         yield
     finally:
-        engine.MAX_SHRINKING_SECONDS = old
+        for obj, name, value in old:
+            setattr(obj, name, value)
+        if cache is not None:
+            cache.clear()

@@ -14,7 +14,7 @@ from emulator.explore.search import Progress
 
 LEG = "FORWARD(100, 100)\nSTOP()\n"  # a run of about a second of CPU (pure)
 RESENDS = ["--property", "link.motor.resends == 0", "--kinds", "corrupt", "--max-faults", "2",
-           "--budget", "25", "--seed", "1"]
+           "--budget", "25", "--seed", "4"]
 
 
 @pytest.fixture(scope="module")
@@ -91,7 +91,7 @@ def test_a_violation_exits_1_with_a_reproducer_that_reproduces(found, leg):
     assert again.exit_code == 0, again.output
     assert json.loads(again.stdout)["link"]["motor"]["resends"] > 0
     assert plain(json.loads(again.stdout)) == plain(m["run"])
-    from_file = CliRunner().invoke(main, ["run", str(out / "minimal.toml"), "--seed", "1",
+    from_file = CliRunner().invoke(main, ["run", str(out / "minimal.toml"), "--seed", "4",
                                           "--script", str(leg), "--json"])
     r = json.loads(from_file.stdout)
     assert r["link"] == m["run"]["link"] and r["error"] == m["run"]["error"]

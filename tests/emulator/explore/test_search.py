@@ -96,3 +96,16 @@ def test_an_unknown_name_stops_at_the_first_result():
     with pytest.raises(PropertyError, match="no 'link.sensor'"):
         explore("link.sensor.resends == 0", budget=10)
     assert len(CALLS) == 1
+
+
+def test_the_search_does_not_depend_on_what_else_is_imported(tmp_path, monkeypatch):
+    # Hypothesis mixes constants of the local modules imported so far into its draws
+    before = explore("link.motor.resends == 0", budget=60, seed=1)
+    runs_before = list(CALLS)
+    (tmp_path / "lots_of_constants.py").write_text(
+        f"NUMBERS = {list(range(1, 1000, 3))}\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    __import__("lots_of_constants")
+    after = explore("link.motor.resends == 0", budget=60, seed=1)
+    assert CALLS == runs_before  # the same schedules, in the same order
+    assert (after.minimal, after.progress) == (before.minimal, before.progress)
