@@ -47,7 +47,11 @@ _CLEAN = {
     "emulator/pytest_plugin.py": "import host.link\n",
     "emulator/campaign/__init__.py": "",
     "emulator/campaign/jobs.py": "import emulator.experiments.run\nimport host.link\n",
-    "emulator/cli.py": "import emulator.experiments.run\nimport emulator.campaign.jobs\n",
+    "emulator/explore/__init__.py": "",
+    "emulator/explore/cli.py": ("import emulator.experiments.run\nimport emulator.campaign.jobs\n"
+                                "import host.link\n"),
+    "emulator/cli.py": ("import emulator.experiments.run\nimport emulator.campaign.jobs\n"
+                        "import emulator.explore.cli\n"),
 }
 
 
@@ -59,6 +63,8 @@ _CLEAN = {
     ("emulator/bus.py", "import emulator.experiments.run", "the emulator core never imports the top layer"),
     ("emulator/bus.py", "import emulator.cli", "the emulator core never imports the top layer"),
     ("emulator/bus.py", "import emulator.campaign.jobs",
+     "the emulator core never imports the top layer"),
+    ("emulator/bus.py", "import emulator.explore.cli",
      "the emulator core never imports the top layer"),
 ])
 def test_each_contract_breaks_on_its_forbidden_import(tmp_path: Path, module: str, bad_import: str,

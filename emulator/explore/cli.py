@@ -120,6 +120,10 @@ def explore_cmd(scenario: str | None, script: str | None, prop_text: str, budget
     if record:
         _check_recording()
     setup = _setup(scenario, script, seed, kinds)
+    try:  # a directory that cannot be written is found before the runs, not after them
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise BadInput(f"--out {out}: {e.strerror}") from None
     code = _explore(prop, setup, budget=budget, seed=seed, kinds=kinds, max_faults=max_faults,
                     out=out, as_json=as_json, record=record, workers=workers,
                     scheduler=scheduler)
@@ -181,8 +185,7 @@ def _explore(prop: Any, setup: dict[str, Any], *, budget: int, seed: int,
     except (PropertyError, EngineError) as e:
         raise BadInput(str(e)) from None
     except KeyboardInterrupt:
-        progress.close()
-        click.echo("interrupted: nothing written", err=True)
+        click.echo("\ninterrupted: nothing written", err=True)
         return 130
     finally:
         progress.close()

@@ -57,13 +57,14 @@ def found(leg, tmp_path_factory):
      "--workers is for a local cluster"),
     (["--property", "outcome == 'completed'", "--budget", "0"], "--budget"),
     (["--property", "outcome == 'completed'", "--script", "/no/such.txt"], "does not exist"),
+    (["--property", "outcome == 'completed'", "--out", "/dev/null/d"], "--out /dev/null/d"),
 ])
 def test_bad_input_is_one_line_and_exit_2_before_any_run(args, message, tmp_path, monkeypatch):
     def no_run(self, schedule):
         raise AssertionError("a run started")
 
     monkeypatch.setattr(Runs, "result", no_run)
-    res = explore([*args, "--out", str(tmp_path / "d")])
+    res = explore(["--out", str(tmp_path / "d"), *args])  # an --out in args wins
     assert res.exit_code == 2, res.output
     assert message in res.output
     assert "Traceback" not in res.output
