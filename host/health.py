@@ -19,7 +19,13 @@ from host.clock import Clock
 from host.drivers import BatteryMonitor, MotorController, SensorModule
 from host.link import LinkError
 from host.motion.supervision import WHEEL_NAMES, PowerLost, SupervisionConfig
-from host.robot_constants import BRIDGE_MIN_SUPPLY_V, IMU_PRESENCE_BITS
+from host.robot_constants import BRIDGE_MIN_SUPPLY_V
+from protocol import Presence
+
+
+def imu_chips(unit: int) -> tuple[Presence, Presence]:
+    """The GET_PRESENCE bits of IMU unit ``unit``'s chips: its LIS3DH and its L3GD20."""
+    return Presence[f"LIS3DH_{unit}"], Presence[f"L3GD20_{unit}"]
 
 
 class RobotHealth:
@@ -52,7 +58,7 @@ class RobotHealth:
     def imu_missing(self) -> str | None:
         """The IMU unit's chips absent from the module's presence map, or None."""
         present = self.sensors.presence()
-        absent = [n for n, bit in IMU_PRESENCE_BITS[self.imu_unit].items() if not present & (1 << bit)]
+        absent = [chip.name.lower() for chip in imu_chips(self.imu_unit) if not present & chip]
         if absent:
             return f"IMU unit {self.imu_unit} unusable: {', '.join(absent)} absent (SENSOR_MISSING)"
         return None

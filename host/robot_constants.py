@@ -1,6 +1,7 @@
 """Physical constants of the robot, each in one place with its source.
 
-Protocol values (addresses, encoder resolution, field ranges) come from ``protocol``.
+Protocol values (addresses, encoder resolution, field ranges, the GET_PRESENCE bits of
+the chips: ``protocol.Presence``) come from ``protocol``.
 
 Marks as in hardware.md: (T) thesis, (D) datasheet/driver, (A) our assumption.
 """
@@ -72,7 +73,3 @@ BRIDGE_MIN_SUPPLY_V: Final = 10.0
 """TB6569FG works from 10 V: below it the motor line cannot drive (D, hardware.md s.3)."""
 CUTOFF_ON_V: Final = 9.6
 """The undervoltage comparator reconnects the lines at this pack voltage (T, hardware.md s.2)."""
-
-# -- sensor module presence bits (protocol-v1.md s.6) ----------------------------------------
-IMU_PRESENCE_BITS: Final = {0: {"lis3dh_0": 0, "l3gd20_0": 2}, 1: {"lis3dh_1": 1, "l3gd20_1": 3}}
-"""GET_PRESENCE bits of the chips of IMU unit k (LIS3DH k and L3GD20 k)."""

@@ -1,7 +1,7 @@
 """Async host code: the link and module drivers for an asyncio program.
 
 ``AsyncProtocolClient`` runs the same link rules as ``host.link.ProtocolClient``
-(``host.link_rules.LinkRules``: re-reads, BUSY retries, resends, counters, typed
+(``host.link.rules.LinkRules``: re-reads, BUSY retries, resends, counters, typed
 errors); its ready-time waits are ``await asyncio.sleep``, so other tasks run
 meanwhile. It works on the real robot over ``smbus2.SMBus(1)`` in a normal
 event loop, and against the emulator in ``emulator.aio.VirtualTimeLoop``; it
@@ -14,7 +14,7 @@ from host.aio.drivers import (
     AsyncMotorController,
     AsyncSensorModule,
 )
-from host.aio.link import AsyncProtocolClient
+from host.link.aio import AsyncProtocolClient
 
 __all__ = [
     "AsyncBatteryMonitor",

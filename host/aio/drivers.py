@@ -1,17 +1,12 @@
 """Async module drivers over ``AsyncProtocolClient``.
 
-Each method awaits one command and builds the same value as its sync twin in
-``host.drivers``, from the same types and helpers (``Identity``,
-``ModuleStatus``, ``ImuConfig``, ``RawImu``, ``DriveState``, ``uptime_went_back``);
-the battery monitor runs the sync ``BatteryMonitor`` itself (one combined
-``i2c_rdwr`` per channel, no ready time to wait).
-
-Reboot detection follows host.drivers.base: a GET_STATUS whose uptime went back
-(the u32 wrap excepted) or whose reset cause changed is a reboot; it is checked
-after a NACK, when GET_ENCODERS' timestamp goes back and when GET_IMU's sample counter
-restarts (``host.drivers.imu_seq``), and answered with
-``epoch += 1`` and ``initialise()`` again. GET_ENCODERS readings pass the sync driver's
-plausibility rules (``host.plausibility.EncoderCheck``, one implementation).
+They run the sync drivers' rules (``host.drivers.rules``: reboot detection and
+reconfiguration, GET_ENCODERS' plausibility, GET_IMU's sample counter), awaiting each
+command the rules ask for (``_run``) with the event loop's time as the host time, and
+return the same values (``Identity``, ``ModuleStatus``, ``RawImu``, ``DriveState``,
+``EncoderReading``). The rules' state (``epoch``, ``reboots``, ``implausible``,
+``imu_config``...) reads through the driver. The battery monitor runs the sync
+``BatteryMonitor`` itself (one combined ``i2c_rdwr`` per channel, no ready time to wait).
 """
 
 from __future__ import annotations
@@ -20,169 +15,110 @@ import asyncio
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from host.aio.link import AsyncProtocolClient
-from host.drivers.base import Identity, ModuleStatus
 from host.drivers.battery import BatteryMonitor, BatteryReading
-from host.drivers.imu_seq import SeqWatch
-from host.drivers.motor import DEFAULT_WATCHDOG_MS, DriveState, MotorController
-from host.drivers.sensors import ImuConfig, RawImu, SensorModule
-from host.errors import RetriesExhausted, WrongModule
-from host.link import Bus, NoAcknowledge
+from host.drivers.rules import CALL, ModuleRules, MotorRules, Plan, SensorModuleRules, T
+from host.drivers.values import DriveState, Identity, ModuleStatus, RawImu
+from host.link import Bus
+from host.link.aio import AsyncProtocolClient
 from host.motion.interfaces import EncoderReading
-from host.plausibility import IMPLAUSIBLE_RETRIES, PLAUSIBLE, WENT_BACK, EncoderCheck, EncoderSample
-from host.robot_constants import BATTERY_ADC_ADDRESS, DEFAULT_IMU_CONFIG
-from host.uptime import uptime_floor_ms, uptime_went_back
+from host.robot_constants import BATTERY_ADC_ADDRESS
+from protocol import DEFAULT_WATCHDOG_MS
 
 
 class AsyncModuleDriver:
-    EXPECTED_MODULE_ID: int = 0
-
-    def __init__(self, client: AsyncProtocolClient) -> None:
+    def __init__(self, client: AsyncProtocolClient, rules: ModuleRules | None = None) -> None:
         self.client = client
-        self.epoch = 0
-        self.reboots = 0
-        self._last_status: ModuleStatus | None = None
-        self._last_uptime_ms: int | None = None
-        self._last_uptime_t = 0.0
-        self._suspect = False
+        self.rules = rules if rules is not None else ModuleRules(client.address, client.note_rejected)
+
+    def __getattr__(self, name: str) -> Any:
+        if name == "rules":  # not set yet (a copy being built): no rules to read through
+            raise AttributeError(name)
+        return getattr(self.rules, name)  # the rules' state: epoch, reboots, imu_config...
+
+    async def _run(self, plan: Plan[T]) -> T:
+        """Do what the rules' ``plan`` asks, awaiting each command; its value."""
+        loop = asyncio.get_running_loop()
+        result: Any = None
+        error: Exception | None = None
+        try:
+            while True:
+                if error is None:
+                    action, arg = plan.send(result)
+                else:  # the rules decide what an error means
+                    action, arg = plan.throw(error)
+                    error = None
+                if action == CALL:
+                    try:
+                        result = await self.client.ask(arg[0], arg[1])
+                    except Exception as exc:
+                        error = exc
+                else:
+                    result = loop.time()
+        except StopIteration as stop:
+            value: T = stop.value
+            return value
 
     async def call(self, name: str, **fields: Any) -> dict[str, Any]:
-        try:
-            r = await self.client.call(name, **fields)
-        except NoAcknowledge:
-            self._suspect = True
-            raise
-        if self._suspect and name != "GET_STATUS":
-            self._suspect = False
-            await self.check_reboot()
-        return r
+        return await self._run(self.rules.call_fields(name, fields))
+
+    async def ask(self, name: str, **fields: Any) -> Any:
+        return await self._run(self.rules.call(name, fields))
 
     async def identify(self) -> Identity:
-        return Identity(**await self.call("IDENTIFY"))
+        return await self._run(self.rules.identify())
 
     async def status(self) -> ModuleStatus:
-        st = ModuleStatus(**await self.call("GET_STATUS"))
-        last = self._last_status
-        floor = self._uptime_floor_ms()
-        rebooted = last is not None and (
-            st.reset_cause != last.reset_cause
-            or (floor is not None and uptime_went_back(st.uptime_ms, floor))
-        )
-        self._last_status = st
-        self._remember_uptime(st.uptime_ms)
-        self._suspect = False
-        if rebooted:
-            self.epoch += 1
-            self.reboots += 1
-            await self.initialise()
-        return st
+        return await self._run(self.rules.status())
 
     async def check_reboot(self) -> bool:
-        before = self.reboots
-        await self.status()
-        return self.reboots != before
-
-    # the sync drivers' rule (host.drivers.base): behind the uptime the module must have by now
-    def _uptime_floor_ms(self) -> int | None:
-        return uptime_floor_ms(self._last_uptime_ms, self._last_uptime_t,
-                               asyncio.get_running_loop().time())
-
-    def _remember_uptime(self, uptime_ms: int) -> None:
-        self._last_uptime_ms = uptime_ms
-        self._last_uptime_t = asyncio.get_running_loop().time()
+        return await self._run(self.rules.check_reboot())
 
     async def observe_uptime(self, uptime_ms: int) -> None:
-        floor = self._uptime_floor_ms()
-        if floor is not None and uptime_went_back(uptime_ms, floor):
-            await self.check_reboot()
-        else:
-            self._remember_uptime(uptime_ms)
+        await self._run(self.rules.observe_uptime(uptime_ms))
 
     async def start(self) -> Identity:
-        ident = await self.identify()
-        if self.EXPECTED_MODULE_ID and ident.module != self.EXPECTED_MODULE_ID:
-            raise WrongModule(self.client.address, ident.module_name, self.EXPECTED_MODULE_ID)
-        await self.status()
-        await self.initialise()
-        return ident
+        return await self._run(self.rules.start())
 
     async def initialise(self) -> None:
         """Put the module's configuration in place (after start and after every reboot)."""
+        await self._run(self.rules.initialise())
 
 
 class AsyncMotorController(AsyncModuleDriver):
-    EXPECTED_MODULE_ID = MotorController.EXPECTED_MODULE_ID
-
     def __init__(self, client: AsyncProtocolClient, watchdog_ms: int = DEFAULT_WATCHDOG_MS) -> None:
-        super().__init__(client)
-        self.watchdog_ms = watchdog_ms
-        self.encoder_check = EncoderCheck()
-        self.implausible = 0
-
-    async def initialise(self) -> None:
-        await self.call("SET_WATCHDOG", timeout_ms=self.watchdog_ms)
+        self.motor_rules = MotorRules(client.address, client.note_rejected, watchdog_ms)
+        super().__init__(client, self.motor_rules)
 
     async def set_speed(self, speeds_mm_s: Sequence[int]) -> None:
-        await self.call("SET_SPEED", speeds_mm_s=[int(s) for s in speeds_mm_s])
+        await self.ask("SET_SPEED", speeds_mm_s=[int(s) for s in speeds_mm_s])
 
     async def coast(self) -> None:
-        await self.call("COAST")
+        await self.ask("COAST")
 
     async def brake(self) -> None:
-        await self.call("BRAKE")
+        await self.ask("BRAKE")
 
     async def read_encoders(self) -> EncoderReading:
-        """The sync driver's ``encoders``: the same ``host.plausibility`` rules, awaited."""
-        now = asyncio.get_running_loop().time
-        for _ in range(IMPLAUSIBLE_RETRIES + 1):
-            t0 = now()
-            r = await self.call("GET_ENCODERS")
-            s = EncoderSample(self.epoch, r["timestamp_ms"], tuple(r["counts"]), t0, now())
-            verdict = self.encoder_check.judge(s)
-            if verdict == WENT_BACK:
-                verdict = PLAUSIBLE if await self.check_reboot() else verdict
-            if verdict == PLAUSIBLE:
-                break
-            self.implausible += 1
-            self.client.note_rejected("GET_ENCODERS", r)
-        else:
-            raise RetriesExhausted(self.client.address, "GET_ENCODERS",
-                                   f"{IMPLAUSIBLE_RETRIES + 1} readings no wheel could produce")
-        await self.observe_uptime(s.timestamp_ms)
-        self.encoder_check.accept(s.with_epoch(self.epoch))
-        c = s.counts
-        return EncoderReading((c[0], c[1], c[2], c[3]), s.timestamp_ms, self.epoch)
+        ts, counts = await self._run(self.motor_rules.encoders())
+        return EncoderReading(counts, ts, self.rules.epoch)
 
     async def drive(self) -> DriveState:
-        r = await self.call("GET_DRIVE")
-        return DriveState(r["mode"], r["alert"], tuple(r["duties_permille"]), r["motor_supply_mv"])
+        r = await self.ask("GET_DRIVE")
+        return DriveState(r.mode, r.alert, r.duties_permille, r.motor_supply_mv)
 
 
 class AsyncSensorModule(AsyncModuleDriver):
-    EXPECTED_MODULE_ID = SensorModule.EXPECTED_MODULE_ID
-
     def __init__(self, client: AsyncProtocolClient, imu_config: Mapping[str, int] | None = None) -> None:
-        super().__init__(client)
-        self.imu_config = ImuConfig(**(imu_config or DEFAULT_IMU_CONFIG))
-        self.seq_watch = SeqWatch()
-
-    async def initialise(self) -> None:
-        cfg = self.imu_config
-        await self.call("SET_IMU_CONFIG", accel_fs_g=cfg.accel_fs_g, gyro_fs_dps=cfg.gyro_fs_dps,
-                        odr_hz=cfg.odr_hz)
-        self.seq_watch.clear()
+        self.sensor_rules = SensorModuleRules(client.address, client.note_rejected, imu_config)
+        super().__init__(client, self.sensor_rules)
 
     async def imu_raw(self, unit: int = 0) -> RawImu:
-        r = await self.call("GET_IMU", unit=unit)
-        a, g = r["accel"], r["gyro"]
-        now_s = asyncio.get_running_loop().time()
-        if self.seq_watch.restarted(unit, r["seq"], now_s, self.imu_config.odr_hz):
-            await self.check_reboot()
-        return RawImu(r["seq"], (a[0], a[1], a[2]), (g[0], g[1], g[2]))
+        seq, accel, gyro = await self._run(self.sensor_rules.imu_sample(unit))
+        return RawImu(seq, accel, gyro)
 
     async def proximity(self) -> tuple[int, list[int]]:
-        r = await self.call("GET_PROXIMITY")
-        return r["valid"], list(r["counts"])
+        r = await self.ask("GET_PROXIMITY")
+        return r.valid, list(r.counts)
 
 
 class AsyncBatteryMonitor:

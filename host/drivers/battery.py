@@ -12,7 +12,7 @@ import errno
 from dataclasses import dataclass
 
 from host.link import Bus, NoAcknowledge
-from host.messages import MessageCache
+from host.link.messages import MessageCache
 from host.robot_constants import (
     AS1540_CHANNEL_CODE,
     AS1540_DIVIDERS,

@@ -1,6 +1,6 @@
 """The confirm read: the link's guard against the 2-bit errors CRC-8 cannot see.
 
-``host.crc_blind`` finds them: in a version 2 response of more than 15 bytes with the
+``host.link.crc_blind`` finds them: in a version 2 response of more than 15 bytes with the
 address byte, two bits exactly 127 apart pass the CRC, and the first bit of every such
 pair that the frame's structure does not catch lies in the response's first
 ``confirm_prefix_len`` bytes (8 of GET_ENCODERS' 23, 14 of GET_PROXIMITY's 29). A read
@@ -23,11 +23,10 @@ from typing import TYPE_CHECKING, Any
 
 import protocol
 from host.errors import RetriesExhausted
+from host.link.actions import READ, Exchange
 
 if TYPE_CHECKING:
-    from host.link_rules import Exchange, LinkRules
-
-READ = 1  # host.link_rules.READ (not imported: link_rules.py imports this module)
+    from host.link.rules import LinkRules
 
 
 def confirmed(
@@ -43,7 +42,7 @@ def confirmed(
         return result
     answers = {first: result}  # prefix -> an answer with it that passed the check
     seen = Counter((first, bytes(raw[:prefix_len])))
-    for _ in range(rules.max_rereads):
+    for _ in range(rules.limits.max_rereads):
         stats.rereads += 1
         raw = yield READ, read_len
         try:

@@ -9,22 +9,36 @@ changed sum is a new event.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from typing import Final
+from typing import Final, Protocol
 
-from host.drivers.base import ModuleDriver
-from host.link import LinkStats
+from host.link.stats import LinkStats
+
+
+class _Client(Protocol):
+    @property
+    def stats(self) -> LinkStats: ...
+
+
+class Watched(Protocol):
+    """What the watch reads of a module driver (``host.drivers.ModuleDriver``)."""
+
+    @property
+    def client(self) -> _Client: ...
+
+    @property
+    def reboots(self) -> int: ...
 
 # LinkStats counters (docs/host.md), then the driver's reboots recovered
 EVENTS: Final = ("rereads", "busy_retries", "resends", "nacks", "module_errors", "exhausted",
                  "reboots")
 
 
-def _counts(stats: LinkStats, drv: ModuleDriver) -> tuple[int, int, int, int, int, int, int]:
+def _counts(stats: LinkStats, drv: Watched) -> tuple[int, int, int, int, int, int, int]:
     return (stats.rereads, stats.busy_retries, stats.resends, stats.nacks, stats.module_errors,
             stats.exhausted, drv.reboots)
 
 
-def _sum(stats: LinkStats, drv: ModuleDriver) -> int:
+def _sum(stats: LinkStats, drv: Watched) -> int:
     return (stats.rereads + stats.busy_retries + stats.resends + stats.nacks
             + stats.module_errors + stats.exhausted + drv.reboots)
 
@@ -32,7 +46,7 @@ def _sum(stats: LinkStats, drv: ModuleDriver) -> int:
 class LinkWatch:
     """The link events of ``drivers`` (by module name) since the last ``events()``."""
 
-    def __init__(self, drivers: Mapping[str, ModuleDriver],
+    def __init__(self, drivers: Mapping[str, Watched],
                  on_change: Callable[[int], None] | None = None) -> None:
         """``on_change(t_ns)``: what ``check(t_ns)`` calls when a counter grew."""
         self.on_change = on_change

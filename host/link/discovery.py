@@ -1,4 +1,4 @@
-"""Version discovery (protocol-v2.md section 2), a part of the link's rules (``host.link_rules``).
+"""Version discovery (protocol-v2.md section 2), a part of the link's rules (``host.link.rules``).
 
 A host that does not know a module's version sends it a version 1 IDENTIFY; the answer
 comes in version 1 even from a version 2 module, so only the popcount guards it, and the
@@ -13,9 +13,10 @@ from typing import TYPE_CHECKING, Any
 
 import protocol
 from host.errors import RetriesExhausted
+from host.link.actions import Exchange
 
 if TYPE_CHECKING:
-    from host.link_rules import Exchange, LinkRules
+    from host.link.rules import LinkRules
 
 _IDENTIFY = protocol.command("IDENTIFY")
 
@@ -38,9 +39,9 @@ def discover(rules: LinkRules, name: str, why: str) -> Exchange:
     read_len = _IDENTIFY.response_frame_size
     answers: list[dict[str, Any]] = []
     unreadable = 0
-    for _ in range(rules.max_rereads + 2):
+    for _ in range(rules.limits.max_rereads + 2):
         try:
-            ident = yield from rules._transact(_IDENTIFY, frame, read_len, protocol.checksum)
+            ident = yield from rules.transact(_IDENTIFY, frame, read_len, protocol.checksum)
         except WrongVersion as exc:
             # every module accepts a v1 IDENTIFY, but a v2 module answers a corrupted one
             # BAD_CHECKSUM in a CRC frame, which fails the popcount: ask once more
@@ -67,14 +68,14 @@ def discover(rules: LinkRules, name: str, why: str) -> Exchange:
                 if other != ident:
                     rules.stats.unconfirmed += 1
                     rules.note_rejected(_IDENTIFY.name, other)
-            rules._set_version(version)  # an unknown version, stated twice, raises here
+            rules.set_version(version)  # an unknown version, stated twice, raises here
             rules.stats.discoveries += 1
             return ident
         answers.append(ident)
     _unconfirmed(rules, answers)
     rules.stats.exhausted += 1
     raise RetriesExhausted(rules.address, name, f"{why}version discovery (v1 IDENTIFY): "
-                           f"no two of {rules.max_rereads + 2} answers agreed")
+                           f"no two of {rules.limits.max_rereads + 2} answers agreed")
 
 
 def _unconfirmed(rules: LinkRules, answers: list[dict[str, Any]]) -> None:

@@ -16,7 +16,7 @@ What catches a pair (``BlindPair.caught_by``), decided by applying it to a real 
 - ``CONFIRM``: both bits in data fields or the CRC; the host reads the response's
   first ``confirm_prefix_len`` bytes again (protocol-v1.md section 3.5: every read
   returns the same response until the next request) and takes the answer only when
-  the prefix is the same (``host.link_confirm``).
+  the prefix is the same (``host.link.confirm``).
 """
 
 from __future__ import annotations

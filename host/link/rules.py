@@ -1,27 +1,27 @@
-"""The link's rules for one module address, free of I/O (``host.link`` has the exchange).
+"""The link's rules for one module address, free of I/O (``host.link`` describes the exchange).
 
-``LinkRules.rules()`` is a generator that is sent ``(command name, fields)`` and yields
-I/O actions - ``(WRITE, frame)``, ``(READ, n)``, ``(SLEEP, seconds)`` - then
-``(DONE, result)``; it is sent each action's result (``None``, the bytes read, ``None``);
-an ``OSError`` of the bus is thrown into it. Both drivers (``host.link_client``,
-``host.aio.link``) make the usual exchange - one write, the ready time, one read whose
-answer passes - without the generator (``LinkRules.first_try`` and ``first_answer``,
-still free of I/O), and hand anything else to it as ``(name, fields, raw)``: the rules go
-on from that first answer exactly as if they had read it themselves.
+``LinkRules`` is a state machine a driver runs: ``start(name, fields)`` gives the first
+I/O action of a command's exchange, ``step(result)`` the next one from the last action's
+result, ``fail(exc)`` the next one after the last action's bus error; the last action is
+``(DONE, answer)``, the command's named answer (``protocol.answers``). The actions are
+``host.link.actions``'.
+
+Most exchanges are one write, the ready time and one read whose answer passes, and a
+generator for them costs more than the bus: so when the module's version is known and no
+confirm read applies, the rules make that first try in a few fixed states. Anything else
+- a first answer the check refused, BUSY, discovery, a confirm read - goes to the rules'
+long-lived generator (``rules()``), which goes on from that first answer exactly as if it
+had read it itself. A ``start`` before the last exchange was done (a driver that gave up
+on it half-way, a cancelled task) drops that exchange's state.
 """
 
 from __future__ import annotations
 
 import errno
-from collections import Counter
-from collections.abc import Callable, Generator
-from dataclasses import dataclass, field, fields
-from typing import Any, Final, Protocol
-
-from smbus2 import i2c_msg
+from collections.abc import Callable
+from typing import Any, Final
 
 import protocol
-from host.crc_blind import confirm_table
 from host.errors import (
     LinkError,
     ModuleError,
@@ -30,54 +30,24 @@ from host.errors import (
     UnsupportedVersion,
     error_label,
 )
-from host.link_confirm import confirmed
-from host.link_discovery import WrongVersion as _WrongVersion
-from host.link_discovery import discover
+from host.link.actions import DONE, READ, SLEEP, WRITE, Action, Exchange, Rules
+from host.link.confirm import confirmed
+from host.link.crc_blind import confirm_table
+from host.link.discovery import WrongVersion, discover
+from host.link.limits import LinkLimits
+from host.link.stats import LinkStats
+from protocol.answers import answer
 
 ERROR_RESPONSE_LEN: Final = 4  # CODE|0x80, LEN=1, error byte, CHK
 
-# I/O actions the rules yield; ints compare fastest in the drivers' loops
-WRITE: Final = 0  # arg: the frame (bytes); result: None
-READ: Final = 1  # arg: the length to read; result: the bytes read
-SLEEP: Final = 2  # arg: seconds to wait; result: None
-DONE: Final = 3  # arg: the decoded response fields of the command (None before the first)
+# where an exchange is: the first try's states, then the generator's
+_IDLE: Final = 0
+_FIRST_WRITE: Final = 1  # the first try's request is being written
+_FIRST_SLEEP: Final = 2  # its ready time is being waited
+_FIRST_READ: Final = 3  # its answer is being read
+_BY_RULES: Final = 4  # the rules generator has the exchange
 
-Action = tuple[int, Any]
-Exchange = Generator[Action, Any, dict[str, Any]]
-Rules = Generator[Action, Any, None]
-
-
-class Bus(Protocol):
-    """The part of ``smbus2.SMBus`` the host uses."""
-
-    def i2c_rdwr(self, *i2c_msgs: i2c_msg) -> None: ...
-
-    def close(self) -> None: ...
-
-
-@dataclass
-class LinkStats:
-    calls: int = 0
-    ok: int = 0
-    rereads: int = 0  # responses rejected by checksum/framing and read again
-    busy_retries: int = 0
-    resends: int = 0  # requests the module reported as corrupted, sent again
-    nacks: int = 0
-    module_errors: int = 0  # ModuleErrors raised to the caller (not those a resend recovered)
-    exhausted: int = 0  # RetriesExhausted raised to the caller
-    version: int = 0  # the protocol version the module speaks, as discovered (0: not yet)
-    discoveries: int = 0  # version 1 IDENTIFY exchanges that set the module's version
-    rediscoveries: int = 0  # of those, the ones every-request-BAD_CHECKSUM triggered
-    confirm_reads: int = 0  # prefix re-reads of v2 answers the CRC cannot fully guard (link_confirm)
-    unconfirmed: int = 0  # answers that passed the check but a confirm read or a second
-    # discovery answer contradicted: rejected and read again (note_rejected)
-    errors_by_code: Counter[str] = field(default_factory=Counter)  # of module_errors
-
-    def as_dict(self) -> dict[str, Any]:
-        d = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "errors_by_code"}
-        d["errors_by_code"] = dict(self.errors_by_code)
-        return d
-
+_NO_FIELDS: Final[dict[str, Any]] = {}
 
 _RESEND_CODES: Final = {protocol.ErrorCode.BAD_CHECKSUM, protocol.ErrorCode.BAD_LENGTH}
 
@@ -94,31 +64,20 @@ def _foreign_error(raw: bytes, code: int, check: protocol.FrameCheck) -> tuple[i
 
 
 class LinkRules:
-    """The link's rules for one module address, free of I/O: see ``exchange``."""
+    """The link's rules for one module address, free of I/O: see the module doc."""
 
-    def __init__(
-        self,
-        address: int,
-        *,
-        max_rereads: int = 3,
-        max_busy_retries: int = 20,
-        busy_retry_s: float = 100e-6,
-        max_resends: int = 2,
-        version: int | None = None,
-        max_read_resends: int = 5,
-    ) -> None:
-        """``version`` None: discover it (protocol-v2.md section 2); 1 or 2: the module's, known.
-        ``max_read_resends``: the resend budget of a command that answers data (IDENTIFY, the
-        GET_ commands): it changes nothing, so sending it again is always safe, and each try
-        costs ~1 ms of a 10 ms tick."""
+    def __init__(self, address: int, limits: LinkLimits, version: int | None = None) -> None:
+        """``version`` None: discover it (protocol-v2.md section 2); 1 or 2: the module's, known."""
         self.address = address
-        self.max_rereads = max_rereads
-        self.max_busy_retries = max_busy_retries
-        self.busy_retry_s = busy_retry_s
-        self.max_resends = max_resends
-        self.max_read_resends = max_read_resends
+        self.limits = limits
         self.stats = LinkStats()
-        self._gen: Rules | None = None  # the drivers' running rules generator
+        self._gen: Rules | None = None  # the running rules generator
+        self._state = _IDLE
+        # the first try under way: its command, request, fields and read length
+        self._cmd: protocol.Command | None = None
+        self._name = ""
+        self._fields: dict[str, Any] = _NO_FIELDS
+        self._read_len = 0
         self._commands: dict[str, tuple[protocol.Command, int, bytes | None]] = {}
         self._frames: dict[tuple[object, ...], bytes] = {}  # see _frame
         self.framing: protocol.Framing | None = None
@@ -127,14 +86,15 @@ class LinkRules:
         """Told of every answer that passed the link's check and was then rejected (by the
         link's confirm read or discovery, or by a driver's plausibility rule)."""
         if version is not None:
-            self._set_version(version)
+            self.set_version(version)
 
     @property
     def version(self) -> int | None:
         """The protocol version the module speaks; None until discovery."""
         return self.framing.version if self.framing is not None else None
 
-    def _set_version(self, version: int) -> None:
+    def set_version(self, version: int) -> None:
+        """Frame every later exchange in ``version`` (discovery found it, or the caller knew)."""
         if version not in protocol.PROTOCOL_VERSIONS:
             raise UnsupportedVersion(self.address, version)
         self.stats.version = version
@@ -150,67 +110,113 @@ class LinkRules:
         for hook in self.on_rejected:
             hook(command, fields, gave_up)
 
-    def rules(self) -> Rules:
-        """The link's rules as one long-lived generator of I/O actions.
+    # -- the state machine a driver runs ---------------------------------------------
+    def start(self, name: str, fields: dict[str, Any]) -> Action:
+        """The first action of command ``name``'s exchange. A bad field raises here,
+        before any I/O."""
+        if self._state != _IDLE:
+            self._gen = None  # the last exchange was abandoned half-way
+            self._state = _IDLE
+        framing = self.framing
+        if framing is not None and not (name == "IDENTIFY" and not fields and framing.version == 1):
+            cmd, read_len, frame = self._frame(name, fields)
+            if cmd.code not in self._confirm_len:  # the first try, without the generator
+                self.stats.calls += 1
+                self._cmd = cmd
+                self._name = name
+                self._fields = fields
+                self._read_len = read_len
+                self._state = _FIRST_WRITE
+                return WRITE, frame
+        # discovery, an IDENTIFY the discovery rules take, or a confirm read: the generator
+        self._state = _BY_RULES
+        return self._send((name, fields))
 
-        Started with ``next()``, it yields ``(DONE, None)``; send it ``(name, fields)``
-        and it yields the command's I/O actions, then ``(DONE, response fields)``, ready
-        for the next command. ``(name, fields, raw)`` continues a first try the driver
-        made (``first_try``) from its answer ``raw``. An error it raises (``LinkError``, a bad field's
-        ``ValueError``, a bus ``OSError``) ends it: the driver starts a new one, as it
-        must when it abandons an exchange half-way (a cancelled task). Long-lived
-        because the drivers run it for every command, ~300 a second on the robot: a
-        generator per command and its StopIteration cost a fifth of a round trip."""
+    def step(self, result: Any) -> Action:
+        """The next action, from the last one's result (None, or the bytes read)."""
+        state = self._state
+        if state == _BY_RULES:
+            return self._send(result)
+        cmd = self._cmd
+        assert cmd is not None
+        if state == _FIRST_WRITE:
+            self._state = _FIRST_SLEEP
+            return SLEEP, cmd.ready_time_s
+        if state == _FIRST_SLEEP:
+            self._state = _FIRST_READ
+            return READ, self._read_len
+        assert self.framing is not None
+        try:
+            values = protocol.parse_response_values(cmd, result, self.framing.response)
+        except (protocol.FrameError, protocol.ProtocolError):
+            # the rules go on from this answer: re-read, retry or resend
+            self._state = _BY_RULES
+            return self._send((self._name, self._fields, result))
+        self._state = _IDLE
+        self.stats.ok += 1
+        return DONE, answer(cmd, values)
+
+    def fail(self, exc: OSError) -> Action:
+        """The next action after the last one's bus error, or the error the caller gets."""
+        state = self._state
+        if state == _BY_RULES:
+            gen = self._gen
+            assert gen is not None
+            try:
+                action = gen.throw(exc)
+            except BaseException:
+                self._abandon()
+                raise
+            if action[0] == DONE:
+                self._state = _IDLE
+            return action
+        self._state = _IDLE
+        cmd = self._cmd
+        assert cmd is not None
+        raise self._os_error(exc, cmd.name, "request" if state == _FIRST_WRITE else "response") from None
+
+    def _send(self, value: Any) -> Action:
+        gen = self._gen or self._restart()
+        try:
+            action = gen.send(value)
+        except BaseException:
+            self._abandon()  # the rules ended with an error: the next exchange starts anew
+            raise
+        if action[0] == DONE:
+            self._state = _IDLE
+        return action
+
+    def _abandon(self) -> None:
+        self._gen = None
+        self._state = _IDLE
+
+    def _restart(self) -> Rules:
+        gen = self._gen = self.rules()
+        next(gen)
+        return gen
+
+    # -- the rules generator -----------------------------------------------------------
+    def rules(self) -> Rules:
+        """The link's rules as one long-lived generator of I/O actions (``start`` runs it).
+
+        Started with ``next()``, it yields ``(DONE, None)``; sent ``(name, fields)`` it
+        yields the command's I/O actions, then ``(DONE, answer)``, ready for the next
+        command. ``(name, fields, raw)`` goes on from the answer ``raw`` of a first try
+        ``start`` made. An error it raises (``LinkError``, a bad field's ``ValueError``, a
+        bus ``OSError``) ends it. Long-lived because a generator per command and its
+        StopIteration cost a fifth of a round trip."""
         result: Any = None
         while True:
             request = yield DONE, result
             first: bytes | None = request[2] if len(request) > 2 else None
-            result = yield from self._exchange(request[0], request[1], first)
-
-    def first_try(self, name: str, fields: dict[str, Any]) -> tuple[protocol.Command, int, bytes] | None:
-        """The first try of an exchange, for a driver to make without the rules generator.
-
-        Most exchanges are one write, the ready time and one read whose answer passes:
-        a generator for them costs more than the bus. So when the module's version is
-        known and no confirm read applies, this gives (command, read length, request
-        frame), counted as a call: the driver writes the frame, waits the command's
-        ``ready_time_s``, reads, and hands the bytes to ``first_answer``; an ``OSError``
-        of the bus goes through ``bus_error``. None: send ``(name, fields)`` to the
-        rules generator instead. A bad field raises here, before any I/O."""
-        framing = self.framing
-        if framing is None or (name == "IDENTIFY" and not fields and framing.version == 1):
-            return None  # discovery, or an IDENTIFY the discovery rules take (_exchange)
-        cmd, read_len, frame = self._frame(name, fields)
-        if cmd.code in self._confirm_len:
-            return None
-        self.stats.calls += 1
-        return cmd, read_len, frame
-
-    def first_answer(self, cmd: protocol.Command, raw: bytes) -> dict[str, Any] | None:
-        """The decoded answer of a first try (``first_try``) that the rules take as it is;
-        None: the rules go on from there - send ``(name, fields, raw)`` to the rules
-        generator, which re-reads, retries or resends exactly as if it had made the try."""
-        values = self.first_values(cmd, raw)
-        return None if values is None else cmd.response_layout.from_values(values)
-
-    def first_values(self, cmd: protocol.Command, raw: bytes) -> tuple[Any, ...] | None:
-        """``first_answer`` as the response's values in the packed order (``Layout.values``)."""
-        assert self.framing is not None
-        try:
-            result = protocol.parse_response_values(cmd, raw, self.framing.response)
-        except (protocol.FrameError, protocol.ProtocolError):
-            return None
-        self.stats.ok += 1
-        return result
-
-    def bus_error(self, exc: OSError, cmd: protocol.Command, during: str) -> OSError | LinkError:
-        """What a first try's bus error (``during`` the "request" or the "response") raises,
-        as the rules would: ``NoAcknowledge`` (counted) for a NACK, else the error itself."""
-        return self._os_error(exc, cmd.name, during)
+            name = request[0]
+            fields = yield from self._exchange(name, request[1], first)
+            cmd = protocol.command(name)
+            result = answer(cmd, tuple(cmd.response_layout.flatten(fields)))
 
     def _exchange(self, name: str, fields: dict[str, Any], first: bytes | None = None) -> Exchange:
-        """One command; ``first``: the answer of its first try, made by the driver
-        (``first_try``: counted, version known, no confirm read)."""
+        """One command; ``first``: the answer of the first try ``start`` made (counted,
+        version known, no confirm read)."""
         if first is not None:
             cmd, read_len, frame = self._frame(name, fields)
             result = yield from self._transacted(cmd, frame, read_len, name, fields, first)
@@ -218,7 +224,7 @@ class LinkRules:
             return result
         if name == "IDENTIFY" and not fields and (self.framing is None or self.framing.version == 1):
             # the call is the discovery, or asks the same in version 1: a popcount-guarded
-            # answer, taken when two agree (host.link_discovery)
+            # answer, taken when two agree (host.link.discovery)
             self.stats.calls += 1
             ident = yield from self._discover(name, "")
             self.stats.ok += 1
@@ -237,8 +243,8 @@ class LinkRules:
         """The exchange of a counted call after any discovery: transaction, a rediscovery
         if every try looked like the wrong version, the confirm read."""
         try:
-            result = yield from self._transact(cmd, frame, read_len, self._check(), first)
-        except _WrongVersion as exc:
+            result = yield from self.transact(cmd, frame, read_len, self._check(), first)
+        except WrongVersion as exc:
             before = self.version
             self.stats.rediscoveries += 1
             yield from self._discover(name, exc.reason + "; ")
@@ -249,8 +255,8 @@ class LinkRules:
                 raise RetriesExhausted(self.address, cmd.name, exc.reason) from None
             cmd, read_len, frame = self._frame(name, fields)
             try:
-                result = yield from self._transact(cmd, frame, read_len, self._check(), None)
-            except _WrongVersion as again:
+                result = yield from self.transact(cmd, frame, read_len, self._check(), None)
+            except WrongVersion as again:
                 self.stats.exhausted += 1
                 raise RetriesExhausted(self.address, cmd.name, again.reason) from None
         if cmd.code in self._confirm_len:  # an answer with pairs of bits the CRC cannot see
@@ -301,15 +307,16 @@ class LinkRules:
         return cmd, read_len, frame
 
     def _discover(self, name: str, why: str) -> Exchange:
-        """Version discovery ahead of command ``name`` (``host.link_discovery``)."""
+        """Version discovery ahead of command ``name`` (``host.link.discovery``)."""
         return (yield from discover(self, name, why))
 
-    def _transact(
+    def transact(
         self, cmd: protocol.Command, frame: bytes, read_len: int, check: protocol.FrameCheck,
         first: bytes | None = None,
     ) -> Exchange:
         """One request, re-read and re-sent as the rules say, answers checked by ``check``;
-        ``first``: the request was written and this read already (``first_try``)."""
+        ``first``: the request was written and this read already (the first try of ``start``).
+        Public for version discovery (``host.link.discovery``), which runs it for IDENTIFY."""
         stats = self.stats
         parse = protocol.parse_response
         resends = 0
@@ -344,9 +351,9 @@ class LinkRules:
                     if foreign is not None:
                         foreign_seen.append(foreign)
                     # corrupted on the way back: the module still holds the answer
-                    if rereads >= self.max_rereads:
+                    if rereads >= self.limits.max_rereads:
                         # what a module answers in the other version looks corrupted, every time
-                        raise _WrongVersion(self.address, cmd.name,
+                        raise WrongVersion(self.address, cmd.name,
                                             f"{rereads + 1} corrupted responses, last: {exc}") from None
                     rereads += 1
                     stats.rereads += 1
@@ -354,11 +361,11 @@ class LinkRules:
                 except protocol.ProtocolError as exc:
                     code = int(exc.code)
                     if code == protocol.ErrorCode.BUSY:
-                        if busy >= self.max_busy_retries:
+                        if busy >= self.limits.max_busy_retries:
                             raise self._give_up(cmd, f"still BUSY after {busy + 1} reads") from None
                         busy += 1
                         stats.busy_retries += 1
-                        yield SLEEP, self.busy_retry_s
+                        yield SLEEP, self.limits.busy_retry_s
                         continue
                     if code in _RESEND_CODES:
                         rejected = code
@@ -369,9 +376,9 @@ class LinkRules:
                 return result
             # the module rejected the request unexecuted: it may be sent again
             all_bad_checksum = all_bad_checksum and rejected == protocol.ErrorCode.BAD_CHECKSUM
-            if resends >= (self.max_read_resends if cmd.response_size else self.max_resends):
+            if resends >= (self.limits.max_read_resends if cmd.response_size else self.limits.max_resends):
                 if all_bad_checksum:
-                    raise _WrongVersion(self.address, cmd.name, f"request rejected as corrupted "
+                    raise WrongVersion(self.address, cmd.name, f"request rejected as corrupted "
                                         f"(BAD_CHECKSUM) {resends + 1} times")
                 raise self._give_up(
                     cmd, f"request rejected as corrupted ({error_label(rejected)}) {resends + 1} times"
@@ -382,12 +389,6 @@ class LinkRules:
     def _give_up(self, cmd: protocol.Command, reason: str) -> RetriesExhausted:
         self.stats.exhausted += 1
         return RetriesExhausted(self.address, cmd.name, reason)
-
-    def _restart(self) -> Rules:
-        """A fresh rules generator for a driver (at start, after an error or an abandoned call)."""
-        gen = self._gen = self.rules()
-        next(gen)
-        return gen
 
     def _os_error(self, exc: OSError, command: str, during: str) -> OSError | LinkError:
         if exc.errno in (errno.EREMOTEIO, errno.ENXIO):

@@ -1,0 +1,31 @@
+"""``LinkStats``: what the link's rules counted for one module (docs/host.md)."""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+
+@dataclass
+class LinkStats:
+    calls: int = 0
+    ok: int = 0
+    rereads: int = 0  # responses rejected by checksum/framing and read again
+    busy_retries: int = 0
+    resends: int = 0  # requests the module reported as corrupted, sent again
+    nacks: int = 0
+    module_errors: int = 0  # ModuleErrors raised to the caller (not those a resend recovered)
+    exhausted: int = 0  # RetriesExhausted raised to the caller
+    version: int = 0  # the protocol version the module speaks, as discovered (0: not yet)
+    discoveries: int = 0  # version 1 IDENTIFY exchanges that set the module's version
+    rediscoveries: int = 0  # of those, the ones every-request-BAD_CHECKSUM triggered
+    confirm_reads: int = 0  # prefix re-reads of v2 answers the CRC cannot fully guard (confirm)
+    unconfirmed: int = 0  # answers that passed the check but a confirm read or a second
+    # discovery answer contradicted: rejected and read again (note_rejected)
+    errors_by_code: Counter[str] = field(default_factory=Counter)  # of module_errors
+
+    def as_dict(self) -> dict[str, Any]:
+        d = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "errors_by_code"}
+        d["errors_by_code"] = dict(self.errors_by_code)
+        return d
