@@ -84,8 +84,8 @@ def main() -> None:
 
 def blind_table() -> None:
     """The v2 responses' 2-bit errors that pass the CRC on the wire, and what catches them
-    (host/crc_blind.py; docs/protocol.md "Defence in depth")."""
-    from host.crc_blind import CONFIRM, STRUCTURE, blind_pairs, confirm_prefix_len
+    (host/link/crc_blind.py; docs/protocol.md "Defence in depth")."""
+    from host.link.crc_blind import CONFIRM, STRUCTURE, blind_pairs, confirm_prefix_len
 
     print(f"{'v2 response':16} {'CRC-blind pairs':>15} {'structure':>9} {'confirm read':>12} "
           f"{'prefix bytes':>12} {'left':>4}")

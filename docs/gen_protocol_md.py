@@ -154,7 +154,7 @@ def _base(field_bit: str) -> str:
 
 def _groups(name: str) -> list[tuple[str, str, str, int]]:
     """(field, field, caught by, pairs) of ``name``'s CRC-blind pairs, in wire order."""
-    from host.crc_blind import blind_pairs
+    from host.link.crc_blind import blind_pairs
 
     out: dict[tuple[str, str, str], int] = {}
     for p in blind_pairs(name):
@@ -167,7 +167,7 @@ def _popcount_blind_identify() -> tuple[int, int]:
     """(changed answers the popcount passes, all 2-bit errors) of the motor's v1 IDENTIFY answer."""
     import itertools
 
-    from host.crc_blind import flip
+    from host.link.crc_blind import flip
 
     answer = {"module": protocol.MODULE_ID[Module.MOTOR], "protocol": 2, "fw_major": 1,
               "fw_minor": 0, "capabilities": int(protocol.Capability.CRC8)}
@@ -183,8 +183,8 @@ def _popcount_blind_identify() -> tuple[int, int]:
 
 
 def v2_defence() -> str:
-    """docs/protocol.md's v2 defence in depth part, from host.crc_blind and host.plausibility."""
-    from host.crc_blind import CONFIRM, ORDER, STRUCTURE, confirm_prefix_len
+    """docs/protocol.md's v2 defence in depth part, from host.link.crc_blind and host.plausibility."""
+    from host.link.crc_blind import CONFIRM, ORDER, STRUCTURE, confirm_prefix_len
     from host.plausibility import MAX_PLAUSIBLE_WHEEL_SPEED_MM_S
     from host.robot_constants import MM_PER_COUNT
     from host.uptime import UPTIME_RATE_TOLERANCE, UPTIME_SLACK_MS
@@ -214,7 +214,7 @@ def v2_defence() -> str:
         f"- **{STRUCTURE}**: a CODE or LEN bit flipped; `parse_response` refuses the frame (another "
         "CODE, a LEN that is not the command's, an error frame of the wrong size) and the link "
         "re-reads.",
-        f"- **{CONFIRM}** (`host/link_confirm.py`): the first bit of every other pair lies in the "
+        f"- **{CONFIRM}** (`host/link/confirm.py`): the first bit of every other pair lies in the "
         "response's first "
         + ", ".join(f"{confirm_prefix_len(n)} bytes ({n})" for n in names if confirm_prefix_len(n))
         + ". The link reads that prefix again (a read returns the same response until the next "
@@ -232,7 +232,7 @@ def v2_defence() -> str:
         f"0-{ts_bit - 1} with counts[3] bits 1-{ts_bit} (<= {1 << (ts_bit - 1)} ms, "
         f"<= {1 << ts_bit} counts = {(1 << ts_bit) * MM_PER_COUNT:.1f} mm) look like true data, "
         "which is why the confirm read exists.",
-        "- **discovery** (`host/link_discovery.py`): the version 1 IDENTIFY answer is guarded by "
+        "- **discovery** (`host/link/discovery.py`): the version 1 IDENTIFY answer is guarded by "
         f"the popcount only, which passes {blind} of the {all_pairs} 2-bit errors of the motor "
         "controller's answer with changed fields. The host takes it only when a second exchange "
         "returns the same answer (two identical corruptions do not happen), and never one whose "
@@ -244,7 +244,7 @@ def v2_defence() -> str:
 
 
 def _counts0_bits() -> list[str]:
-    from host.crc_blind import blind_pairs
+    from host.link.crc_blind import blind_pairs
 
     return [p.fields[0] for p in blind_pairs("GET_ENCODERS") if p.fields[0].startswith("counts[0]")]
 

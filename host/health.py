@@ -58,7 +58,7 @@ class RobotHealth:
     def imu_missing(self) -> str | None:
         """The IMU unit's chips absent from the module's presence map, or None."""
         present = self.sensors.presence()
-        absent = [chip.name.lower() for chip in imu_chips(self.imu_unit) if not present & chip]
+        absent = [str(chip.name).lower() for chip in imu_chips(self.imu_unit) if not present & chip]
         if absent:
             return f"IMU unit {self.imu_unit} unusable: {', '.join(absent)} absent (SENSOR_MISSING)"
         return None

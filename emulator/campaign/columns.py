@@ -48,7 +48,7 @@ BASE = (
 )
 
 
-# -- host link counters: every integer counter of host.link_rules.LinkStats, per module ----------
+# -- host link counters: every integer counter of host.link.rules.LinkStats, per module ----------
 LINK_MODULES = ("motor", "sensor")
 LINK_COUNTERS = tuple(f.name for f in dataclasses.fields(LinkStats)
                       if f.type in (int, "int")) + ("reboots_recovered",)

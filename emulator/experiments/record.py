@@ -9,7 +9,7 @@ observers and never by patching host code:
   error from the truth at that instant);
 - link events (re-read, BUSY retry, resend, NACK, module error, retries
   exhausted, reboot recovered) as ``/log`` lines, from the link counters and
-  the drivers' reboot counts (``host.link_watch``), checked before every bus
+  the drivers' reboot counts (``host.link.watch``), checked before every bus
   transaction is recorded, so each event is stamped within one transaction of
   when it happened.
 """
@@ -24,14 +24,14 @@ from typing import Any
 from emulator.experiments import rig as rig_mod
 from emulator.recording import EmulatorRecording
 from emulator.recording.estimate import HOST_POSE_TOPIC, HOST_TICK_TOPIC, EstimateTicks
-from host.link_watch import EVENTS, LinkWatch
+from host.link.watch import EVENTS, LinkWatch
 
 __all__ = ["HOST_POSE_TOPIC", "HOST_TICK_TOPIC", "LINK_EVENTS_TOPIC", "RunRecording",
            "numbered", "recording_rigs"]
 
 LINK_EVENTS_TOPIC = "/host/link_events"
 
-# LinkStats counter -> the event it counts (docs/host.md); host.link_watch.EVENTS in order
+# LinkStats counter -> the event it counts (docs/host.md); host.link.watch.EVENTS in order
 LINK_COUNTERS = {
     "rereads": "re-read (response failed its check)",
     "busy_retries": "BUSY, read again",

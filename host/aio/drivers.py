@@ -28,7 +28,7 @@ from protocol import DEFAULT_WATCHDOG_MS
 class AsyncModuleDriver:
     def __init__(self, client: AsyncProtocolClient, rules: ModuleRules | None = None) -> None:
         self.client = client
-        self.rules = rules if rules is not None else ModuleRules(client.address, client.note_rejected)
+        self.rules = rules or ModuleRules(client.address, client.note_rejected)
 
     def __getattr__(self, name: str) -> Any:
         if name == "rules":  # not set yet (a copy being built): no rules to read through

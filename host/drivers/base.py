@@ -30,7 +30,7 @@ class ModuleDriver:
 
     def __init__(self, client: ProtocolClient, rules: ModuleRules | None = None) -> None:
         self.client = client
-        self.rules = rules if rules is not None else ModuleRules(client.address, client.note_rejected)
+        self.rules = rules or ModuleRules(client.address, client.note_rejected)
 
     def _run(self, plan: Plan[T]) -> T:
         """Do what the rules' ``plan`` asks, blocking; its value."""

@@ -57,7 +57,7 @@ class ScriptedBus:
 
 
 def flips(bits: tuple[int, ...]) -> Callable[[bytes], bytes]:
-    from host.crc_blind import flip
+    from host.link.crc_blind import flip
 
     return lambda data: flip(data, bits)
 

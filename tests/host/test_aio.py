@@ -174,7 +174,7 @@ def test_the_client_reports_its_rules_counters_and_version(rig: Rig) -> None:
     client = AsyncProtocolClient(rig.bus, ADDR)
     assert client.address == ADDR and client.version is None
     run(rig, client.call("IDENTIFY"))
-    assert client.version == 1 and client.stats is client.link.stats
+    assert client.version == 1 and client.stats is client.rules.stats
     assert client.stats.calls == client.stats.ok == client.stats.discoveries == 1
 
 

@@ -1,4 +1,4 @@
-"""host.crc_blind: which 2-bit errors CRC-8/SMBUS passes in each v2 response, checked by brute force."""
+"""host.link.crc_blind: which 2-bit errors CRC-8/SMBUS passes in each v2 response, checked by brute force."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import itertools
 import pytest
 
 import protocol
-from host import crc_blind
-from host.crc_blind import (
+from host.link import crc_blind
+from host.link.crc_blind import (
     CONFIRM,
     STRUCTURE,
     blind_pairs,

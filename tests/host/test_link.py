@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 import protocol
+from protocol.answers import fields_of
 
 fw_mod = pytest.importorskip("emulator.firmware.motor_controller", reason="motor firmware model not built")
 faults_mod = pytest.importorskip("emulator.faults", reason="emulator fault injection not built")
@@ -111,18 +112,17 @@ def test_corrupted_responses_are_reread_not_resent(rig: Rig, rate: float) -> Non
 
 
 @pytest.mark.parametrize("rate", [0.0, 0.6])
-def test_call_values_are_the_answer_call_gives(rig: Rig, rate: float) -> None:
-    """The dict-free call (every tick's reads) answers what ``call`` does, also when the
-    first read was corrupted and the rules re-read it."""
+def test_the_named_answer_is_the_answer_call_gives(rig: Rig, rate: float) -> None:
+    """The dict-free call (every tick's reads) answers what ``call`` does, by the protocol's
+    field names, also when the first read was corrupted and the rules re-read it."""
     rig.motor.start()
     rig.faults.corrupt(ADDR, direction="response", rate=rate, bits=1)
     client = ProtocolClient(rig.bus, ADDR, rig.clock, version=1, max_rereads=20)
-    layout = protocol.command("GET_PID").response_layout
     for i in range(12):
         client.call("SET_PID", wheel=i % 4, kp=256 + i, ki=i, kd=0)
-        assert client.call_values("GET_PID", {"wheel": i % 4}) == (256 + i, i, 0)
-        assert layout.from_values(client.call_values("GET_PID", {"wheel": i % 4})) == client.call(
-            "GET_PID", wheel=i % 4)
+        answer = client.ask("GET_PID", {"wheel": i % 4})
+        assert (answer.kp, answer.ki, answer.kd) == (256 + i, i, 0)
+        assert fields_of(client.ask("GET_PID", {"wheel": i % 4})) == client.call("GET_PID", wheel=i % 4)
     assert (client.stats.rereads > 0) == (rate > 0)
 
 
@@ -262,18 +262,27 @@ def test_each_answer_is_the_modules_latest_one(rig: Rig) -> None:
     assert rig.motor.encoders()[1][0] > counts[-1]
 
 
+class _NoBus:
+    def i2c_rdwr(self, *msgs: object) -> None:
+        raise AssertionError("no transfer expected")
+
+    def close(self) -> None:
+        pass
+
+
 def test_the_links_names_are_imported_from_host_link_where_they_were() -> None:
-    # the rules (host.link_rules) and the blocking driver (host.link_client) have their own
+    # the rules (host.link.rules), their actions and the blocking driver have their own
     # modules; users' imports from host.link stay as they were
     import host.link as link
-    import host.link_client
-    import host.link_rules
+    import host.link.actions
+    import host.link.blocking
+    import host.link.rules
 
-    assert link.ProtocolClient is host.link_client.ProtocolClient
-    assert issubclass(link.ProtocolClient, host.link_rules.LinkRules)
-    for name in ("LinkRules", "LinkStats", "Bus", "WRITE", "READ", "SLEEP", "DONE",
-                 "ERROR_RESPONSE_LEN", "Action", "Exchange", "Rules"):
-        assert getattr(link, name) is getattr(host.link_rules, name), name
-    for name in ("LinkError", "ModuleError", "NoAcknowledge", "RetriesExhausted",
-                 "UnsupportedVersion", "MessageCache"):
+    assert link.ProtocolClient is host.link.blocking.ProtocolClient
+    assert isinstance(link.ProtocolClient(_NoBus(), ADDR, VirtualClock()).rules, host.link.rules.LinkRules)
+    for name in ("Bus", "WRITE", "READ", "SLEEP", "DONE", "Action", "Exchange", "Rules"):
+        assert getattr(link, name) is getattr(host.link.actions, name), name
+    for name in ("LinkRules", "LinkStats", "LinkLimits", "ERROR_RESPONSE_LEN", "LinkError",
+                 "ModuleError", "NoAcknowledge", "RetriesExhausted", "UnsupportedVersion",
+                 "MessageCache"):
         assert hasattr(link, name), name

@@ -6,9 +6,9 @@ from __future__ import annotations
 import pytest
 
 import protocol
-from host.crc_blind import CONFIRM, blind_pairs
 from host.errors import RetriesExhausted
 from host.link import ProtocolClient
+from host.link.crc_blind import CONFIRM, blind_pairs
 from tests.host.scripted_bus import FakeClock, ScriptedBus, fields_of, flips
 
 MOTOR, SENSOR = protocol.MOTOR_ADDRESS, protocol.SENSOR_ADDRESS

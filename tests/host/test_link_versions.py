@@ -52,7 +52,7 @@ def test_a_wrong_version_is_found_again_when_every_request_is_bad_checksum():
     assert client.version == 2
     # its CRC-framed BAD_CHECKSUM answer fails the popcount: re-read until the rules suspect
     # the version, then the v1 IDENTIFYs and the request again in CRC frames
-    assert client.stats.rediscoveries == 1 and client.stats.rereads == client.max_rereads
+    assert client.stats.rediscoveries == 1 and client.stats.rereads == client.limits.max_rereads
     assert st["rx_errors"] == 1  # the popcount GET_STATUS, rejected unexecuted
     assert client.stats.exhausted == 0 and client.stats.ok == client.stats.calls == 1
 

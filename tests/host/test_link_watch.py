@@ -6,7 +6,7 @@ import pytest
 
 import protocol
 from host.errors import NoAcknowledge
-from host.link_watch import LinkWatch
+from host.link.watch import LinkWatch
 from tests.host.emu_helpers import make_emulator, make_robot
 
 
@@ -25,7 +25,7 @@ def test_each_grown_counter_is_one_event_in_order():
     robot, watch = _watch()
     robot.motor.client.stats.nacks += 2
     robot.motor.client.stats.rereads += 1
-    robot.sensors.reboots += 1
+    robot.sensors.rules.reboots += 1
     assert watch.changed()
     assert watch.events() == [("motor", "rereads", 1, 1), ("motor", "nacks", 2, 2),
                               ("sensor", "reboots", 1, 1)]

@@ -12,11 +12,11 @@ import pytest
 import protocol
 from emulator.aio import run
 from host.aio.drivers import AsyncMotorController
-from host.aio.link import AsyncProtocolClient
-from host.crc_blind import CONFIRM, blind_pairs, flip
 from host.drivers.motor import MotorController
 from host.errors import RetriesExhausted
 from host.link import ProtocolClient
+from host.link.aio import AsyncProtocolClient
+from host.link.crc_blind import CONFIRM, blind_pairs, flip
 from host.plausibility import IMPLAUSIBLE, PLAUSIBLE, WENT_BACK, EncoderCheck, EncoderSample
 from host.robot_constants import MM_PER_COUNT
 from tests.host.scripted_bus import FakeClock, ScriptedBus, flips
