@@ -15,6 +15,10 @@ from typing import Any
 
 from protocol.commands import Command
 
+# called through a plain name: a ``namedtuple`` call mypy sees is a class statement to it
+# (and to mypyc, which then makes no local of it)
+_namedtuple: Any = namedtuple
+
 # CODE -> (the record type, per field its (start, count) in the packed values, or None
 # when every field is a scalar and the packed values are the record as they are)
 _TYPES: dict[int, tuple[type, tuple[tuple[int, int], ...] | None]] = {}
@@ -27,8 +31,7 @@ def _type_name(cmd: Command) -> str:
 def _entry(cmd: Command) -> tuple[type, tuple[tuple[int, int], ...] | None]:
     entry = _TYPES.get(cmd.code)
     if entry is None:
-        record = namedtuple(_type_name(cmd), [f.name for f in cmd.response])  # type: ignore[misc]
-        record.__module__ = __name__
+        record: type = _namedtuple(_type_name(cmd), [f.name for f in cmd.response], module=__name__)
         spans: list[tuple[int, int]] = []
         start = 0
         for f in cmd.response:

@@ -15,7 +15,7 @@ from host.clock import Clock
 from host.drivers.rules import CALL, ModuleRules, Plan, T
 from host.drivers.values import Identity as Identity
 from host.drivers.values import ModuleStatus as ModuleStatus
-from host.link import ProtocolClient
+from host.link import NoAcknowledge, ProtocolClient
 from host.uptime import UPTIME_RATE_TOLERANCE as UPTIME_RATE_TOLERANCE
 from host.uptime import UPTIME_SLACK_MS as UPTIME_SLACK_MS
 from host.uptime import UPTIME_WRAP_MS as UPTIME_WRAP_MS
@@ -84,7 +84,22 @@ class ModuleDriver:
 
     def ask(self, name: str, **fields: Any) -> Any:
         """One command, its named answer (``protocol.answers``)."""
+        if self.rules.quiet():
+            return self._ask_quiet(name, fields)
         return self._run(self.rules.call(name, fields))
+
+    # The reads of every tick (``ask``, ``SensorModule.imu_sample``, ``MotorController.encoders``)
+    # make a plan's usual path without its generators when the rules say it applies: a plan
+    # costs ~7-10 k instructions a call in the compiled build (its generators and the
+    # StopIteration of each; 6 % of the default mission's). The async drivers always run
+    # the plans; tests/host/test_driver_rules.py checks the two forms agree.
+    def _ask_quiet(self, name: str, fields: dict[str, Any]) -> Any:
+        """The ``call`` plan when ``rules.quiet()``: the call, a NACK told to the rules."""
+        try:
+            return self.client.ask(name, fields)
+        except NoAcknowledge:
+            self.rules.nacked()
+            raise
 
     # -- commands of both modules ---------------------------------------------------
     def identify(self) -> Identity:

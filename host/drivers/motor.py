@@ -15,7 +15,7 @@ from host.drivers.values import gain_to_q88 as gain_to_q88
 from host.drivers.values import q88_to_gain
 from host.link import ProtocolClient
 from host.motion.interfaces import EncoderReading
-from host.plausibility import EncoderCheck
+from host.plausibility import PLAUSIBLE, EncoderCheck
 from protocol import DEFAULT_WATCHDOG_MS, ModuleId, MotorFault
 
 
@@ -74,7 +74,19 @@ class MotorController(ModuleDriver):
     def encoders(self) -> tuple[int, tuple[int, int, int, int]]:
         """Latch time and counts (``MotorRules.encoders``: a reading no wheel could produce is
         read again)."""
-        return self._run(self.motor_rules.encoders())
+        rules = self.motor_rules
+        if not rules.quiet():
+            return self._run(rules.encoders())
+        # the plan's usual path (ModuleDriver.ask): one plausible reading, the uptime not back
+        t0 = self.clock.now()
+        r = self._ask_quiet("GET_ENCODERS", {})
+        t1 = self.clock.now()
+        s, verdict = rules.encoder_reading(r, t0, t1)
+        if verdict != PLAUSIBLE or not rules.quiet():
+            return self._run(rules.encoders((r, s, verdict)))
+        if rules.uptime_went_back(s.timestamp_ms, t1):
+            self.check_reboot()
+        return rules.encoders_taken(s)
 
     def read_encoders(self) -> EncoderReading:
         ts, counts = self.encoders()

@@ -64,13 +64,22 @@ class ModuleRules:
         self._last_uptime_t = 0.0
         self._suspect = False
 
+    def quiet(self) -> bool:
+        """No reboot check is due: the ``call`` plan would only make the call (a driver may
+        then make it without the plan, telling ``nacked`` of a NACK)."""
+        return not self._suspect
+
+    def nacked(self) -> None:
+        """The module did not acknowledge: it may be rebooting."""
+        self._suspect = True
+
     def call(self, name: str, fields: dict[str, Any]) -> Plan[Any]:
         """One command; after a NACK or a RESET the module may have rebooted: the next answer
         other than GET_STATUS's (the check itself) has it checked."""
         try:
             answer = yield CALL, (name, fields)
         except NoAcknowledge:
-            self._suspect = True
+            self.nacked()
             raise
         if self._suspect and name != "GET_STATUS":
             self._suspect = False
@@ -115,11 +124,17 @@ class ModuleRules:
     def observe_uptime(self, uptime_ms: int) -> Plan[None]:
         """A timestamp the module returned; one going backwards triggers a status check."""
         now_s = yield NOW, None
+        if self.uptime_went_back(uptime_ms, now_s):
+            yield from self.check_reboot()
+
+    def uptime_went_back(self, uptime_ms: int, now_s: float) -> bool:
+        """Whether ``uptime_ms``, read at ``now_s``, is behind what the module must have reached
+        (then its status must be checked); if not, it is the uptime remembered."""
         floor = uptime_floor_ms(self._last_uptime_ms, self._last_uptime_t, now_s)
         if floor is not None and uptime_went_back(uptime_ms, floor):
-            yield from self.check_reboot()
-        else:
-            self._last_uptime_ms, self._last_uptime_t = uptime_ms, now_s
+            return True
+        self._last_uptime_ms, self._last_uptime_t = uptime_ms, now_s
+        return False
 
     def reset(self) -> Plan[None]:
         """RESET: the module reboots after this answer; the next status() sees it."""
@@ -165,15 +180,32 @@ class MotorRules(ModuleRules):
         yield from self.call("SET_PID", {"wheel": wheel, "kp": gain_to_q88(gains.kp),
                                          "ki": gain_to_q88(gains.ki), "kd": gain_to_q88(gains.kd)})
 
-    def encoders(self) -> Plan[tuple[int, tuple[int, int, int, int]]]:
+    def encoder_reading(self, r: Any, request_s: float, answer_s: float) -> tuple[EncoderSample, int]:
+        """GET_ENCODERS' answer ``r`` asked at ``request_s`` and answered by ``answer_s``, and
+        its plausibility verdict (``EncoderCheck.judge``: once per reading)."""
+        s = EncoderSample(self.epoch, r.timestamp_ms, r.counts, request_s, answer_s)
+        return s, self.encoder_check.judge(s)
+
+    def encoders_taken(self, s: EncoderSample) -> tuple[int, tuple[int, int, int, int]]:
+        """The reading the plan returns: the reference of the next (in the epoch after any
+        reboot check)."""
+        self.encoder_check.accept(s.with_epoch(self.epoch))
+        c = s.counts
+        return s.timestamp_ms, (c[0], c[1], c[2], c[3])
+
+    def encoders(self, first: tuple[Any, EncoderSample, int] | None = None
+                 ) -> Plan[tuple[int, tuple[int, int, int, int]]]:
         """Latch time and counts; a reading no wheel could produce (``host.plausibility``) is
-        read again, up to ``IMPLAUSIBLE_RETRIES`` times, then ``RetriesExhausted``."""
+        read again, up to ``IMPLAUSIBLE_RETRIES`` times, then ``RetriesExhausted``.
+        ``first``: the first reading, made and judged already (answer, sample, verdict)."""
         for _ in range(IMPLAUSIBLE_RETRIES + 1):
-            t0 = yield NOW, None
-            r = yield from self.call("GET_ENCODERS", _NONE)
-            t1 = yield NOW, None
-            s = EncoderSample(self.epoch, r.timestamp_ms, r.counts, t0, t1)
-            verdict = self.encoder_check.judge(s)
+            if first is None:
+                t0 = yield NOW, None
+                r = yield from self.call("GET_ENCODERS", _NONE)
+                t1 = yield NOW, None
+                s, verdict = self.encoder_reading(r, t0, t1)
+            else:
+                (r, s, verdict), first = first, None
             if verdict == WENT_BACK:  # a reboot restarts timestamp and counts; else it was hit
                 rebooted = yield from self.check_reboot()
                 verdict = PLAUSIBLE if rebooted else verdict
@@ -185,9 +217,7 @@ class MotorRules(ModuleRules):
             raise RetriesExhausted(self.address, "GET_ENCODERS",
                                    f"{IMPLAUSIBLE_RETRIES + 1} readings no wheel could produce")
         yield from self.observe_uptime(s.timestamp_ms)
-        self.encoder_check.accept(s.with_epoch(self.epoch))  # the epoch after any reboot
-        c = s.counts
-        return s.timestamp_ms, (c[0], c[1], c[2], c[3])
+        return self.encoders_taken(s)
 
 
 class SensorModuleRules(ModuleRules):
@@ -214,6 +244,11 @@ class SensorModuleRules(ModuleRules):
         """(seq, accel, gyro) of IMU ``unit``; a counter that restarted has the status checked."""
         r = yield from self.call("GET_IMU", {"unit": unit})
         now_s = yield NOW, None
-        if self.seq_watch.restarted(unit, r.seq, now_s, self.imu_config.odr_hz):
+        if self.imu_restarted(unit, r.seq, now_s):
             yield from self.check_reboot()
         return r.seq, r.accel, r.gyro
+
+    def imu_restarted(self, unit: int, seq: int, now_s: float) -> bool:
+        """Record GET_IMU's ``seq`` of ``unit`` read at ``now_s``; True: the counter restarted,
+        the status must be checked (``host.drivers.imu_seq``)."""
+        return self.seq_watch.restarted(unit, seq, now_s, self.imu_config.odr_hz)

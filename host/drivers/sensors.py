@@ -48,7 +48,13 @@ class SensorModule(ModuleDriver):
     def imu_sample(self, unit: int = 0) -> tuple[int, tuple[int, int, int], tuple[int, int, int]]:
         """``imu_raw`` as a tuple (seq, accel, gyro): the motion loop and the calibration
         read it ~100 times a second, and a compiled dataclass is built by interpreted code."""
-        return self._run(self.sensor_rules.imu_sample(unit))
+        rules = self.sensor_rules
+        if not rules.quiet():
+            return self._run(rules.imu_sample(unit))
+        r = self._ask_quiet("GET_IMU", {"unit": unit})  # the plan's usual path (ModuleDriver.ask)
+        if rules.imu_restarted(unit, r.seq, self.clock.now()):
+            self.check_reboot()
+        return r.seq, r.accel, r.gyro
 
     def gyro_aux_raw(self, unit: int = 0) -> tuple[int, tuple[int, int, int]]:
         r = self.ask("GET_GYRO_AUX", unit=unit)
