@@ -11,51 +11,62 @@ here names a field: a field added to ``COMMANDS`` is in its answer.
 from __future__ import annotations
 
 from collections import namedtuple
-from typing import Any
+from collections.abc import Callable
+from typing import Any, Final
 
 from protocol.commands import Command
 
-# called through a plain name: a ``namedtuple`` call mypy sees is a class statement to it
-# (and to mypyc, which then makes no local of it)
+# called through plain names: a ``namedtuple`` call mypy sees is a class statement to it
+# (and to mypyc, which then makes no local of it); ``tuple.__new__`` looked up once (a
+# compiled ``tuple.__new__(...)`` looks the method up on every call)
 _namedtuple: Any = namedtuple
-
-# CODE -> (the record type, per field its (start, count) in the packed values, or None
-# when every field is a scalar and the packed values are the record as they are)
-_TYPES: dict[int, tuple[type, tuple[tuple[int, int], ...] | None]] = {}
+_TUPLE_NEW: Final[Callable[..., Any]] = tuple.__new__
 
 
-def _type_name(cmd: Command) -> str:
-    return "".join(part.title() for part in cmd.name.split("_")) + "Answer"
+class AnswerMaker:
+    """How one command's answer record is made from its values in the packed order."""
 
-
-def _entry(cmd: Command) -> tuple[type, tuple[tuple[int, int], ...] | None]:
-    entry = _TYPES.get(cmd.code)
-    if entry is None:
-        record: type = _namedtuple(_type_name(cmd), [f.name for f in cmd.response], module=__name__)
+    def __init__(self, cmd: Command) -> None:
+        name = "".join(part.title() for part in cmd.name.split("_")) + "Answer"
+        self.record: type = _namedtuple(name, [f.name for f in cmd.response], module=__name__)
+        # per field its first value and, for an array, its count (0: a scalar)
         spans: list[tuple[int, int]] = []
         start = 0
         for f in cmd.response:
             spans.append((start, f.count if f.is_array else 0))
             start += f.count
-        arrays = any(f.is_array for f in cmd.response)
-        entry = _TYPES[cmd.code] = (record, tuple(spans) if arrays else None)
-    return entry
+        self.spans = tuple(spans)
+        self.arrays = any(f.is_array for f in cmd.response)
+
+    def make(self, values: tuple[Any, ...]) -> Any:
+        """The record of ``values`` (``Layout.values``' form: arrays spread out)."""
+        if not self.arrays:  # the values are the record's fields as they are
+            return _TUPLE_NEW(self.record, values)
+        out: list[Any] = []
+        for start, count in self.spans:
+            out.append(values[start : start + count] if count else values[start])
+        return _TUPLE_NEW(self.record, out)
+
+
+_MAKERS: dict[int, AnswerMaker] = {}  # by CODE, made once
+
+
+def maker(cmd: Command) -> AnswerMaker:
+    """The ``AnswerMaker`` of ``cmd`` (one per command)."""
+    made = _MAKERS.get(cmd.code)
+    if made is None:
+        made = _MAKERS[cmd.code] = AnswerMaker(cmd)
+    return made
 
 
 def answer_type(cmd: Command) -> type:
     """The record type of ``cmd``'s answer (one per command, made once)."""
-    return _entry(cmd)[0]
+    return maker(cmd).record
 
 
 def answer(cmd: Command, values: tuple[Any, ...]) -> Any:
     """``cmd``'s answer record from its values in the packed order (``Layout.values``)."""
-    record, spans = _entry(cmd)
-    if spans is None:
-        return tuple.__new__(record, values)
-    out: list[Any] = []
-    for start, count in spans:
-        out.append(values[start : start + count] if count else values[start])
-    return tuple.__new__(record, out)
+    return maker(cmd).make(values)
 
 
 def fields_of(record: Any) -> dict[str, Any]:

@@ -36,7 +36,7 @@ from host.link.crc_blind import confirm_table
 from host.link.discovery import WrongVersion, discover
 from host.link.limits import LinkLimits
 from host.link.stats import LinkStats
-from protocol.answers import answer
+from protocol.answers import AnswerMaker, answer, maker
 
 ERROR_RESPONSE_LEN: Final = 4  # CODE|0x80, LEN=1, error byte, CHK
 
@@ -75,10 +75,13 @@ class LinkRules:
         self._state = _IDLE
         # the first try under way: its command, request, fields and read length
         self._cmd: protocol.Command | None = None
+        self._maker: AnswerMaker | None = None
         self._name = ""
         self._fields: dict[str, Any] = _NO_FIELDS
         self._read_len = 0
-        self._commands: dict[str, tuple[protocol.Command, int, bytes | None]] = {}
+        # name -> the command, its read length, its one frame if it has no request fields,
+        # and how its answer is made
+        self._commands: dict[str, tuple[protocol.Command, int, bytes | None, AnswerMaker]] = {}
         self._frames: dict[tuple[object, ...], bytes] = {}  # see _frame
         self.framing: protocol.Framing | None = None
         self._confirm_len: dict[int, int] = {}  # CODE -> prefix a confirm read covers (v2 only)
@@ -123,6 +126,7 @@ class LinkRules:
             if cmd.code not in self._confirm_len:  # the first try, without the generator
                 self.stats.calls += 1
                 self._cmd = cmd
+                self._maker = self._commands[name][3]
                 self._name = name
                 self._fields = fields
                 self._read_len = read_len
@@ -154,7 +158,9 @@ class LinkRules:
             return self._send((self._name, self._fields, result))
         self._state = _IDLE
         self.stats.ok += 1
-        return DONE, answer(cmd, values)
+        made = self._maker
+        assert made is not None
+        return DONE, made.make(values)
 
     def fail(self, exc: OSError) -> Action:
         """The next action after the last one's bus error, or the error the caller gets."""
@@ -277,8 +283,9 @@ class LinkRules:
             c = protocol.command(name)
             # a command without request fields has one frame: built once (most reads are such)
             plain = protocol.request(c, check=check) if c.request_size == 0 else None
-            entry = self._commands[name] = (c, max(c.response_size + 3, ERROR_RESPONSE_LEN), plain)
-        cmd, read_len, plain = entry
+            entry = self._commands[name] = (c, max(c.response_size + 3, ERROR_RESPONSE_LEN), plain,
+                                            maker(c))
+        cmd, read_len, plain, _ = entry
         if plain is not None and not fields:
             return cmd, read_len, plain
         # the same few integer fields again and again (GET_IMU unit 0, ~100 a second): the
