@@ -1,23 +1,19 @@
 """Virtual I2C bus with Linux ``i2c_rdwr`` semantics and wire-time accounting.
 
-A transaction is a list of messages. Between two messages the Raspberry Pi's
-BCM2835 controller issues a repeated START only when a 1-byte write is
-followed by a read; otherwise it sends STOP and a new START (hardware.md
-section 4). Devices see that sequence as address/write/read/stop calls.
-
-Wire time per message (7-bit addressing, no clock stretching): START 1 bit,
-address byte + ACK 9 bits, each data byte + ACK/NACK 9 bits, STOP 1 bit. That
-rule is written once, in ``repeated_start`` and ``message_bits``; with a clock
-attached the bus advances it phase by phase, so a module that decides BUSY
-"when the read's address byte is acknowledged" sees the right instant and
+A transaction is a list of messages. Between two messages the Raspberry Pi's BCM2835
+issues a repeated START only when a 1-byte write is followed by a read; otherwise STOP
+and a new START (hardware.md section 4). Devices see that sequence as
+address/write/read/stop calls. Wire time per message (7-bit addressing, no clock
+stretching): START 1 bit, address + ACK 9 bits, each data byte + ACK 9 bits, STOP 1 bit:
+the rule is written once (``repeated_start``, ``message_bits``). A bus with a clock
+advances it phase by phase, so a device sees the instant of its address byte's ACK and
 firmware events run in between.
 
-Each transaction runs through one loop, ``I2CBus._run``, which builds one record
-per message (``WireRecord``) when anything listens, and hands that record to all
-three kinds of listener: taps (``BusTap``: see and may alter every message, as
-it happens: the pcap capture, fault injection), observers (``BusObserver``:
-watch each finished transaction) and wire logs (``WireLog``: keep the records as
-plain tuples, for a recording that marshals them).
+Every transaction runs through one loop, ``I2CBus._run``, which builds one record per
+message when anything listens and hands it to the three kinds of listener: taps
+(``BusTap``: see and may alter each message as it happens: the pcap capture, fault
+injection), observers (``BusObserver``: each finished transaction) and wire logs
+(``WireLog``: the records as plain tuples, for a recording that marshals them).
 """
 
 from __future__ import annotations
@@ -73,9 +69,8 @@ class I2CDevice:
 class I2CMessage:
     """One message of a transaction: a write of ``data`` or a read of ``length`` bytes.
 
-    A plain class, not a dataclass: a compiled dataclass is built by its generated
-    (interpreted) ``__init__``, and every host request, response and sensor-module chip
-    read makes one or two of these. Compares and prints as the dataclass did."""
+    A plain class: a compiled dataclass runs an interpreted ``__init__``, and every host
+    request and chip read makes one or two of these."""
 
     __slots__ = ("addr", "read", "data", "length", "recv_len")
 
@@ -110,21 +105,18 @@ class I2CMessage:
 
 # -- the wire-time rule ---------------------------------------------------------------
 def repeated_start(msgs: list[I2CMessage], i: int) -> bool:
-    """Whether message ``i`` ends in a repeated START instead of a STOP: a 1-byte write
-    followed by a read (the BCM2835's combined transfer, hardware.md section 4)."""
+    """Whether message ``i`` ends in a repeated START, not a STOP: a 1-byte write, then a read."""
     m = msgs[i]
     return i + 1 < len(msgs) and not m.read and m.length == 1 and msgs[i + 1].read
 
 
 def message_bits(nbytes: int, repeated: bool) -> int:
-    """Bits on the wire of one acknowledged message of ``nbytes`` data bytes, ending in a
-    repeated START or a STOP. A NACKed address is ``message_bits(0, False)``."""
+    """Bits of one acknowledged message of ``nbytes`` data bytes; a NACK: ``(0, False)``."""
     return BITS_ADDRESS + BITS_BYTE * nbytes + (0 if repeated else BITS_STOP)
 
 
 def transaction_bits(msgs: list[I2CMessage]) -> int:
-    """Bits on the wire of ``msgs`` when every address is acknowledged and every read
-    returns its length."""
+    """Bits of ``msgs`` when every address is acknowledged and every read gets its length."""
     return sum(message_bits(m.length if m.read else len(m.data), repeated_start(msgs, i))
                for i, m in enumerate(msgs))
 
@@ -142,8 +134,8 @@ class MessageRecord(NamedTuple):
     repeated_start: bool
 
 
-# a MessageRecord's fields as a plain tuple, in its order: what the bus builds once per
-# message and what a WireLog keeps (a recording marshals them, which takes no named tuple)
+# a MessageRecord's fields as a plain tuple: what the bus builds once per message and a
+# WireLog keeps (a recording marshals them; marshal takes no named tuple)
 WireRecord = tuple[int, int, int, bool, bytes, bool, bool]
 
 # the named tuple's own __new__ is Python code (collections' generated lambda), run even
@@ -158,12 +150,9 @@ def as_message_record(w: WireRecord) -> MessageRecord:
 
 
 class WireLog:
-    """A bus's records as plain tuples (``WireRecord``), for a recorder that keeps them all.
-
-    What a ``BusObserver`` sees, without a named tuple per message or a method call per
-    transaction: the bus appends each transaction's records to ``records`` when it ended,
-    after calling ``before(end_ns of its first message)`` if given. ``take()`` hands the
-    records over."""
+    """What a ``BusObserver`` sees, as plain tuples and without a call per transaction: the
+    bus appends each finished transaction's records to ``records``, after calling
+    ``before(end_ns of its first message)`` if given."""
 
     def __init__(self, before: Callable[[int], None] | None = None) -> None:
         self.records: list[WireRecord] = []
@@ -195,12 +184,9 @@ class BusTap:
 
 @mypyc_attr(allow_interpreted_subclasses=True)  # the recording and users observe the bus
 class BusObserver:
-    """Watcher of bus traffic that cannot alter it.
-
-    ``on_transaction`` runs once per transaction, after it ended: ``records`` are its
-    messages as they were on the wire (after every tap), up to and including a NACKed
-    one. A transaction a device aborts with an exception (not a NACK) is not observed.
-    """
+    """Watcher of bus traffic: ``on_transaction`` once per finished transaction, its records
+    as on the wire (after every tap) up to and including a NACKed message. A transaction a
+    device aborts with an exception (not a NACK) is not observed."""
 
     def on_transaction(self, bus: I2CBus, records: list[MessageRecord]) -> None:
         pass
@@ -227,8 +213,7 @@ class I2CBus:
         self.taps: list[BusTap] = []
         self.observers: list[BusObserver] = []
         self.wire_logs: list[WireLog] = []
-        # Wire time spent on this bus; for a bus without its own clock advance
-        # (the sensor module's internal bus) the firmware reads it to pace itself.
+        # wire time spent on this bus: the sensor module's firmware paces itself by it
         self.wire_time_ns = 0
         self.transactions = 0
 
@@ -308,12 +293,9 @@ class I2CBus:
 
     # -- transactions ----------------------------------------------------------
     def transfer(self, msgs: Sequence[I2CMessage]) -> list[bytes]:
-        """Run one combined transaction. Returns the bytes of each read message, in order.
-
-        A NACK on any address byte aborts the transaction with STOP and raises
-        ``OSError(EREMOTEIO)``, as i2c-bcm2835 does; messages before it have
-        already reached their devices.
-        """
+        """One combined transaction: the bytes of each read message, in order. A NACK aborts
+        it with STOP and raises ``OSError(EREMOTEIO)``, as i2c-bcm2835 does; messages before
+        it have reached their devices."""
         return self.transfer_list(msgs if isinstance(msgs, list) else list(msgs))
 
     def transfer_list(self, msgs: list[I2CMessage]) -> list[bytes]:
@@ -377,18 +359,17 @@ class I2CBus:
                     data = dev.i2c_read(m.length) if m.length else b""
                 for tap in taps:
                     data = tap.on_read(self, m.addr, data)
-                nbytes = len(data)
-                if nbytes:
-                    self._spend(clock, BITS_BYTE * nbytes * bit_ns)
-                results.append(data)
             else:
                 data = m.data
                 for tap in taps:
                     data = tap.on_write(self, m.addr, data)
-                nbytes = len(data)
-                if nbytes:  # a quick write (address probe) has no data phase
-                    self._spend(clock, BITS_BYTE * nbytes * bit_ns)
-                    dev.i2c_write(data)
+            nbytes = len(data)
+            if nbytes:  # a quick write (address probe) has no data phase
+                self._spend(clock, BITS_BYTE * nbytes * bit_ns)
+            if read:
+                results.append(data)
+            elif nbytes:
+                dev.i2c_write(data)
             repeated = repeated_start(msgs, i)
             if not repeated:
                 self._spend(clock, BITS_STOP * bit_ns)
