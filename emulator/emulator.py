@@ -18,7 +18,6 @@ Public API (tests outside the project rely on these names)::
 
 from __future__ import annotations
 
-import math
 import zlib
 from collections.abc import Mapping
 from pathlib import Path
@@ -32,19 +31,15 @@ from emulator.clock import PRIORITY_PHYSICS, VirtualClock
 from emulator.faults import FaultError, Faults, sensor_module_chips
 from emulator.firmware.motor_controller import MotorControllerFirmware
 from emulator.firmware.sensor_module import SensorModuleFirmware
-from emulator.plant.adc import KinetisADC
-from emulator.plant.drivetrain import FORWARD_SHAFT_CW, WHEEL_NAMES, Drivetrain, wheel_positions_m
-from emulator.plant.hbridge import BridgePair
-from emulator.plant.motor import GearMotor
-from emulator.plant.wheel import Wheel, make_wheel
+from emulator.plant.drivetrain import WHEEL_NAMES, Drivetrain, make_wheels
+from emulator.plant.wheel import Wheel
 from emulator.power.battery import Battery
-from emulator.power.cutoff import UndervoltageCutoff
-from emulator.power.gpio import SWITCH_NAMES, EmulatedGPIO
+from emulator.power.gpio import EmulatedGPIO
 from emulator.power.rails import Power, PoweredModule
 from emulator.scenario import Scenario, ScenarioError, load_scenario
 from emulator.smbus import SMBus
-from emulator.world.arena import Arena, Box
-from emulator.world.body import SkidSteerBody, lateral_mu_for_track_factor
+from emulator.world.arena import Arena
+from emulator.world.body import SkidSteerBody
 from emulator.world.truth import WorldTruth
 
 
@@ -66,72 +61,25 @@ class Emulator:
         self.bus = SMBus(self.i2c)
 
         # -- drive train ----------------------------------------------------------
-        m = sc.motor
-        cs = sc.current_sensor
-        acs_kwargs = {"sensitivity_v_per_a": cs.sensitivity_v_per_a,
-                      "gain_error_max": cs.gain_error_max, "offset_sigma_v": cs.offset_sigma_v,
-                      "noise_pp_v": cs.noise_pp_v}
-        wheels: list[Wheel] = []
-        for i, name in enumerate(WHEEL_NAMES):
-            wheels.append(make_wheel(
-                name, sc.wheels.diameters_mm[i] / 1000.0,
-                GearMotor(m, k_cw_ccw=m.k_cw_ccw[i], friction_cw_ccw=m.friction_cw_ccw[i],
-                          forward_shaft_cw=FORWARD_SHAFT_CW[i]),
-                BridgePair(sc.hbridge),
-                self.rng(f"wheel.{name}"), acs712_kwargs=acs_kwargs,
-                adc=KinetisADC(sc.mcu_adc.bits, sc.mcu_adc.vref_v),
-                counts_per_rev=sc.encoder.counts_per_rev,
-                wheel_inertia_kg_m2=sc.wheels.inertia_kg_m2))
-        track_m = sc.robot.track_mm / 1000.0
-        wheelbase_m = sc.robot.wheelbase_mm / 1000.0
-        self.drivetrain = Drivetrain(wheels, track_m, wheelbase_m)
+        wheels = make_wheels(sc.wheels, sc.motor, sc.hbridge, sc.current_sensor, sc.mcu_adc,
+                             sc.encoder, self.rng)
+        self.drivetrain = Drivetrain(wheels, sc.robot.track_mm / 1000.0,
+                                     sc.robot.wheelbase_mm / 1000.0)
         self.wheels: tuple[Wheel, ...] = self.drivetrain.wheels
         self.plant = self.drivetrain
 
         # -- world ----------------------------------------------------------------
-        t = sc.tyre
-        r = sc.robot
-        mass = r.mass_kg + r.payload_kg
-        self.body = SkidSteerBody(
-            wheels, wheel_positions_m(track_m, wheelbase_m),
-            mass_kg=mass, yaw_inertia_kg_m2=r.yaw_inertia_kg_m2 * mass / r.mass_kg,
-            mu_x=t.mu, mu_y=lateral_mu_for_track_factor(t.effective_track_factor, t.mu, track_m, wheelbase_m),
-            slip_stiffness_per_n=t.slip_stiffness_per_n, v_min_m_s=t.v_min_m_s,
-            floor_mu_sigma=t.floor_mu_sigma, floor_cell_m=t.floor_cell_mm / 1000.0,
-            rng=self.rng("floor"),
-            pose=(r.start_x_m, r.start_y_m, math.radians(r.start_heading_deg)),
-            gravity_mps2=sc.environment.gravity_mps2)
-        a = sc.arena
-        walls = Box(a.x_min_m, a.y_min_m, a.x_max_m, a.y_max_m) if a.walls else None
-        self.arena = Arena(walls, [Box(b.x_min_m, b.y_min_m, b.x_max_m, b.y_max_m) for b in a.boxes])
-        env = sc.environment
-        self.truth = WorldTruth(
-            self.body, self.arena, field_total_gauss=env.magnetic_field_gauss,
-            field_inclination_deg=env.magnetic_inclination_deg,
-            magnetic_azimuth_deg=env.magnetic_azimuth_deg,
-            board_temperature_c=env.board_temperature_c, probe_temperature_c=env.probe_temperature_c)
+        self.body = SkidSteerBody.from_params(wheels, sc.robot, sc.tyre,
+                                              sc.environment.gravity_mps2, self.rng("floor"))
+        self.arena = Arena.from_params(sc.arena)
+        self.truth = WorldTruth(self.body, self.arena, sc.environment)
 
         # -- power ----------------------------------------------------------------
-        b = sc.battery
-        battery = Battery(soc=b.initial_soc, cells=b.cells, packs=b.packs,
-                          pack_capacity_ah=b.pack_capacity_ah,
-                          pack_resistance_ohm=b.pack_resistance_ohm,
-                          wiring_resistance_ohm=b.wiring_resistance_ohm)
-        p = sc.power
         self.gpio = EmulatedGPIO()
-        for sw in SWITCH_NAMES:
-            self.gpio.set(sw, getattr(p, sw))
-        self.power = Power(
-            battery, UndervoltageCutoff(p.cutoff_off_v, p.cutoff_on_v, initial_v=battery.terminal_v),
-            self.gpio, logic_base_current_a=p.logic_base_current_a,
-            module_current_a={"sensor_power": p.sensor_module_current_a,
-                              "motor_logic_power": p.motor_logic_current_a, "motor_power": 0.0},
-            aux_current_a=p.aux_current_a)
+        self.power = Power.from_params(Battery.from_params(sc.battery), self.gpio, sc.power)
         self.power.on_rail_change("motor_logic_power", self._motor_logic_changed)
         self.power.on_rail_change("motor_power", self._motor_line_changed)
-        q = sc.as1540
-        self.as1540 = AS1540(self.power.as1540_inputs_v, self.rng("as1540"), vref_v=q.vref_v,
-                             dividers=q.dividers, noise_lsb=q.noise_lsb)
+        self.as1540 = AS1540(self.power.as1540_inputs_v, self.rng("as1540"), sc.as1540)
         self.i2c.attach(self.as1540.address, self.as1540)
 
         # -- firmware modules -------------------------------------------------------

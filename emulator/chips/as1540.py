@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from emulator.bus import I2CDevice
+from emulator.params import param
 
 BASE_ADDRESS = 0x48          # (D) 1001 0 A1 A0, A1 = A0 = 0 on this robot (T/A)
 VREF_V = 2.5                 # (D) internal reference
@@ -65,17 +66,16 @@ class AS1540(I2CDevice):
         self,
         inputs_v: Callable[[], tuple[float, float, float, float]],
         rng: np.random.Generator,
+        params: As1540Params | None = None,
         *,
-        vref_v: float = VREF_V,
-        dividers: tuple[float, float, float, float] | None = None,
-        noise_lsb: float = NOISE_LSB,
         address: int = BASE_ADDRESS,
     ) -> None:
+        p = params if params is not None else As1540Params()
         self._inputs_v = inputs_v
         self._rng = rng
-        self.vref_v = vref_v
-        self.dividers = tuple(c.divider for c in CHANNELS) if dividers is None else dividers
-        self.noise_lsb = noise_lsb
+        self.vref_v = p.vref_v
+        self.dividers = p.dividers
+        self.noise_lsb = p.noise_lsb
         self.address = address
         self._channel = 0
         self._pd = PD_POWER_DOWN
@@ -133,3 +133,13 @@ class AS1540(I2CDevice):
         """Nominal conversion a host uses: result code -> voltage before the divider."""
         return code * vref_v / (1 << BITS) * CHANNELS[channel].divider
 
+
+@dataclass
+class As1540Params:
+    """Battery ADC at 0x48 (hardware.md section 2)."""
+
+    vref_v: float = param(VREF_V, unit="V", gt=0.0, doc="internal reference, actual value")
+    noise_lsb: float = param(NOISE_LSB, unit="LSB", min=0.0, doc="conversion noise sigma (A)")
+    dividers: tuple[float, float, float, float] = param(
+        tuple(c.divider for c in CHANNELS), unit="", min=1.0,
+        doc="CH0..CH3 input dividers: cell 1 tap, cell 2 tap, pack, logic line")

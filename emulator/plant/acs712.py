@@ -8,9 +8,12 @@ offset (normal, OFFSET_SIGMA_V); noise is white gaussian with sigma = p-p / 6 pe
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from emulator.noise import NormalPool
+from emulator.params import param
 
 SENSITIVITY_V_PER_A = 0.185   # (D)
 ZERO_CURRENT_V = 2.5          # (D) VCC / 2 at VCC = 5 V
@@ -23,20 +26,14 @@ OFFSET_SIGMA_V = 0.002        # (A) residual zero-current offset per part
 class ACS712:
     __slots__ = ("sens_v_per_a", "zero_v", "noise_sigma_v", "_rng", "_pool")
 
-    def __init__(
-        self,
-        rng: np.random.Generator,
-        *,
-        sensitivity_v_per_a: float = SENSITIVITY_V_PER_A,
-        gain_error_max: float = TOTAL_ERROR,
-        offset_sigma_v: float = OFFSET_SIGMA_V,
-        noise_pp_v: float = NOISE_PP_V,
-    ) -> None:
+    def __init__(self, rng: np.random.Generator, params: CurrentSensorParams | None = None) -> None:
+        p = params if params is not None else CurrentSensorParams()
         self._rng = rng
-        gain = 1.0 + float(rng.uniform(-gain_error_max, gain_error_max))
-        self.sens_v_per_a = sensitivity_v_per_a * gain
-        self.zero_v = ZERO_CURRENT_V + float(rng.normal(0.0, offset_sigma_v)) if offset_sigma_v else ZERO_CURRENT_V
-        self.noise_sigma_v = noise_pp_v / 6.0
+        gain = 1.0 + float(rng.uniform(-p.gain_error_max, p.gain_error_max))
+        self.sens_v_per_a = p.sensitivity_v_per_a * gain
+        self.zero_v = (ZERO_CURRENT_V + float(rng.normal(0.0, p.offset_sigma_v))
+                       if p.offset_sigma_v else ZERO_CURRENT_V)
+        self.noise_sigma_v = p.noise_pp_v / 6.0
         # NormalPool over rng, made at the first reading; typed, so that its take() is a
         # native call when compiled (an Any attribute is a generic method call per read)
         self._pool: NormalPool | None = None
@@ -61,3 +58,14 @@ class ACS712:
 def nominal_current_a(output_v: float) -> float:
     """What firmware computes from the sensor output with the datasheet's nominal figures."""
     return (output_v - ZERO_CURRENT_V) / SENSITIVITY_V_PER_A
+
+
+@dataclass
+class CurrentSensorParams:
+    """ACS712ELCTR-05B per motor (datasheet)."""
+
+    sensitivity_v_per_a: float = param(SENSITIVITY_V_PER_A, unit="V/A", gt=0.0, doc="nominal sensitivity")
+    gain_error_max: float = param(TOTAL_ERROR, unit="", min=0.0, max=0.2,
+                                  doc="per-part gain error, uniform within +-this")
+    offset_sigma_v: float = param(OFFSET_SIGMA_V, unit="V", min=0.0, doc="per-part zero offset sigma (A)")
+    noise_pp_v: float = param(NOISE_PP_V, unit="V", min=0.0, doc="peak-to-peak output noise")

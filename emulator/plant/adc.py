@@ -9,8 +9,10 @@ output, i.e. about +-13 A; resolution 1.21 mV of sensor output, 6.5 mA.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Final
 
+from emulator.params import param
 from emulator.plant.acs712 import SENSITIVITY_V_PER_A, ZERO_CURRENT_V
 
 ADC_BITS = 12                 # (A) of the KL15's 8/10/12/16-bit single-ended modes
@@ -22,11 +24,12 @@ CURRENT_DIVIDER: Final = 2.0 / 3.0  # (A) 10k over 20k; Final: read per current 
 class KinetisADC:
     __slots__ = ("bits", "vref_v", "max_code", "_scale")
 
-    def __init__(self, bits: int = ADC_BITS, vref_v: float = ADC_VREF_V) -> None:
-        self.bits = bits
-        self.vref_v = vref_v
-        self.max_code = (1 << bits) - 1
-        self._scale = (1 << bits) / vref_v
+    def __init__(self, params: McuAdcParams | None = None) -> None:
+        p = params if params is not None else McuAdcParams()
+        self.bits = p.bits
+        self.vref_v = p.vref_v
+        self.max_code = (1 << p.bits) - 1
+        self._scale = (1 << p.bits) / p.vref_v
 
     def convert(self, input_v: float) -> int:
         code = int(input_v * self._scale)
@@ -39,3 +42,11 @@ def current_from_code(code: int, *, bits: int = ADC_BITS, vref_v: float = ADC_VR
     """Nominal conversion the firmware uses: ADC code of the current channel -> amperes."""
     sensor_v = (code + 0.5) * vref_v / (1 << bits) / CURRENT_DIVIDER
     return (sensor_v - ZERO_CURRENT_V) / SENSITIVITY_V_PER_A
+
+
+@dataclass
+class McuAdcParams:
+    """Motor controller MCU's ADC (Kinetis L), current channels."""
+
+    bits: int = param(ADC_BITS, unit="bit", choices=(8, 10, 12, 16), doc="single-ended resolution (A)")
+    vref_v: float = param(ADC_VREF_V, unit="V", gt=0.0, doc="VREFH (A)")

@@ -8,9 +8,18 @@ the thesis; chosen for a 120 mm wheel on a ~0.3 m chassis).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
-from emulator.plant.wheel import Wheel
+import numpy as np
+
+from emulator.params import param
+from emulator.plant.acs712 import CurrentSensorParams
+from emulator.plant.adc import McuAdcParams
+from emulator.plant.encoder import EncoderParams
+from emulator.plant.hbridge import BridgePair, HBridgeParams
+from emulator.plant.motor import GearMotor, MotorParams
+from emulator.plant.wheel import WHEEL_INERTIA_KG_M2, Wheel, make_wheel
 
 WHEEL_NAMES = ("left_front", "left_rear", "right_front", "right_rear")
 TRACK_M = 0.255                # hardware.md sec 1 (T)
@@ -62,3 +71,28 @@ class Drivetrain:
     def motor_power_lost(self) -> None:
         for w in self.wheels:
             w.bridge.power_lost()
+
+
+@dataclass
+class WheelParams:
+    """Wheels in protocol order: left front, left rear, right front, right rear."""
+
+    diameters_mm: tuple[float, float, float, float] = param(
+        MEASURED_DIAMETERS_MM, unit="mm", min=50.0, max=200.0,
+        doc="true effective rolling diameters (T, measured); odometry assumes 114")
+    inertia_kg_m2: float = param(WHEEL_INERTIA_KG_M2, unit="kg m^2", gt=0.0,
+                                 doc="wheel's own inertia, without the motor (A)")
+
+
+def make_wheels(wheels: WheelParams, motor: MotorParams, hbridge: HBridgeParams,
+                current_sensor: CurrentSensorParams, adc: McuAdcParams, encoder: EncoderParams,
+                rng: Callable[[str], np.random.Generator]) -> list[Wheel]:
+    """The four wheels in protocol order, each with its motor (the unit's own asymmetry and
+    mounting side), bridges and sensors; ``rng(f"wheel.{name}")``: each wheel's parts' draws."""
+    return [make_wheel(name, wheels.diameters_mm[i] / 1000.0,
+                       GearMotor(motor, k_cw_ccw=motor.k_cw_ccw[i],
+                                 friction_cw_ccw=motor.friction_cw_ccw[i],
+                                 forward_shaft_cw=FORWARD_SHAFT_CW[i]),
+                       BridgePair(hbridge), rng(f"wheel.{name}"), current_sensor=current_sensor,
+                       adc=adc, encoder=encoder, wheel_inertia_kg_m2=wheels.inertia_kg_m2)
+            for i, name in enumerate(WHEEL_NAMES)]

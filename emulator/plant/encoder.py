@@ -9,6 +9,9 @@ as odometry error. AS5306's 12 m/s surface-speed limit is far above the wheel's
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+
+from emulator.params import param
 
 POLE_PAIRS = 36               # (T)
 STEPS_PER_POLE_PAIR = 160     # (T)
@@ -20,8 +23,9 @@ class QuadratureEncoder:
 
     __slots__ = ("counts_per_rad", "_phase", "_phase0", "offset", "frozen_at")
 
-    def __init__(self, counts_per_rev: int = COUNTS_PER_REV, phase: float = 0.5) -> None:
-        self.counts_per_rad = counts_per_rev / (2.0 * math.pi)
+    def __init__(self, params: EncoderParams | None = None, phase: float = 0.5) -> None:
+        p = params if params is not None else EncoderParams()
+        self.counts_per_rad = p.counts_per_rev / (2.0 * math.pi)
         self._phase = phase % 1.0
         self._phase0 = math.floor(self._phase)
         # fault injection: counts lost or gained (glitch), and a dropout's frozen count
@@ -51,3 +55,10 @@ class QuadratureEncoder:
         frozen = self.frozen_at
         self.frozen_at = None
         self.offset += frozen - self.count(wheel_angle_rad)
+
+
+@dataclass
+class EncoderParams:
+    """AS5306 on a 36-pole-pair ring."""
+
+    counts_per_rev: int = param(COUNTS_PER_REV, unit="counts", min=1, doc="quadrature counts per wheel revolution (T)")

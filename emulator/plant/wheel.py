@@ -19,9 +19,9 @@ from typing import Final
 import numpy as np
 
 from emulator.interfaces import BridgeMode
-from emulator.plant.acs712 import ACS712
-from emulator.plant.adc import CURRENT_DIVIDER, KinetisADC
-from emulator.plant.encoder import QuadratureEncoder
+from emulator.plant.acs712 import ACS712, CurrentSensorParams
+from emulator.plant.adc import CURRENT_DIVIDER, KinetisADC, McuAdcParams
+from emulator.plant.encoder import EncoderParams, QuadratureEncoder
 from emulator.plant.hbridge import ALERT_NONE, BridgePair
 from emulator.plant.motor import GearMotor
 
@@ -137,12 +137,14 @@ def make_wheel(
     bridge: BridgePair,
     rng: np.random.Generator,
     *,
-    acs712_kwargs: dict[str, float] | None = None,
-    adc: KinetisADC | None = None,
-    counts_per_rev: int = 5760,
+    current_sensor: CurrentSensorParams | None = None,
+    adc: McuAdcParams | None = None,
+    encoder: EncoderParams | None = None,
     wheel_inertia_kg_m2: float = WHEEL_INERTIA_KG_M2,
 ) -> Wheel:
-    sensor = ACS712(rng, **(acs712_kwargs or {}))
-    enc = QuadratureEncoder(counts_per_rev, phase=float(rng.uniform(0.0, 1.0)))
-    return Wheel(name, diameter_m, motor, bridge, sensor, adc or KinetisADC(), enc,
+    """One wheel with its sensors, their manufacturing draws from ``rng`` (current sensor
+    first, then the encoder's phase)."""
+    sensor = ACS712(rng, current_sensor)
+    enc = QuadratureEncoder(encoder, phase=float(rng.uniform(0.0, 1.0)))
+    return Wheel(name, diameter_m, motor, bridge, sensor, KinetisADC(adc), enc,
                  wheel_inertia_kg_m2)

@@ -9,7 +9,10 @@ in parallel plus wiring, fuse and MOSFETs.
 from __future__ import annotations
 
 import bisect
+from dataclasses import dataclass
 from typing import Final
+
+from emulator.params import param
 
 CELLS_SERIES = 3              # (T)
 PACKS_PARALLEL = 2            # (T)
@@ -94,6 +97,12 @@ class Battery:
         self._ocv_v = self.cells * cell_ocv_v(soc)
         self.terminal_v = self._ocv_v
 
+    @classmethod
+    def from_params(cls, p: BatteryParams) -> Battery:
+        return cls(soc=p.initial_soc, cells=p.cells, packs=p.packs,
+                   pack_capacity_ah=p.pack_capacity_ah, pack_resistance_ohm=p.pack_resistance_ohm,
+                   wiring_resistance_ohm=p.wiring_resistance_ohm)
+
     @property
     def ocv_v(self) -> float:
         return self._ocv_v
@@ -131,3 +140,16 @@ class Battery:
         v = self._ocv_v - current_a * self.resistance_ohm
         self.terminal_v = v if v > 0.0 else 0.0
         return self.terminal_v
+
+
+@dataclass
+class BatteryParams:
+    """Two 3S LiPo packs in parallel (hardware.md section 2)."""
+
+    initial_soc: float = param(0.9, unit="", min=0.0, max=1.0, doc="state of charge at start")
+    cells: int = param(CELLS_SERIES, unit="", min=1, max=12, doc="cells in series")
+    packs: int = param(PACKS_PARALLEL, unit="", min=1, max=8, doc="packs in parallel")
+    pack_capacity_ah: float = param(PACK_CAPACITY_AH, unit="Ah", gt=0.0, doc="capacity of one pack")
+    pack_resistance_ohm: float = param(PACK_RESISTANCE_OHM, unit="ohm", min=0.0, doc="internal resistance of one pack (A)")
+    wiring_resistance_ohm: float = param(WIRING_RESISTANCE_OHM, unit="ohm", min=0.0,
+                                         doc="wiring, fuse and switches (A)")

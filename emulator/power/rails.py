@@ -14,11 +14,13 @@ auxiliary line, powered whenever the pack is connected, so it answers during a c
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Protocol
 
+from emulator.params import ParamError, param
 from emulator.power.battery import Battery
-from emulator.power.cutoff import UndervoltageCutoff
+from emulator.power.cutoff import OFF_BELOW_V, ON_AT_V, UndervoltageCutoff
 from emulator.power.gpio import SWITCH_NAMES, EmulatedGPIO
 from protocol import ResetCause
 
@@ -67,6 +69,20 @@ class Power:
         self.motor_current_a = 0.0
         cutoff.update(battery.terminal_v)
         gpio.add_listener(lambda _n, _on: self._update_rails(from_cutoff=False))
+
+    @classmethod
+    def from_params(cls, battery: Battery, gpio: EmulatedGPIO, p: PowerParams) -> Power:
+        """The power of the scenario's table: the host's switches as it says at start, the
+        cutoff at its thresholds, the loads at its currents."""
+        for sw in SWITCH_NAMES:
+            gpio.set(sw, getattr(p, sw))
+        return cls(battery, UndervoltageCutoff(p.cutoff_off_v, p.cutoff_on_v,
+                                               initial_v=battery.terminal_v),
+                   gpio, logic_base_current_a=p.logic_base_current_a,
+                   module_current_a={"sensor_power": p.sensor_module_current_a,
+                                     "motor_logic_power": p.motor_logic_current_a,
+                                     "motor_power": 0.0},
+                   aux_current_a=p.aux_current_a)
 
     # -- wiring ------------------------------------------------------------------
     def attach(self, rail: str, module: PoweredModule) -> None:
@@ -181,3 +197,23 @@ class Power:
             for fn in self._listeners[rail]:
                 fn(on)
         self.motor_line_v = self.battery.terminal_v if self._motor_on else 0.0
+
+
+@dataclass
+class PowerParams:
+    """Cutoff comparator, loads, and the host's switches at start."""
+
+    cutoff_off_v: float = param(OFF_BELOW_V, unit="V", gt=0.0, doc="lines cut below this pack voltage (T)")
+    cutoff_on_v: float = param(ON_AT_V, unit="V", gt=0.0, doc="lines reconnected at this pack voltage (T)")
+    logic_base_current_a: float = param(LOGIC_BASE_CURRENT_A, unit="A", min=0.0,
+                                        doc="host computer and regulators on the logic line (A)")
+    sensor_module_current_a: float = param(MODULE_CURRENT_A["sensor_power"], unit="A", min=0.0, doc="(A)")
+    motor_logic_current_a: float = param(MODULE_CURRENT_A["motor_logic_power"], unit="A", min=0.0, doc="(A)")
+    aux_current_a: float = param(AUX_CURRENT_A, unit="A", min=0.0, doc="auxiliary line, always on (A)")
+    sensor_power: bool = param(True, doc="host switch state at start")
+    motor_logic_power: bool = param(True, doc="host switch state at start")
+    motor_power: bool = param(True, doc="host switch state at start")
+
+    def check(self) -> None:
+        if not self.cutoff_on_v > self.cutoff_off_v:
+            raise ParamError("cutoff_on_v", f"must be above cutoff_off_v ({self.cutoff_off_v} V)")

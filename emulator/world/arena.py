@@ -9,6 +9,9 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
+
+from emulator.params import ParamError, param
 
 INF = math.inf
 
@@ -56,6 +59,11 @@ class Arena:
     def __init__(self, walls: Box | None, boxes: Sequence[Box] = ()) -> None:
         self.walls = walls
         self.boxes = tuple(boxes)
+
+    @classmethod
+    def from_params(cls, p: ArenaParams) -> Arena:
+        walls = Box(p.x_min_m, p.y_min_m, p.x_max_m, p.y_max_m) if p.walls else None
+        return cls(walls, [Box(b.x_min_m, b.y_min_m, b.x_max_m, b.y_max_m) for b in p.boxes])
 
     def ray_distance_m(self, ox: float, oy: float, angle_rad: float) -> float:
         """Distance from (ox, oy) along world angle ``angle_rad`` to the first surface."""
@@ -108,3 +116,39 @@ def ray_distances(walls: Box | None, boxes: tuple[Box, ...], ox: float, oy: floa
                 best = d
         out.append(best)
     return out
+
+
+def _check_extent(r: Any) -> None:
+    """A rectangle (a box, the walls) needs its max above its min on both axes."""
+    if not r.x_max_m > r.x_min_m:
+        raise ParamError("x_max_m", "must be greater than x_min_m")
+    if not r.y_max_m > r.y_min_m:
+        raise ParamError("y_max_m", "must be greater than y_min_m")
+
+
+@dataclass
+class BoxParams:
+    """An axis-aligned box obstacle."""
+
+    x_min_m: float = param(0.0, unit="m", doc="")
+    y_min_m: float = param(0.0, unit="m", doc="")
+    x_max_m: float = param(0.1, unit="m", doc="")
+    y_max_m: float = param(0.1, unit="m", doc="")
+
+    def check(self) -> None:
+        _check_extent(self)
+
+
+@dataclass
+class ArenaParams:
+    """Rectangular walls (the robot starts inside) and box obstacles."""
+
+    walls: bool = param(True, doc="false: open floor, no walls")
+    x_min_m: float = param(-2.0, unit="m", doc="wall at x = x_min_m")
+    x_max_m: float = param(2.0, unit="m", doc="wall at x = x_max_m")
+    y_min_m: float = param(-2.0, unit="m", doc="wall at y = y_min_m")
+    y_max_m: float = param(2.0, unit="m", doc="wall at y = y_max_m")
+    boxes: list[BoxParams] = param([], item=BoxParams, doc="obstacles, as [[arena.boxes]] tables")
+
+    def check(self) -> None:
+        _check_extent(self)

@@ -37,9 +37,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
+from emulator.params import param
+from emulator.plant.drivetrain import TRACK_M, WHEELBASE_M, wheel_positions_m
 from emulator.plant.wheel import Wheel
 
 GRAVITY_MPS2 = 9.80665       # standard gravity
@@ -139,6 +142,24 @@ class SkidSteerBody:
         if floor_mu_sigma > 0.0:
             for c in self._contacts:
                 c.floor = self._floor_factor()
+
+    @classmethod
+    def from_params(cls, wheels: Sequence[Wheel], robot: RobotParams, tyre: TyreParams,
+                    gravity_mps2: float, rng: np.random.Generator) -> SkidSteerBody:
+        """The robot's body from the scenario's chassis and tyre tables (a payload scales the
+        yaw inertia with the mass; the lateral friction follows the effective track)."""
+        track_m = robot.track_mm / 1000.0
+        wheelbase_m = robot.wheelbase_mm / 1000.0
+        mass_kg = robot.mass_kg + robot.payload_kg
+        return cls(
+            wheels, wheel_positions_m(track_m, wheelbase_m), mass_kg=mass_kg,
+            yaw_inertia_kg_m2=robot.yaw_inertia_kg_m2 * mass_kg / robot.mass_kg,
+            mu_x=tyre.mu, mu_y=lateral_mu_for_track_factor(tyre.effective_track_factor, tyre.mu,
+                                                           track_m, wheelbase_m),
+            slip_stiffness_per_n=tyre.slip_stiffness_per_n, v_min_m_s=tyre.v_min_m_s,
+            floor_mu_sigma=tyre.floor_mu_sigma, floor_cell_m=tyre.floor_cell_mm / 1000.0, rng=rng,
+            pose=(robot.start_x_m, robot.start_y_m, math.radians(robot.start_heading_deg)),
+            gravity_mps2=gravity_mps2)
 
     def _floor_factor(self) -> float:
         if not self._floor_buf:  # draws in blocks: one numpy call per 256 cells
@@ -256,3 +277,37 @@ class SkidSteerBody:
             fy_sum += fy
             mz += px * fy - py * fx
         return fx_sum, fy_sum, mz
+
+
+@dataclass
+class RobotParams:
+    """Chassis (hardware.md section 1)."""
+
+    mass_kg: float = param(MASS_KG, unit="kg", gt=0.0, doc="empty mass (T)")
+    payload_kg: float = param(0.0, unit="kg", min=0.0, max=10.0, doc="added payload, about 3 kg max (T)")
+    yaw_inertia_kg_m2: float = param(YAW_INERTIA_KG_M2, unit="kg m^2", gt=0.0,
+                                     doc="moment of inertia about z, empty robot (A)")
+    track_mm: float = param(TRACK_M * 1000, unit="mm", gt=50.0, max=1000.0,
+                            doc="true distance between left and right wheel contacts (T)")
+    wheelbase_mm: float = param(WHEELBASE_M * 1000, unit="mm", gt=0.0, max=1000.0,
+                                doc="distance between front and rear axles (A)")
+    start_x_m: float = param(0.0, unit="m", doc="initial position x in the arena")
+    start_y_m: float = param(0.0, unit="m", doc="initial position y in the arena")
+    start_heading_deg: float = param(0.0, unit="deg", doc="initial heading, CCW from +x")
+
+
+@dataclass
+class TyreParams:
+    """Tyre-floor contact (A)."""
+
+    mu: float = param(MU_LONGITUDINAL, unit="", gt=0.0, max=2.0, doc="longitudinal friction coefficient")
+    slip_stiffness_per_n: float = param(SLIP_STIFFNESS_PER_N, unit="1/slip", gt=0.0,
+                                        doc="force per newton of load per unit slip ratio")
+    effective_track_factor: float = param(
+        EFFECTIVE_TRACK_FACTOR, unit="", min=1.0, max=3.0,
+        doc="skid-steer effective track / geometric track; sets the lateral friction")
+    v_min_m_s: float = param(V_MIN_M_S, unit="m/s", gt=0.0, doc="slip-ratio reference floor")
+    floor_mu_sigma: float = param(FLOOR_MU_SIGMA, unit="", min=0.0, max=0.5,
+                                  doc="floor friction variation, relative sigma per cell (0: uniform)")
+    floor_cell_mm: float = param(FLOOR_CELL_M * 1000.0, unit="mm", gt=0.0, max=1000.0,
+                                 doc="floor length over which the friction is one draw")

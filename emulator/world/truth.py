@@ -17,8 +17,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from emulator.params import param
 from emulator.world.arena import Arena, Box, ray_distances
-from emulator.world.body import SkidSteerBody
+from emulator.world.body import GRAVITY_MPS2, SkidSteerBody
 
 
 @dataclass(frozen=True, slots=True)
@@ -77,23 +78,20 @@ class WorldTruth:
         self,
         body: SkidSteerBody,
         arena: Arena,
+        environment: EnvironmentParams | None = None,
         *,
-        field_total_gauss: float = FIELD_TOTAL_GAUSS,
-        field_inclination_deg: float = FIELD_INCLINATION_DEG,
-        magnetic_azimuth_deg: float = 0.0,
-        board_temperature_c: float = AMBIENT_C,
-        probe_temperature_c: float = AMBIENT_C,
         proximity_mounts: tuple[Mount, ...] = PROXIMITY_MOUNTS,
         sharp_mounts: tuple[Mount, ...] = SHARP_MOUNTS,
     ) -> None:
+        env = environment if environment is not None else EnvironmentParams()
         self.body = body
         self.arena = arena
-        inc = math.radians(field_inclination_deg)
-        self.field_horizontal_gauss = field_total_gauss * math.cos(inc)
-        self.field_down_gauss = field_total_gauss * math.sin(inc)
-        self.magnetic_azimuth_rad = math.radians(magnetic_azimuth_deg)
-        self.board_temperature = board_temperature_c
-        self.probe_temperature = probe_temperature_c
+        inc = math.radians(env.magnetic_inclination_deg)
+        self.field_horizontal_gauss = env.magnetic_field_gauss * math.cos(inc)
+        self.field_down_gauss = env.magnetic_field_gauss * math.sin(inc)
+        self.magnetic_azimuth_rad = math.radians(env.magnetic_azimuth_deg)
+        self.board_temperature = env.board_temperature_c
+        self.probe_temperature = env.probe_temperature_c
         self.proximity_mounts = proximity_mounts
         self.sharp_mounts = sharp_mounts
 
@@ -169,3 +167,16 @@ class WorldTruth:
     def digital_proximity(self, index: int) -> float:
         ox, oy, axis = self._mount_world(self.sharp_mounts[index])
         return self.arena.ray_distance_m(ox, oy, axis)
+
+
+@dataclass
+class EnvironmentParams:
+    """Earth's field, gravity, temperatures."""
+
+    gravity_mps2: float = param(GRAVITY_MPS2, unit="m/s^2", gt=0.0, doc="")
+    magnetic_field_gauss: float = param(FIELD_TOTAL_GAUSS, unit="gauss", min=0.0, max=2.0, doc="total intensity (A)")
+    magnetic_inclination_deg: float = param(FIELD_INCLINATION_DEG, unit="deg", min=-90.0, max=90.0,
+                                            doc="dip below horizontal (A)")
+    magnetic_azimuth_deg: float = param(0.0, unit="deg", doc="arena +x axis, degrees east of magnetic north")
+    board_temperature_c: float = param(AMBIENT_C, unit="degC", min=-40.0, max=85.0, doc="")
+    probe_temperature_c: float = param(AMBIENT_C, unit="degC", min=-55.0, max=125.0, doc="")

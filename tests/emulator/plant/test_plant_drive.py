@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from emulator.interfaces import BridgeMode
+from emulator.plant.acs712 import CurrentSensorParams
 from emulator.plant.adc import ADC_BITS, CURRENT_DIVIDER, KinetisADC, current_from_code
 from emulator.plant.encoder import COUNTS_PER_REV, QuadratureEncoder
 from emulator.plant.hbridge import ALERT_OVERCURRENT, ALERT_THERMAL, BridgePair
@@ -19,7 +20,7 @@ DT = 0.001
 
 def lifted_wheel(seed: int = 0, **acs: float) -> Wheel:
     return make_wheel("w", 0.114, GearMotor(), BridgePair(), np.random.default_rng(seed),
-                      acs712_kwargs=acs or None)
+                      current_sensor=CurrentSensorParams(**acs))
 
 
 def spin(w: Wheel, line_v: float, t_s: float, *, locked: bool = False) -> None:

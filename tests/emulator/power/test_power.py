@@ -8,7 +8,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from emulator.chips.as1540 import AS1540, PD_POWER_DOWN, PD_REF_ON_ADC_ON, command_byte
+from emulator.chips.as1540 import (
+    AS1540,
+    PD_POWER_DOWN,
+    PD_REF_ON_ADC_ON,
+    As1540Params,
+    command_byte,
+)
 from emulator.clock import VirtualClock
 from emulator.power.battery import Battery, cell_ocv_v, cell_soc
 from emulator.power.cutoff import UndervoltageCutoff
@@ -174,7 +180,7 @@ def test_loaded_pack_near_the_threshold_switches_once() -> None:
 # -- AS1540 -----------------------------------------------------------------------
 
 def make_adc(inputs: tuple[float, float, float, float], noise: float = 0.0) -> AS1540:
-    return AS1540(lambda: inputs, np.random.default_rng(0), noise_lsb=noise)
+    return AS1540(lambda: inputs, np.random.default_rng(0), As1540Params(noise_lsb=noise))
 
 
 def read_code(adc: AS1540, cmd: int) -> int:

@@ -16,7 +16,7 @@ from emulator.plant.motor import GearMotor
 from emulator.plant.wheel import make_wheel
 from emulator.world.arena import Arena, Box
 from emulator.world.body import SkidSteerBody, lateral_mu_for_track_factor
-from emulator.world.truth import PROXIMITY_MOUNTS, WorldTruth
+from emulator.world.truth import PROXIMITY_MOUNTS, EnvironmentParams, WorldTruth
 
 DT = 0.001
 NOMINAL_D = 0.114
@@ -194,10 +194,11 @@ def test_open_floor_sees_nothing() -> None:
 
 # -- truth ------------------------------------------------------------------------
 
-def make_truth(pose: tuple[float, float, float] = (0.0, 0.0, 0.0), **kw: Any) -> WorldTruth:
+def make_truth(pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
+               environment: EnvironmentParams | None = None) -> WorldTruth:
     r = Robot()
     r.body.x_m, r.body.y_m, r.body.heading_rad = pose
-    return WorldTruth(r.body, Arena(Box(-2, -2, 2, 2)), **kw)
+    return WorldTruth(r.body, Arena(Box(-2, -2, 2, 2)), environment)
 
 
 def test_truth_at_rest() -> None:
@@ -209,7 +210,8 @@ def test_truth_at_rest() -> None:
 
 @pytest.mark.parametrize("heading_deg", [0, 90, 180, -45])
 def test_magnetic_field_turns_with_the_heading(heading_deg: float) -> None:
-    t = make_truth((0, 0, math.radians(heading_deg)), field_total_gauss=0.5, field_inclination_deg=60)
+    t = make_truth((0, 0, math.radians(heading_deg)),
+                   EnvironmentParams(magnetic_field_gauss=0.5, magnetic_inclination_deg=60))
     bx, by, bz = t.magnetic_field_gauss()
     h = 0.5 * math.cos(math.radians(60))
     assert bx == pytest.approx(h * math.cos(math.radians(-heading_deg)), abs=1e-12)
