@@ -13,7 +13,8 @@ import click
 
 # only what the options need at import: the models, the host and the MCAP stack are
 # imported by the command that runs (`robot-emu --help` starts in a fraction of the time)
-from host.cli_params import FiniteFloat
+from host.cli_params import FiniteFloat, OutputFile
+from host.progress import Progress
 from host.robot_constants import GYRO_CALIBRATION_SAMPLES
 
 EXIT_ABORTED = 4
@@ -32,29 +33,6 @@ def _faults(specs: tuple[str, ...]) -> list[tuple[str, dict[str, Any]]]:
         raise click.ClickException(str(e)) from None
 
 
-class _Progress:
-    """A progress bar on stderr for long runs; silent when stderr is not a terminal or --json."""
-
-    def __init__(self, label: str, total: int, enabled: bool) -> None:
-        self.enabled = enabled and sys.stderr.isatty()
-        self.total = total
-        self.label = label
-        self.done = 0
-
-    def update(self, done: int) -> None:
-        if not self.enabled:
-            return
-        self.done = done
-        width = 30
-        filled = int(width * done / max(self.total, 1))
-        sys.stderr.write(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] {done}/{self.total}")
-        sys.stderr.flush()
-
-    def close(self) -> None:
-        if self.enabled:
-            sys.stderr.write("\n")
-
-
 def recordable(fn: Callable[..., None]) -> Callable[..., None]:
     """A click command's ``--record FILE.mcap``: the command's robots are recorded."""
 
@@ -66,19 +44,24 @@ def recordable(fn: Callable[..., None]) -> Callable[..., None]:
         from emulator.experiments.record import recording_rigs
         from emulator.recording import RecordingUnavailable
         from emulator.recording.recorder import _sdk
+        from emulator.recording.session import default_worker
 
         try:
             _sdk()
+            default_worker()  # a bad ROBOT_FIL_RECORD_WORKER is told before the run
         except RecordingUnavailable as e:
             raise click.ClickException(str(e)) from None
 
-        with recording_rigs(record) as files:
-            fn(*args, **kwargs)
+        try:
+            with recording_rigs(record) as files:
+                fn(*args, **kwargs)
+        except OSError as e:  # the file could not be written; the run's report is out
+            raise click.ClickException(str(e)) from None
         if files:
             click.echo("recording: " + ", ".join(map(str, files)), err=True)
 
     return click.option(
-        "--record", type=click.Path(dir_okay=False, path_type=Path), default=None,
+        "--record", type=OutputFile(), default=None,
         metavar="FILE.mcap",
         help="record the run (poses, readings, truths, faults, bus frames) as MCAP "
              "for Foxglove; several runs go to FILE-2.mcap, FILE-3.mcap...")(wrapper)
@@ -112,9 +95,9 @@ def guarded(fn: Callable[..., None]) -> Callable[..., None]:
               help="inject a fault, e.g. corrupt:address=0x10,direction=response,rate=0.01")
 @click.option("--method", type=click.Choice(["thesis", "fusion"]), default="thesis",
               show_default=True, help="pose method of the host")
-@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
+@click.option("--plot", type=OutputFile(), default=None,
               help="write the truth and estimated paths to this PNG")
-@click.option("--capture", type=click.Path(dir_okay=False, path_type=Path), default=None,
+@click.option("--capture", type=OutputFile(), default=None,
               help="record every bus message to this pcap file")
 @click.option("--on-power-loss", "power_loss", type=click.Choice(["resume", "abort"]),
               default=None, help="after an undervoltage cutoff: wait for power and resume, or "
@@ -136,11 +119,11 @@ def run_cmd(scenario: str | None, seed: int, script: Path | None, faults: tuple[
     from emulator.experiments.run import report_text, run_job
 
     fault_specs = _faults(faults)
-    bar = _Progress("running", 1, not as_json)
+    bar = Progress("robot-emu run", 1, "commands", enabled=not as_json)
 
-    def on_line(i: int, total: int) -> None:
+    def on_line(done: int, total: int) -> None:
         bar.total = total
-        bar.update(i)
+        bar.update(done)
 
     try:
         report, rec = run_job(scenario, seed=seed, script=script, faults=fault_specs,
@@ -148,6 +131,8 @@ def run_cmd(scenario: str | None, seed: int, script: Path | None, faults: tuple[
                                                  calibration_samples=calibration_samples),
                               capture=capture,
                               on_line=on_line)
+        if report["outcome"] == "completed":
+            bar.update(bar.total)
     finally:
         bar.close()
     if plot is not None:
@@ -159,7 +144,8 @@ def run_cmd(scenario: str | None, seed: int, script: Path | None, faults: tuple[
     if as_json:
         click.echo(json.dumps(report, indent=2))
     else:
-        click.echo(report_text(report))
+        injected = [kind for kind, _ in fault_specs]
+        click.echo(report_text(report, injected, rec.startup_nacks))
         if plot is not None:
             click.echo(f"plot: {plot}")
     if report["outcome"] != "completed":
@@ -199,8 +185,8 @@ def _cell(v: Any) -> str:
     return "-" if v is None else str(v)
 
 
-def _bar(label: str, as_json: bool) -> tuple[_Progress, Callable[[int, int], None]]:
-    bar = _Progress(label, 1, not as_json)
+def _bar(label: str, as_json: bool) -> tuple[Progress, Callable[[int, int], None]]:
+    bar = Progress(label, 1, "runs", enabled=not as_json)
 
     def update(done: int, total: int) -> None:
         bar.total = total
@@ -222,9 +208,9 @@ def _common(fn: Callable[..., None]) -> Callable[..., None]:
         click.option("--seed", type=click.IntRange(min=0, max=2**32 - 1), default=0, show_default=True,
                      help="seed of the first run; run i uses seed + i"),
         click.option("--json", "as_json", is_flag=True, help="machine-readable result"),
-        click.option("--csv", "csv_path", type=click.Path(dir_okay=False, path_type=Path),
+        click.option("--csv", "csv_path", type=OutputFile(),
                      default=None, help="write the table as CSV"),
-        click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
+        click.option("--plot", type=OutputFile(), default=None,
                      help="write a PNG plot"),
     ]):
         fn = opt(fn)
@@ -244,7 +230,7 @@ def drift_cmd(t_s: float, beta: float, n: int, scenario: str | None, seed: int, 
     from emulator.experiments.procedures import drift
     from emulator.experiments.thesis import DRIFT_TABLE
 
-    bar, update = _bar("drift runs", as_json)
+    bar, update = _bar("experiment drift", as_json)
     try:
         r = drift(t_s, beta, n, seed=seed, scenario=scenario, progress=update)
     finally:
@@ -289,9 +275,10 @@ def straight_cmd(v_mm_s: float, s_mm: float, n: int, stop: str, scenario: str | 
     result = r.as_dict()
     result["thesis"] = None if ref is None else {"ex_mm": ref.ex_mm, "ey_mm": ref.ey_mm}
     if plot is not None:
-        from emulator.experiments.plots import plot_trajectories
+        from emulator.experiments.plots import plot_straight
 
-        plot_trajectories([("straight", r.samples)], plot, f"{n} x {s_mm:g} mm at {v_mm_s:g} mm/s")
+        plot_straight(r, plot, f"straight: {n} x {s_mm:g} mm at {v_mm_s:g} mm/s, seed {seed}",
+                      None if ref is None else (ref.ex_mm, ref.ey_mm))
         result["plot"] = str(plot)
     rows = [[v_mm_s, s_mm, n, r.ex_mm, r.ey_mm,
              None if ref is None else ref.ex_mm, None if ref is None else ref.ey_mm]]
@@ -327,7 +314,7 @@ def rotate_cmd(angle_deg: float, n: int, speed_mm_s: float, correction_factor: f
     from emulator.experiments.rotation import rotate
 
     mode = "turns" if independent else "cycles"
-    bar, update = _bar("rotation runs", as_json)
+    bar, update = _bar("experiment rotate", as_json)
     try:
         r = rotate(angle_deg, n, speed_mm_s, correction_factor, direction, seed=seed, runs=runs,
                    scenario=scenario, mode=mode, stop=stop, progress=update)
@@ -360,7 +347,7 @@ def rotate_cmd(angle_deg: float, n: int, speed_mm_s: float, correction_factor: f
               show_default=True,
               help="thesis: full speed, short brake at the target, as the thesis's host; "
                    "ramped: this host's motion loop")
-@click.option("--paths", "paths_plot", type=click.Path(dir_okay=False, path_type=Path),
+@click.option("--paths", "paths_plot", type=OutputFile(),
               default=None, help="write the runs' truth and estimated paths to this PNG")
 @_common
 @guarded
@@ -371,7 +358,7 @@ def square_cmd(side_mm: float, n: int, speed_mm_s: float, stop: str, paths_plot:
     before each run; centres of gravity and E_max,syst."""
     from emulator.experiments.procedures import square
 
-    bar, update = _bar("UMBmark runs", as_json)
+    bar, update = _bar("experiment square", as_json)
     try:
         r = square(side_mm, n, speed_mm_s, seed=seed, scenario=scenario, stop=stop,
                    progress=update)
@@ -387,7 +374,8 @@ def square_cmd(side_mm: float, n: int, speed_mm_s: float, stop: str, paths_plot:
     if paths_plot is not None:
         from emulator.experiments.plots import plot_trajectories
 
-        plot_trajectories(r.paths, paths_plot, title)
+        plot_trajectories(r.paths, paths_plot, title,
+                          groups=[run.direction.upper() for run in r.result.runs])
         result["paths_plot"] = str(paths_plot)
     rows = [[run["direction"], run["seed"], run["ex_mm"], run["ey_mm"]] for run in result["runs"]]
     u = r.result

@@ -26,10 +26,13 @@ from typing import Any
 import click
 
 from host.backends import BackendUnavailable, open_backend
+from host.cli_params import FiniteFloat, OutputFile
 from host.clock import Clock, SystemClock
 from host.conformance import report
-from host.conformance.runner import Result, failed, run
+from host.conformance.registry import all_checks
+from host.conformance.runner import FAIL, Result, failed, run
 from host.conformance.target import Bus, Options
+from host.progress import Progress
 from host.served_clock import (
     ENV_CONTROL_SOCKET,
     ServedRobotClock,
@@ -43,6 +46,12 @@ BUS_TOLERANCE_MS = 1.0
 EMULATED_TOLERANCE_MS = 0.0
 
 
+class Unavailable(click.ClickException):
+    """What the checks need is not there (a bus, a served robot): one line, exit 2."""
+
+    exit_code = EXIT_USAGE
+
+
 def _clock(choice: str) -> Clock:
     """The clock for a real bus (``/dev/i2c-N``)."""
     served = bool(os.environ.get(ENV_CONTROL_SOCKET))
@@ -51,7 +60,7 @@ def _clock(choice: str) -> Clock:
     try:
         return ServedRobotClock()
     except ServedRobotClockError as exc:
-        raise click.UsageError(f"--clock robot: {exc}") from None
+        raise Unavailable(f"--clock robot: {exc}") from None
 
 
 def _open(bus_no: int | None, emulated: bool, scenario: str | None, seed: int | None,
@@ -61,8 +70,10 @@ def _open(bus_no: int | None, emulated: bool, scenario: str | None, seed: int | 
         try:
             bus, clock, _ = open_backend(name, scenario, seed, **extra)
         except BackendUnavailable as exc:
-            raise click.UsageError(str(exc)) from None
-        where = f"emulated robot (scenario {scenario or 'default'}, seed {'default' if seed is None else seed})"
+            raise Unavailable(str(exc)) from None
+        # without --seed the scenario's own seed: not ours to name
+        where = f"emulated robot (scenario {scenario or 'default'}" + (
+            f", seed {seed})" if seed is not None else ")")
         return bus, clock, where + (f", faults {', '.join(faults)}" if faults else "")
     import smbus2
 
@@ -71,15 +82,24 @@ def _open(bus_no: int | None, emulated: bool, scenario: str | None, seed: int | 
     try:
         bus = smbus2.SMBus(bus_no)
     except FileNotFoundError:
-        raise click.UsageError(f"no such I2C bus {dev} (is the i2c-dev module loaded?)") from None
+        raise Unavailable(f"no such I2C bus {dev} (is the i2c-dev module loaded?)") from None
     except PermissionError:
-        raise click.UsageError(f"permission denied opening {dev} (join the 'i2c' group)") from None
+        raise Unavailable(f"permission denied opening {dev} (join the 'i2c' group)") from None
     return bus, _clock(clock_choice), dev
 
 
-def _progress(r: Result) -> None:
-    mark = {"pass": "ok", "fail": "FAIL", "skipped": "skip"}[r.status]
-    click.echo(f"  {mark:4s} {r.module}.{r.check}", err=True)
+class _Progress:
+    """Checks done on stderr: a redrawn line on a terminal, erased before the table (which
+    lists every check), a line every few seconds in a log (host.progress)."""
+
+    def __init__(self, modules: tuple[str, ...], enabled: bool) -> None:
+        total = sum(1 for m in modules for c in all_checks() if m in c.modules)
+        self.bar = Progress("robot-conformance", total, "checks", enabled=enabled)
+        self.failed = 0
+
+    def __call__(self, r: Result) -> None:
+        self.failed += r.status == FAIL
+        self.bar.update(self.bar.done + 1, f"{self.failed} failed, last {r.module}.{r.check}")
 
 
 @click.command(context_settings={"help_option_names": ["-h", "--help"]})
@@ -95,7 +115,7 @@ def _progress(r: Result) -> None:
               show_default=True, help="which device to check")
 @click.option("--protocol", "protocol_version", type=click.Choice(["1", "2", "auto"]), default="auto",
               show_default=True, help="which version's checks; auto: the version IDENTIFY reports")
-@click.option("--tolerance-ms", type=click.FloatRange(min=0, max=100), default=None,
+@click.option("--tolerance-ms", type=FiniteFloat(min=0, max=100), default=None,
               help="timing slack for ready times, boot, reset and watchdog; default "
                    f"{BUS_TOLERANCE_MS:g} on a real bus (sleeps and scheduling), "
                    f"{EMULATED_TOLERANCE_MS:g} emulated (virtual time is exact)")
@@ -107,10 +127,11 @@ def _progress(r: Result) -> None:
 @click.option("--allow-motion", is_flag=True,
               help="also run the checks that turn the wheels (slowly): SET_SPEED, SET_DUTY, watchdog")
 @click.option("--json", "as_json", is_flag=True, help="machine-readable results on stdout")
-@click.option("--junit", "junit_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
+@click.option("--junit", "junit_path", type=OutputFile(), default=None,
               help="also write JUnit XML, one testcase per check")
 @click.option("--progress/--no-progress", default=True, show_default=True,
-              help="one line per check on stderr while running")
+              help="progress on stderr while running: a redrawn line on a terminal, "
+                   "a line every few seconds in a log")
 def main(bus_no: int | None, emulated: bool, scenario: str | None, seed: int | None,
          faults: tuple[str, ...], module: str, protocol_version: str, tolerance_ms: float | None,
          clock_choice: str, allow_motion: bool, as_json: bool, junit_path: Path | None, progress: bool) -> None:
@@ -130,10 +151,12 @@ def main(bus_no: int | None, emulated: bool, scenario: str | None, seed: int | N
     if tolerance_ms is None:
         tolerance_ms = EMULATED_TOLERANCE_MS if virtual else BUS_TOLERANCE_MS
     options = Options(tolerance_s=tolerance_ms / 1e3, allow_motion=allow_motion)
+    on_result = _Progress(modules, progress)
     try:
         results = run(bus, clock, modules, protocol=protocol_version, options=options,
-                      on_result=_progress if progress else None)
+                      on_result=on_result)
     finally:
+        on_result.bar.close()
         if isinstance(clock, ServedRobotClock):
             clock.close()  # the served robot follows the wall clock again
     settings: dict[str, Any] = {"modules": list(modules), "protocol": protocol_version,
