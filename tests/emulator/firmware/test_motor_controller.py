@@ -1,10 +1,5 @@
-"""Motor-controller firmware model against fake wheels, through the bus with raw frames.
-
-The fakes stand in for the plant at the WheelIO / MotorSupply seam only: a
-wheel is an encoder that turns at a set rate, an ADC channel that returns a set
-code, and an ALERT line the test trips. Everything the host sees goes through
-I2C frames on an I2CBus.
-"""
+"""Motor-controller firmware model through the bus with raw frames: every command's happy
+path, ready time, power and reset (the rig: motor_rig.py)."""
 
 from __future__ import annotations
 
@@ -15,7 +10,7 @@ import pytest
 
 import protocol
 from emulator.bus import I2CBus
-from emulator.clock import NS_PER_S, VirtualClock
+from emulator.clock import VirtualClock
 from emulator.firmware.motor_controller import MotorControllerFirmware
 from emulator.firmware.motor_params import (
     DEFAULT_KD,
@@ -25,114 +20,24 @@ from emulator.firmware.motor_params import (
 )
 from emulator.interfaces import BridgeMode
 from protocol import DriveMode, ErrorCode, MotorFault
-
-ADDR = 0x10
-PERIOD_S = 0.010
-MM_PER_COUNT = math.pi * 114.0 / 5760
-PARAMS = MotorControllerParams()
-FULL = 1 << PARAMS.adc_bits
-ZERO = round(PARAMS.acs712_zero_v * PARAMS.acs712_divider / PARAMS.adc_vref_v * FULL)
-CODES_PER_A = 0.185 * PARAMS.acs712_divider / PARAMS.adc_vref_v * FULL
-
-
-class FakeWheel:
-    """One wheel as the MCU's peripherals see it; the encoder integrates a set rate."""
-
-    def __init__(self, clock: VirtualClock) -> None:
-        self.clock = clock
-        self.bridge: tuple[BridgeMode, int] = (BridgeMode.OFF, 0)
-        self.writes = 0
-        self.alert = False
-        self.cause_persists = False
-        self.adc_code = ZERO
-        self.base_count = 0
-        self._rate = 0.0  # counts per second
-        self._pos = 0.0
-        self._t = 0
-
-    def set_bridge(self, mode: BridgeMode, duty_permille: int) -> None:
-        assert 0 <= duty_permille <= 1000
-        self.bridge = (mode, duty_permille)
-        self.writes += 1
-
-    def clear_alert(self) -> bool:
-        if self.cause_persists:
-            return False
-        self.alert = False
-        return True
-
-    def read_current_adc(self) -> int:
-        return self.adc_code
-
-    def _advance(self) -> None:
-        now = self.clock.now_ns()
-        self._pos += self._rate * (now - self._t) / NS_PER_S
-        self._t = now
-
-    def set_rate(self, counts_per_s: float) -> None:
-        self._advance()
-        self._rate = counts_per_s
-
-    def encoder_count(self) -> int:
-        self._advance()
-        return self.base_count + math.floor(self._pos + 1e-9)
-
-
-class FakeSupply:
-    def __init__(self) -> None:
-        self.v = 12.0
-
-    def motor_supply_v(self) -> float:
-        return self.v
-
-
-class Rig:
-    """A powered, booted motor controller on a 100 kHz bus."""
-
-    def __init__(self, params: MotorControllerParams | None = None, base_count: int = 0) -> None:
-        self.clock = VirtualClock()
-        self.bus = I2CBus(self.clock, 100_000)
-        self.wheels = [FakeWheel(self.clock) for _ in range(4)]
-        for w in self.wheels:
-            w.base_count = base_count
-        self.supply = FakeSupply()
-        self.fw = MotorControllerFirmware(self.clock, self.wheels, self.supply, params)
-        self.bus.attach(ADDR, self.fw.slave)
-        self.fw.power_on()
-        self.clock.sleep(0.051)
-
-    def raw(self, frame: bytes, read_len: int = 32) -> bytes:
-        """Write a request frame, wait past the ready time, read the response."""
-        self.bus.write(ADDR, frame)
-        self.clock.sleep(60e-6)
-        return self.bus.read(ADDR, read_len)
-
-    def call(self, name: str, **fields: Any) -> dict[str, Any]:
-        cmd = protocol.command(name)
-        return protocol.parse_response(name, self.raw(protocol.request(name, **fields),
-                                                      cmd.response_frame_size))
-
-    def error(self, frame: bytes) -> int:
-        resp = self.raw(frame, 4)
-        assert resp[1] == 1 and resp[0] & 0x80, resp.hex()
-        assert resp[3] == protocol.checksum(resp[:3])
-        return resp[2]
-
-    def status(self) -> dict[str, Any]:
-        return self.call("GET_STATUS")
-
-    def drive(self) -> dict[str, Any]:
-        return self.call("GET_DRIVE")
+from tests.emulator.firmware.motor_rig import (
+    ADDR,
+    CODES_PER_A,
+    FULL,
+    MM_PER_COUNT,
+    PARAMS,
+    PERIOD_S,
+    ZERO,
+    FakeSupply,
+    FakeWheel,
+    Rig,
+    frame,
+)
 
 
 @pytest.fixture
 def rig() -> Rig:
     return Rig()
-
-
-def frame(code: int, data: bytes = b"") -> bytes:
-    head = bytes((code, len(data))) + data
-    return head + bytes((protocol.checksum(head),))
 
 
 # -- happy paths of every command ----------------------------------------------------
@@ -344,179 +249,6 @@ def test_get_drive_reports_alert_bits(rig: Rig) -> None:
     rig.wheels[1].alert = True
     rig.wheels[3].alert = True
     assert rig.drive()["alert"] == 0b1010
-
-
-# -- errors -------------------------------------------------------------------------------
-
-BAD_VALUE_REQUESTS = [
-    ("SET_SPEED", {"speeds_mm_s": [0, 0, 0, 1001]}),
-    ("SET_SPEED", {"speeds_mm_s": [-1001, 0, 0, 0]}),
-    ("SET_SPEED", {"speeds_mm_s": [32767, 0, 0, 0]}),
-    ("SET_DUTY", {"duties_permille": [0, 1001, 0, 0]}),
-    ("SET_DUTY", {"duties_permille": [0, 0, -32768, 0]}),
-    ("SET_PID", {"wheel": 4, "kp": 1, "ki": 1, "kd": 1}),
-    ("SET_PID", {"wheel": 0xFE, "kp": 1, "ki": 1, "kd": 1}),
-    ("GET_PID", {"wheel": 4}),
-    ("GET_PID", {"wheel": 0xFF}),
-]
-
-
-@pytest.mark.parametrize(("name", "fields"), BAD_VALUE_REQUESTS)
-def test_out_of_range_fields_are_bad_value_and_change_nothing(rig: Rig, name: str,
-                                                              fields: dict[str, Any]) -> None:
-    rig.call("SET_DUTY", duties_permille=[10, 10, 10, 10])
-    before = [w.bridge for w in rig.wheels]
-    code = protocol.command(name).code
-    resp = rig.raw(protocol.request(name, validate=False, **fields), 4)
-    assert resp == bytes([code | 0x80, 1, ErrorCode.BAD_VALUE,
-                          protocol.checksum(bytes([code | 0x80, 1, ErrorCode.BAD_VALUE]))])
-    assert [w.bridge for w in rig.wheels] == before
-    assert rig.drive()["mode"] == DriveMode.DUTY
-    assert all(rig.call("GET_PID", wheel=i)["kp"] == DEFAULT_KP for i in range(4))
-
-
-@pytest.mark.parametrize("name", [c.name for c in protocol.commands_of(protocol.Module.MOTOR).values()])
-def test_wrong_len_for_every_command_is_bad_length(rig: Rig, name: str) -> None:
-    cmd = protocol.command(name)
-    assert rig.error(frame(cmd.code, bytes(cmd.request_size + 1))) == ErrorCode.BAD_LENGTH
-    if cmd.request_size:
-        assert rig.error(frame(cmd.code, bytes(cmd.request_size - 1))) == ErrorCode.BAD_LENGTH
-
-
-@pytest.mark.parametrize(("raw", "error"), [
-    (b"\x10", ErrorCode.BAD_LENGTH),
-    (b"\x12\x00\x03", ErrorCode.BAD_CHECKSUM),
-    (frame(0x30, b"\x00"), ErrorCode.UNKNOWN_COMMAND),
-    (frame(0x18), ErrorCode.UNKNOWN_COMMAND),
-])
-def test_malformed_frames(rig: Rig, raw: bytes, error: ErrorCode) -> None:
-    assert rig.error(raw) == error
-
-
-def _trip_alert(rig: Rig, wheel: int = 2, persists: bool = False) -> None:
-    rig.wheels[wheel].alert = True
-    rig.wheels[wheel].cause_persists = persists
-    rig.clock.sleep(PERIOD_S)
-
-
-@pytest.mark.parametrize(("name", "fields"), [
-    ("SET_SPEED", {"speeds_mm_s": [100, 100, 100, 100]}),
-    ("SET_DUTY", {"duties_permille": [100, 100, 100, 100]}),
-])
-def test_latched_alert_makes_drive_commands_not_allowed(rig: Rig, name: str,
-                                                        fields: dict[str, Any]) -> None:
-    _trip_alert(rig)
-    rig.wheels[2].alert = False  # the bridge released by itself: the firmware latch stays
-    rx = rig.status()["rx_errors"]
-    assert rig.error(protocol.request(name, **fields)) == ErrorCode.NOT_ALLOWED
-    assert rig.status()["rx_errors"] == rx + 1
-    assert rig.drive()["mode"] == DriveMode.COAST
-    assert all(w.bridge == (BridgeMode.OFF, 0) for w in rig.wheels)
-    # after CLEAR_FAULTS the command works again
-    assert rig.call("CLEAR_FAULTS") == {}
-    assert rig.call(name, **fields) == {}
-
-
-def test_clear_faults_not_allowed_while_the_alert_cause_persists(rig: Rig) -> None:
-    _trip_alert(rig, persists=True)
-    assert rig.error(frame(0x17)) == ErrorCode.NOT_ALLOWED
-    assert rig.status()["faults"] & MotorFault.BRIDGE_ALERT
-    rig.wheels[2].cause_persists = False  # cooled down
-    assert rig.call("CLEAR_FAULTS") == {}
-    assert rig.status()["faults"] == 0
-    assert not rig.wheels[2].alert
-
-
-def test_alert_while_driving_coasts_and_latches(rig: Rig) -> None:
-    rig.call("SET_SPEED", speeds_mm_s=[200, 200, 200, 200])
-    rig.clock.sleep(0.1)
-    _trip_alert(rig, wheel=1)
-    st = rig.status()
-    assert st["faults"] & MotorFault.BRIDGE_ALERT
-    assert st["state"] == DriveMode.COAST
-    d = rig.drive()
-    assert d["alert"] == 0b0010
-    assert d["duties_permille"] == [0, 0, 0, 0]
-    assert all(w.bridge == (BridgeMode.OFF, 0) for w in rig.wheels)
-
-
-def test_overcurrent_latches_and_clear_fails_while_it_persists(rig: Rig) -> None:
-    rig.call("SET_DUTY", duties_permille=[900, 0, 0, 0])
-    # a short start-up peak does not trip the filtered threshold
-    rig.wheels[0].adc_code = ZERO + round(4.0 * CODES_PER_A)
-    rig.clock.sleep(2 * PERIOD_S)
-    rig.wheels[0].adc_code = ZERO + round(1.0 * CODES_PER_A)
-    rig.clock.sleep(0.2)
-    assert not rig.status()["faults"] & MotorFault.OVERCURRENT
-    rig.wheels[0].adc_code = ZERO + round(4.0 * CODES_PER_A)  # sustained 4 A > 3 A
-    rig.clock.sleep(0.3)
-    assert rig.status()["faults"] & MotorFault.OVERCURRENT
-    assert rig.error(frame(0x17)) == ErrorCode.NOT_ALLOWED
-    rig.wheels[0].adc_code = ZERO
-    rig.clock.sleep(0.5)
-    assert rig.call("CLEAR_FAULTS") == {}
-    assert rig.status()["faults"] == 0
-
-
-# -- watchdog -------------------------------------------------------------------------------
-
-@pytest.mark.parametrize(("name", "fields"), [
-    ("SET_SPEED", {"speeds_mm_s": [100, 100, 100, 100]}),
-    ("SET_DUTY", {"duties_permille": [300, 300, 300, 300]}),
-])
-def test_watchdog_coasts_500_ms_after_the_last_accepted_request(rig: Rig, name: str,
-                                                                fields: dict[str, Any]) -> None:
-    rig.call(name, **fields)
-    t0 = rig.clock.now()
-    rig.clock.sleep(0.499 - (rig.clock.now() - t0))
-    assert rig.fw.mode != DriveMode.COAST  # look inside: a request would feed the watchdog
-    rig.clock.sleep(0.002)
-    st = rig.status()
-    assert st["state"] == DriveMode.COAST
-    assert st["faults"] & MotorFault.WATCHDOG
-    assert all(w.bridge == (BridgeMode.OFF, 0) for w in rig.wheels)
-    # the next drive command clears it
-    rig.call(name, **fields)
-    assert not rig.status()["faults"] & MotorFault.WATCHDOG
-
-
-@pytest.mark.parametrize("feed", ["GET_STATUS", "GET_SPEED", "GET_ENCODERS", "IDENTIFY"])
-def test_any_accepted_request_feeds_the_watchdog(rig: Rig, feed: str) -> None:
-    rig.call("SET_DUTY", duties_permille=[300, 300, 300, 300])
-    for _ in range(10):
-        rig.clock.sleep(0.3)
-        rig.call(feed)
-    assert rig.fw.mode == DriveMode.DUTY
-    assert not rig.fw.faults() & MotorFault.WATCHDOG
-
-
-def test_rejected_requests_do_not_feed_the_watchdog(rig: Rig) -> None:
-    rig.call("SET_DUTY", duties_permille=[300, 300, 300, 300])
-    for _ in range(3):
-        rig.clock.sleep(0.2)
-        rig.error(b"\x02\x00\x00")  # bad checksum
-    assert rig.fw.mode == DriveMode.COAST
-    assert rig.fw.faults() & MotorFault.WATCHDOG
-
-
-@pytest.mark.parametrize(("timeout_ms", "silence_s", "trips"), [
-    (0, 5.0, False), (100, 0.095, False), (100, 0.105, True), (2000, 1.9, False),
-    (2000, 2.01, True), (65535, 65.0, False)])
-def test_set_watchdog_timeout(rig: Rig, timeout_ms: int, silence_s: float, trips: bool) -> None:
-    rig.call("SET_WATCHDOG", timeout_ms=timeout_ms)
-    rig.call("SET_SPEED", speeds_mm_s=[50, 50, 50, 50])
-    rig.clock.sleep(silence_s)
-    assert bool(rig.fw.faults() & MotorFault.WATCHDOG) is trips
-    assert (rig.fw.mode == DriveMode.COAST) is trips
-
-
-@pytest.mark.parametrize("name", ["COAST", "BRAKE"])
-def test_watchdog_does_not_act_outside_speed_and_duty(rig: Rig, name: str) -> None:
-    rig.call("SET_DUTY", duties_permille=[300, 300, 300, 300])
-    rig.call(name)
-    rig.clock.sleep(2.0)
-    assert rig.status()["faults"] == 0
-    assert rig.fw.mode == (DriveMode.COAST if name == "COAST" else DriveMode.BRAKE)
 
 
 # -- ready time, power, reset ---------------------------------------------------------------
