@@ -10,7 +10,6 @@ layer that drives the host against the emulator.
 
 from __future__ import annotations
 
-import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
@@ -18,12 +17,18 @@ if TYPE_CHECKING:
     from emulator.recording.session import EmulatorRecording
 
 __all__ = ["EmulatorRecording", "Recorder", "RecordingUnavailable"]
-# resolved on first use, so that the command lines that only mount ``--record`` options
-# (robot-emu --help, robot-emu run without --record) do not import the MCAP stack
-_HOMES = {"Recorder": "recorder", "RecordingUnavailable": "recorder", "EmulatorRecording": "session"}
 
 
 def __getattr__(name: str) -> Any:
-    if name in _HOMES:
-        return getattr(importlib.import_module(f"emulator.recording.{_HOMES[name]}"), name)
+    # resolved on first use, so that the command lines that only mount ``--record`` options
+    # (robot-emu --help, robot-emu run without --record) do not import the MCAP stack;
+    # plain imports, which lint-imports sees
+    if name in ("Recorder", "RecordingUnavailable"):
+        from emulator.recording import recorder
+
+        return getattr(recorder, name)
+    if name == "EmulatorRecording":
+        from emulator.recording import session
+
+        return session.EmulatorRecording
     raise AttributeError(f"module 'emulator.recording' has no attribute {name!r}")
