@@ -289,6 +289,7 @@ class I2CBus:
             clock.advance_ns(dt_ns)
 
     def _now_ns(self) -> int:
+        """The bus's time: its clock (moved by it or not), or its own wire time without one."""
         return self.clock.now_ns() if self.clock is not None else self.wire_time_ns
 
     # -- transactions ----------------------------------------------------------
@@ -322,10 +323,7 @@ class I2CBus:
         keep = bool(taps) or self.observed  # does anybody get the records
         records: list[WireRecord] = []
         clock = self.clock if self.advance_clock else None
-        # records are stamped with _now_ns(): the clock this bus moves, or its own wire time
-        stamps_move = clock is not None or self.clock is None
         bit_ns = self._bit_ns
-        t_ns = self._now_ns() if keep else 0
         devices = self._devices
         results: list[bytes] = []
         active: I2CDevice | None = None
@@ -334,6 +332,7 @@ class I2CBus:
             m = msgs[i]
             read = m.read
             rep_start = repeated
+            t_ns = self._now_ns() if keep else 0  # a record's times: the bus's own clock
             self._spend(clock, BITS_ADDRESS * bit_ns)
             dev = devices.get(m.addr)
             if repeated and active is not None and active is not dev:
@@ -347,8 +346,7 @@ class I2CBus:
                     active.i2c_stop()
                 self._spend(clock, BITS_STOP * bit_ns)
                 if keep:
-                    end_ns = t_ns + message_bits(0, False) * bit_ns if stamps_move else t_ns
-                    self._keep(records, (t_ns, end_ns, m.addr, read, b"", False, rep_start))
+                    self._keep(records, (t_ns, self._now_ns(), m.addr, read, b"", False, rep_start))
                     self._notify(records)
                 return None
             active = dev
@@ -376,9 +374,7 @@ class I2CBus:
                 dev.i2c_stop()
                 active = None
             if keep:
-                end_ns = t_ns + message_bits(nbytes, repeated) * bit_ns if stamps_move else t_ns
-                self._keep(records, (t_ns, end_ns, m.addr, read, data, True, rep_start))
-                t_ns = end_ns
+                self._keep(records, (t_ns, self._now_ns(), m.addr, read, data, True, rep_start))
         if keep:
             self._notify(records)
         return results
