@@ -11,6 +11,7 @@ enough::
 marker names one); ``robot_bus`` is its smbus2-compatible bus. The marker's
 scenario is a TOML file (relative to the test file), a bundled scenario by name
 (``"default"``, ``"undervoltage"``, ``"v2"``: ``emulator/scenarios/``) or a dict.
+``emulated_robot_factory`` builds a fresh one per call (with faults: property tests).
 
 Async tests (pytest-asyncio, strict mode) run in the robot's virtual time when
 they use ``virtual_robot`` (or a fixture built on it: ``motor_client``,
@@ -86,6 +87,22 @@ def _scenario_file(scenario: str | Path, test_dir: Path) -> Path:
 @pytest.fixture
 def robot_bus(emulated_robot: Any) -> Any:
     return emulated_robot.bus
+
+
+@pytest.fixture(scope="session")
+def emulated_robot_factory() -> Callable[..., Any]:
+    """``emulated_robot_factory(scenario=None, seed=0, faults=())``: a fresh Emulator with
+    those faults applied, one per call. Session-scoped, so a Hypothesis test can build a
+    robot per example (``emulator.strategies``; docs/explore.md)."""
+    from emulator import Emulator
+
+    def make(scenario: Any = None, seed: int = 0, faults: Any = ()) -> Any:
+        emu = Emulator(scenario=scenario, seed=seed)
+        for kind, params in faults:
+            emu.faults.apply(kind, params)
+        return emu
+
+    return make
 
 
 # -- virtual time for async tests ------------------------------------------------------

@@ -47,7 +47,28 @@ _CLEAN = {
     "emulator/pytest_plugin.py": "import host.link\n",
     "emulator/campaign/__init__.py": "",
     "emulator/campaign/jobs.py": "import emulator.experiments.run\nimport host.link\n",
-    "emulator/cli.py": "import emulator.experiments.run\nimport emulator.campaign.jobs\n",
+    "emulator/explore/__init__.py": "",
+    "emulator/explore/cli.py": ("import emulator.experiments.run\nimport emulator.campaign.jobs\n"
+                                "import host.link\n"),
+    "emulator/cli.py": ("import emulator.experiments.run\nimport emulator.campaign.jobs\n"
+                        "import emulator.explore.cli\n"),
+    "emulator/interfaces.py": "",
+    "emulator/noise.py": "",
+    "emulator/chips/__init__.py": "",
+    "emulator/chips/lis3dh.py": "import emulator.interfaces\nimport emulator.sensors.inertial\n",
+    "emulator/firmware/motor_controller.py": "import emulator.interfaces\nimport emulator.firmware.base\n",
+    "emulator/plant/__init__.py": "",
+    "emulator/plant/wheel.py": "import emulator.interfaces\nimport emulator.noise\n",
+    "emulator/power/__init__.py": "",
+    "emulator/power/rails.py": "import emulator.interfaces\n",
+    "emulator/world/__init__.py": "",
+    "emulator/world/truth.py": "import emulator.interfaces\n",
+    "emulator/sensors/__init__.py": "",
+    "emulator/sensors/inertial.py": "import emulator.noise\n",
+    "emulator/scenario/__init__.py": "",
+    "emulator/firmware/motor_params.py": "",
+    "emulator/scenario/sections.py": ("import emulator.plant.wheel\nimport emulator.chips.lis3dh\n"
+                                      "import emulator.firmware.motor_params\n"),
 }
 
 
@@ -60,6 +81,16 @@ _CLEAN = {
     ("emulator/bus.py", "import emulator.cli", "the emulator core never imports the top layer"),
     ("emulator/bus.py", "import emulator.campaign.jobs",
      "the emulator core never imports the top layer"),
+    ("emulator/chips/lis3dh.py", "import emulator.world.truth", "chips and firmware import no world"),
+    ("emulator/firmware/motor_controller.py", "import emulator.plant.wheel",
+     "chips and firmware import no world"),
+    ("emulator/firmware/motor_controller.py", "import emulator.power.rails",
+     "chips and firmware import no world"),
+    ("emulator/scenario/sections.py", "import emulator.firmware.motor_controller",
+     "the scenario never imports the firmware"),
+    ("emulator/plant/wheel.py", "import emulator.sensors.inertial", "the plant never imports the sensors"),
+    ("emulator/bus.py", "import emulator.explore.cli",
+     "the emulator core never imports the top layer"),
 ])
 def test_each_contract_breaks_on_its_forbidden_import(tmp_path: Path, module: str, bad_import: str,
                                                        contract: str) -> None:
@@ -71,7 +102,7 @@ def test_each_contract_breaks_on_its_forbidden_import(tmp_path: Path, module: st
     (tmp_path / ".importlinter").write_text(_ini(config))
     r = _lint(tmp_path, tmp_path / ".importlinter")
     assert r.returncode == 1, r.stdout + r.stderr
-    broken = [line for line in r.stdout.splitlines() if line.endswith("BROKEN")]
+    broken = [line for line in r.stdout.splitlines() if " BROKEN" in line]  # "BROKEN (1 ignored ...)"
     assert any(line.startswith(contract) for line in broken), r.stdout + r.stderr
 
 

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Protocol
 
+from emulator.interfaces import MotorSupply
 from emulator.params import ParamError, param
 from emulator.power.battery import Battery
 from emulator.power.cutoff import OFF_BELOW_V, ON_AT_V, UndervoltageCutoff
@@ -38,7 +39,7 @@ class PoweredModule(Protocol):
     def power_off(self) -> None: ...
 
 
-class Power:
+class Power(MotorSupply):
     """Battery + cutoff + switches + rails. ``step()`` runs once per physics step."""
 
     def __init__(

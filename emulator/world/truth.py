@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from emulator.interfaces import Truth
 from emulator.params import param
 from emulator.world.arena import Arena, Box, ray_distances
 from emulator.world.body import GRAVITY_MPS2, SkidSteerBody
@@ -73,7 +74,7 @@ FIELD_INCLINATION_DEG = 68.0  # (A)
 AMBIENT_C = 22.0             # (A)
 
 
-class WorldTruth:
+class WorldTruth(Truth):
     def __init__(
         self,
         body: SkidSteerBody,
