@@ -29,6 +29,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import logging
+import math
 import os
 import socket
 import socketserver
@@ -39,6 +40,7 @@ from pathlib import Path
 from typing import Any
 
 from emulator.clock import VirtualClock, seconds_to_ns
+from emulator.world.angles import DEG_PER_RAD, wrap_deg
 
 log = logging.getLogger(__name__)
 
@@ -179,7 +181,11 @@ class Controller:
     def _pose(self, req: dict[str, Any]) -> Any:
         pose = self._need("truth").pose
         if isinstance(pose, tuple) and len(pose) == 3:  # WorldTruth.pose: (x_m, y_m, heading_rad)
-            return {"x_m": pose[0], "y_m": pose[1], "heading_rad": pose[2]}
+            # the world integrates the heading unwrapped (a square is +2 pi); a user compares
+            # it with robot-host's heading, which is in (-180, 180] deg
+            heading_rad = float(pose[2])
+            return {"x_m": pose[0], "y_m": pose[1], "heading_rad": math.remainder(heading_rad, math.tau),
+                    "heading_deg": wrap_deg(heading_rad * DEG_PER_RAD)}
         return pose
 
     def _faultlog(self, req: dict[str, Any]) -> Any:
@@ -243,6 +249,27 @@ class _Server(socketserver.ThreadingMixIn, socketserver.UnixStreamServer):
     controller: Controller
 
 
+def _claim(path: Path) -> None:
+    """Make ``path`` free for a new socket, or say in one line why it is not: a live
+    server's socket is never taken over (its clients would lose it when we exit)."""
+    if not path.parent.is_dir():
+        raise ControlError(f"control socket {path}: no directory {path.parent}")
+    if not (path.exists() or path.is_symlink()):
+        return
+    if not path.is_socket():
+        raise ControlError(f"control socket {path}: the path exists and is not a socket")
+    probe = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    try:
+        probe.connect(str(path))
+    except OSError:
+        path.unlink()  # a stale socket of a dead server
+        return
+    finally:
+        probe.close()
+    raise ControlError(f"control socket {path}: a running robot serves it (stop that one, "
+                       "or choose another --control)")
+
+
 class ControlServer:
     """Serves a Controller on a unix socket; ``path`` defaults to a fresh private directory."""
 
@@ -253,8 +280,7 @@ class ControlServer:
             self._tmpdir = tempfile.mkdtemp(prefix="robot-emu-")  # mode 0700, ours
             path = Path(self._tmpdir) / "control.sock"
         self.path = Path(path)
-        if self.path.exists() and self.path.is_socket():
-            self.path.unlink()  # a stale socket of a dead server
+        _claim(self.path)
         old_umask = os.umask(0o177)  # the socket is created 0600, never briefly wider
         try:
             self._server = _Server(str(self.path), _Handler)
