@@ -11,7 +11,7 @@ enough::
 marker names one); ``robot_bus`` is its smbus2-compatible bus. The marker's
 scenario is a TOML file (relative to the test file), a bundled scenario by name
 (``"default"``, ``"undervoltage"``, ``"v2"``: ``emulator/scenarios/``) or a dict.
-``emulated_robot_factory`` builds a fresh robot per call (with faults: property tests).
+``emulated_robot_factory`` builds a fresh one per call (with faults: property tests).
 
 Async tests (pytest-asyncio, strict mode) run in the robot's virtual time when
 they use ``virtual_robot`` (or a fixture built on it: ``motor_client``,
