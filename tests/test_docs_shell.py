@@ -43,9 +43,6 @@ DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
 MARK = re.compile(r"^<!-- shell-check:(.*)-->\s*$")
 BLOCK_TIMEOUT_S = 240.0
 KEYS = frozenset({"expect", "exit", "file", "lines", "sub", "needs", "skip"})
-# docs whose authors have not marked their blocks yet: an unmarked block there is not run
-# (and not a failure) until it carries a shell-check comment
-UNMARKED_ALLOWED = frozenset({"docs/explore.md"})
 
 
 @dataclass
@@ -138,9 +135,7 @@ def shell_blocks(path: Path, problems: list[str]) -> list[ShellBlock]:
             block = ShellBlock(doc, i + 1, "\n".join(lines[i + 1:end]))
             mark = MARK.match(lines[i - 1]) if i > 0 else None
             if mark is None:
-                if doc not in UNMARKED_ALLOWED:
-                    problems.append(f"{block.id}: a shell block without a shell-check comment "
-                                    "above it")
+                problems.append(f"{block.id}: a shell block without a shell-check comment above it")
             else:
                 try:
                     out.append(parse_mark(mark.group(1), block))
