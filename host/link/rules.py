@@ -153,7 +153,11 @@ class LinkRules:
         try:
             values = protocol.parse_response_values(cmd, result, self.framing.response)
         except (protocol.FrameError, protocol.ProtocolError):
-            # the rules go on from this answer: re-read, retry or resend
+            values = None
+        if values is None:
+            # the rules go on from this answer: re-read, retry or resend. Outside the except
+            # clause: run inside it, the rules would chain every later error onto this one
+            # (__context__), a chain that grows without end over a faulty run
             self._state = _BY_RULES
             return self._send((self._name, self._fields, result))
         self._state = _IDLE
