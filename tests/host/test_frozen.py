@@ -7,6 +7,7 @@ import pickle
 
 import pytest
 
+import protocol._native
 from host.frozen import FrozenValue
 from host.localization.odometry import OdometryStep
 from host.localization.pose import Pose
@@ -27,6 +28,9 @@ def test_every_frozen_value_is_checked_here() -> None:
     assert _all_subclasses(FrozenValue) <= set(VALUES)
 
 
+@pytest.mark.skipif(protocol._native.BUILD == "compiled",
+                    reason="a compiled constructor shows no signature (*args, **kwargs) and checks "
+                           "its argument types; the pure run (ROBOT_FIL_PURE=1) checks the fields")
 @pytest.mark.parametrize("cls", VALUES, ids=lambda c: c.__name__)
 def test_fields_are_the_constructors_parameters_and_attributes(cls: type[FrozenValue]) -> None:
     params = list(inspect.signature(cls.__init__).parameters)[1:]
