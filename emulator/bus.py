@@ -12,8 +12,9 @@ firmware events run in between.
 Every transaction runs through one loop, ``I2CBus._run``, which builds one record per
 message when anything listens and hands it to the three kinds of listener: taps
 (``BusTap``: see and may alter each message as it happens: fault injection), observers
-(``BusObserver``: each finished transaction) and wire logs (``WireLog``: the records as
-plain tuples, for the pcap capture and a recording, which marshals them).
+(``BusObserver``: each finished transaction) and wire logs (``emulator.wire.WireLog``:
+each message as a pcap record and its wire time, for a capture and a recording, built
+without a record object).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from typing import Any, Final, NamedTuple
 from mypy_extensions import mypyc_attr
 
 from emulator.clock import NS_PER_S, VirtualClock
+from emulator.wire import WireLog, WireRecord
 
 # i2c-dev limits (linux/i2c-dev.h, drivers/i2c/i2c-dev.c)
 I2C_RDWR_IOCTL_MAX_MSGS: Final = 42
@@ -136,9 +138,6 @@ class MessageRecord(NamedTuple):
     repeated_start: bool
 
 
-# a MessageRecord's fields as a plain tuple: what the bus builds once per message and a
-# WireLog keeps (a recording marshals them; marshal takes no named tuple)
-WireRecord = tuple[int, int, int, bool, bytes, bool, bool]
 _NOBODY: Final[list[WireRecord]] = []  # the records of a transaction nobody gets (never filled)
 
 # the named tuple's own __new__ is Python code (collections' generated lambda), run even
@@ -150,22 +149,6 @@ def as_message_record(w: WireRecord) -> MessageRecord:
     """``MessageRecord(*w)``, built in C (tests/emulator/recording/test_feed.py: equal)."""
     rec: MessageRecord = _tuple_new(MessageRecord, w)
     return rec
-
-
-class WireLog:
-    """What a ``BusObserver`` sees, as plain tuples and without a call per transaction: the
-    bus appends each finished transaction's records to ``records``, after calling
-    ``before(end_ns of its first message)`` if given."""
-
-    def __init__(self, before: Callable[[int], None] | None = None) -> None:
-        self.records: list[WireRecord] = []
-        self.before = before
-
-    def take(self) -> list[WireRecord]:
-        """The records so far, in bus order; the log starts a new list."""
-        out = self.records
-        self.records = []
-        return out
 
 
 @mypyc_attr(allow_interpreted_subclasses=True)  # captures, recordings and users tap the bus
@@ -317,8 +300,10 @@ class I2CBus:
         """One transaction of checked messages: the bytes of each read, or None when an
         address got no ACK (the transaction then ended with STOP at that message)."""
         taps = self.taps
-        keep = bool(taps) or self.observed  # does anybody get the records
-        records: list[WireRecord] = [] if keep else _NOBODY  # appended to only when kept
+        logs = self.wire_logs
+        named = bool(taps) or bool(self.observers)  # does anybody get MessageRecords
+        keep = named or bool(logs)  # does anybody get the messages
+        records: list[WireRecord] = [] if named else _NOBODY  # appended to only when named
         # the clock moves phase by phase (address + ACK, data, STOP), so that every device
         # call sees its instant and due events run in between; the wire time is added as
         # each message ends, by the rule ``transaction_time_ns`` states (``message_bits``)
@@ -349,8 +334,12 @@ class I2CBus:
                     clock.advance_ns(BITS_STOP * bit_ns)
                 self.wire_time_ns += message_bits(0, False) * bit_ns
                 if keep:
-                    self._keep(records, (t_ns, self._now_ns(), m.addr, read, b"", False, rep_start))
-                    self._notify(records)
+                    end_ns = self._now_ns()
+                    if named:
+                        self._keep(records, (t_ns, end_ns, m.addr, read, b"", False, rep_start))
+                        self._notify(records)
+                    for log in logs:
+                        log.message(i == 0, t_ns, end_ns, m.addr, read, b"", False, rep_start)
                 return None
             active = dev
             if read:
@@ -379,8 +368,12 @@ class I2CBus:
                 active = None
             self.wire_time_ns += message_bits(nbytes, repeated) * bit_ns
             if keep:
-                self._keep(records, (t_ns, self._now_ns(), m.addr, read, data, True, rep_start))
-        if keep:
+                end_ns = self._now_ns()
+                if named:
+                    self._keep(records, (t_ns, end_ns, m.addr, read, data, True, rep_start))
+                for log in logs:
+                    log.message(i == 0, t_ns, end_ns, m.addr, read, data, True, rep_start)
+        if named:
             self._notify(records)
         return results
 
@@ -393,11 +386,7 @@ class I2CBus:
                 tap.on_message(self, rec)
 
     def _notify(self, records: list[WireRecord]) -> None:
-        """A finished transaction's records, to the wire logs and the observers."""
-        for log in self.wire_logs:
-            if log.before is not None:
-                log.before(records[0][1])
-            log.records.extend(records)
+        """A finished transaction's records, to the observers."""
         if self.observers:
             named = [as_message_record(w) for w in records]
             for observer in self.observers:

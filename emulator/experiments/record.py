@@ -83,15 +83,19 @@ class RunRecording:
             self.estimate = EstimateTicks(self.session)
             self.on_tick = self.estimate.on_tick
             rig.tick_observers.append(self.on_tick)
+        self.links: LinkWatch | None = None
         if wanted(topics, (LINK_EVENTS_TOPIC, LOG_TOPIC)):
             feed.json_channel(LINK_EVENTS_TOPIC, LINK_EVENT)
-            self.links = LinkWatch({name: getattr(rig.robot, attr)
-                                    for name, attr in _DRIVERS.items()}, on_change=self._link)
+            # told as a counter grows: the next bus transaction syncs, and logs the events
+            self.links = LinkWatch(
+                {name: getattr(rig.robot, attr) for name, attr in _DRIVERS.items()},
+                on_change=self._link, on_count=self.session.sync_soon)
             self.session.syncs.append(self.links.check)
         _RECORDINGS[rig] = self
         feed.flush()  # the host's channels, for a live viewer
 
     def _link(self, t_ns: int) -> None:
+        assert self.links is not None
         for name, key, n, total in self.links.events():
             self.feed.log(LINK_EVENTS_TOPIC, {"module": name, "event": key, "count": n,
                                               "total": total}, t_ns)
@@ -113,6 +117,8 @@ class RunRecording:
         if self.on_tick is not None and self.on_tick in self.rig.tick_observers:
             self.rig.tick_observers.remove(self.on_tick)
         self.session.close()
+        if self.links is not None:
+            self.links.close()
 
 
 def numbered(path: Path, i: int) -> Path:

@@ -23,9 +23,9 @@ POSE: Final = 3  # payload: (frame, x m, y m, yaw rad), a foxglove.PoseInFrame
 TRANSFORMS: Final = 4  # payload: a list of Transform, a foxglove.FrameTransforms
 LOG_LINE: Final = 5  # payload: (name, message, warning), a foxglove.Log
 FRAMES_CONFIG: Final = 6  # payload: frames.frames_config()'s, before any transaction
-FRAMES: Final = 7  # payload: a list of emulator.bus.WireRecord, in bus order
-TRUTH: Final = 8  # payload: a samples.TruthSample
-ESTIMATE: Final = 9  # payload: a samples.EstimateSample
+FRAMES: Final = 7  # payload: an emulator.wire.WireLog.take(): (starts, marks, data)
+TRUTH: Final = 8  # payload: (times ns, samples packed by samples.TRUTH_PACKING)
+ESTIMATE: Final = 9  # payload: (times ns, samples packed by samples.ESTIMATE_PACKING)
 CAPTURE_OPEN: Final = 10  # payload: the pcap file's path: the FRAMES after it go there too
 CAPTURE_CLOSE: Final = 11  # payload: None: the pcap file is complete
 

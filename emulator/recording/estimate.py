@@ -5,21 +5,23 @@ The layer that drives the host (``emulator.experiments.record``) registers
 compiled core, because it runs on every tick of the host's motion loop (83 a
 simulated second), and it needs no host code: a tick record's ``line`` and
 ``speeds_mm_s`` and the estimate mapped into the world frame are plain values.
-It only feeds them, with the truth's pose at that instant; the writer builds the
-records (``samples.tick_record``).
+It only packs them, with the truth's pose at that instant (``samples.ESTIMATE_PACKING``);
+the writer builds the records (``samples.tick_record``).
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Final, cast
 
 from emulator.clock import VirtualClock
 from emulator.recording import schemas
-from emulator.recording.samples import HOST_POSE_TOPIC, HOST_TICK_TOPIC
+from emulator.recording.samples import ESTIMATE_PACKING, HOST_POSE_TOPIC, HOST_TICK_TOPIC
 from emulator.recording.session import EmulatorRecording
 from emulator.world.truth import WorldTruth
 
 __all__ = ["HOST_POSE_TOPIC", "HOST_TICK_TOPIC", "EstimateTicks"]
+
+_pack: Final = ESTIMATE_PACKING.pack
 
 
 class EstimateTicks:
@@ -40,9 +42,7 @@ class EstimateTicks:
         self.session.sync(t)
         x, y, h = world
         tx, ty, th = self.truth.pose
-        line: int = tr.line
-        speeds: tuple[int, int, int, int] = tr.speeds_mm_s  # the host's ints
-        # float(): a pure build's numpy scalars as plain floats, for the worker's pipe (marshal)
-        self.feed.estimate(t, (line, float(x), float(y), float(h), float(tx), float(ty),
-                               float(th), speeds))
+        # typed: unpacking a typed tuple costs less than indexing an object four times
+        s0, s1, s2, s3 = cast(tuple[int, int, int, int], tr.speeds_mm_s)  # the host's ints
+        self.feed.estimate(t, _pack(tr.line, x, y, h, tx, ty, th, s0, s1, s2, s3))
         self.ticks += 1

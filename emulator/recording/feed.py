@@ -13,7 +13,6 @@ from __future__ import annotations
 
 from typing import Any, Final, Protocol
 
-from emulator.bus import WireLog
 from emulator.recording.entries import (
     CAPTURE_CLOSE,
     CAPTURE_OPEN,
@@ -29,8 +28,8 @@ from emulator.recording.entries import (
     TRUTH,
     Transform,
 )
-from emulator.recording.samples import EstimateSample, TruthSample
 from emulator.recording.writer import InlineSink, Writer
+from emulator.wire import WireLog
 
 __all__ = ["FLUSH_EVERY", "FOXGLOVE_CHANNEL", "FRAMES", "FRAMES_CONFIG", "Feed", "JSON",
            "JSON_CHANNEL", "LOG_LINE", "POSE", "Sink", "TRANSFORMS", "Transform"]
@@ -52,6 +51,23 @@ class Sink(Protocol):
     def close(self) -> dict[str, int]: ...  # messages written per topic
 
 
+class _Samples:
+    """One producer's samples held for a worker, as two plain lists: the producers whose
+    topics are their own (the truth sampler, the host's estimate) go after the entries
+    in a batch, as the bus messages do, so every topic stays in time order."""
+
+    def __init__(self, kind: int) -> None:
+        self.kind = kind
+        self.times: list[int] = []
+        self.samples: list[bytes] = []
+
+    def take(self) -> tuple[int, str, int, tuple[list[int], list[bytes]]]:
+        """The batch's entry of the samples so far; the lists start anew."""
+        out = self.kind, "", 0, (self.times, self.samples)
+        self.times, self.samples = [], []
+        return out
+
+
 class Feed:
     """The producers' side of one recording. ``last_ns`` is the newest time fed, so
     producers that learn of something late (the fault log) can keep their topics' times
@@ -68,13 +84,15 @@ class Feed:
         self.last_ns = 0
         self.counts: dict[str, int] = {}  # messages written per topic, after close()
         self._batch: list[Any] = []
-        # the bus messages as plain tuples, appended by the bus itself (I2CBus.add_wire_log,
+        # the bus messages as plain values, appended by the bus itself (I2CBus.add_wire_log,
         # session.BusFrames); they go to the writer with the entries, after them in a batch:
         # no other producer shares the frame topics, so every topic stays in time order.
         # Not in ``last_ns``: the fault log is synced before each transaction, so its
         # entries keep their own times
         self.wire = WireLog()
         self._flush_every = flush_every
+        self._truths = _Samples(TRUTH)
+        self._estimates = _Samples(ESTIMATE)
         self._topics: set[str] = set()
         self._closed = False
         # a live viewer, to hand everything to at once (the truth sampler, each sample);
@@ -93,10 +111,14 @@ class Feed:
     def flush_every(self, n: int) -> None:
         self._flush_every = n
 
+    def _held(self) -> int:
+        """Entries, samples and bus messages held for a worker."""
+        return (len(self._batch) + len(self.wire) + len(self._truths.times)
+                + len(self._estimates.times))
+
     def _put(self, entry: Any) -> None:
-        batch = self._batch
-        batch.append(entry)
-        if len(batch) + len(self.wire.records) >= self._flush_every:
+        self._batch.append(entry)
+        if self._held() >= self._flush_every:
             self.flush()
 
     def json_channel(self, topic: str, schema: dict[str, Any]) -> None:
@@ -125,7 +147,7 @@ class Feed:
     def _at(self, t_ns: int) -> None:
         if t_ns > self.last_ns:
             self.last_ns = t_ns
-        if self._writer is not None and self.wire.records:  # the bus messages since
+        if self._writer is not None and len(self.wire):  # the bus messages since
             self._writer.frames(self.wire.take())
 
     def log(self, topic: str, payload: dict[str, Any], t_ns: int) -> None:
@@ -157,20 +179,28 @@ class Feed:
                                                  for p, c, x, y, yaw in transforms]))
         self._at(t_ns)
 
-    def truth(self, t_ns: int, sample: TruthSample) -> None:
-        """What the emulator knows at ``t_ns`` (the truth topics, built by the writer)."""
+    def truth(self, t_ns: int, sample: bytes) -> None:
+        """What the emulator knows at ``t_ns``, packed (``samples.TRUTH_PACKING``; the
+        truth topics, built by the writer)."""
         if self._writer is not None:
             self._writer.truth(t_ns, sample)
         else:
-            self._put((TRUTH, "", t_ns, sample))
+            self._truths.times.append(t_ns)
+            self._truths.samples.append(sample)
+            if self._held() >= self._flush_every:
+                self.flush()
         self._at(t_ns)
 
-    def estimate(self, t_ns: int, sample: EstimateSample) -> None:
-        """The host's estimate at one of its ticks (``/host/pose``, ``/host/tick``)."""
+    def estimate(self, t_ns: int, sample: bytes) -> None:
+        """The host's estimate at one of its ticks, packed (``samples.ESTIMATE_PACKING``;
+        ``/host/pose``, ``/host/tick``)."""
         if self._writer is not None:
             self._writer.estimate(t_ns, sample)
         else:
-            self._put((ESTIMATE, "", t_ns, sample))
+            self._estimates.times.append(t_ns)
+            self._estimates.samples.append(sample)
+            if self._held() >= self._flush_every:
+                self.flush()
         self._at(t_ns)
 
     def line(self, topic: str, t_ns: int, name: str, message: str, warning: bool) -> None:
@@ -181,8 +211,12 @@ class Feed:
         self._at(t_ns)
 
     def _frames_now(self) -> None:
-        """The bus messages so far, to the writer or into the batch, after what was fed."""
-        if self.wire.records:
+        """The bus messages so far, to the writer or into the batch, after what was fed
+        (and the samples held, which are as the bus messages: after the entries)."""
+        for held in (self._truths, self._estimates):
+            if held.times:
+                self._batch.append(held.take())
+        if len(self.wire):
             if self._writer is not None:
                 self._writer.frames(self.wire.take())
             else:

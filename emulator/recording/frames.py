@@ -25,10 +25,10 @@ from collections.abc import Mapping, Sequence
 from typing import Any, Final
 
 import protocol
-from emulator.bus import WireRecord
 from emulator.chips.as1540 import AS1540, CHANNEL_BY_CODE, CMD_CHANNEL_SHIFT, FULL_SCALE
 from emulator.recording import schemas
 from emulator.recording.recorder import Recorder, TopicLog
+from emulator.wire import WireRecord
 
 FRAMES_TOPIC: Final = "/bus/frames"
 BATTERY_TOPIC: Final = "/host/battery"
@@ -120,7 +120,7 @@ class FrameDecoder:
         self._fragment = rec.fragment
 
     def decode(self, records: Sequence[WireRecord]) -> None:
-        """Bus messages in bus order: ``entries.WireRecord``s or ``emulator.bus.MessageRecord``s."""
+        """Bus messages in bus order: ``emulator.wire.WireRecord``s or ``emulator.bus.MessageRecord``s."""
         dumps, frames, tables = self._dumps, self._frames, self._tables
         for record in records:
             t = record[1]

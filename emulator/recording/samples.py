@@ -1,19 +1,25 @@
 """The truth's and the host estimate's samples as they are fed, and what they become.
 
 The producers in the robot's process (``truth.TruthSampler``, ``estimate.EstimateTicks``)
-only read values and feed them as plain tuples (``TruthSample``, ``EstimateSample``);
-the writer builds the topics' records from them with this module's functions, in the
-worker process when there is one, so the run pays for reading its state and nothing
-else. Whichever process writes, the records are the same.
+only read values and pack them, one struct call a sample (``TRUTH_PACKING``,
+``ESTIMATE_PACKING``): bytes, which go to a worker as they are, where a tuple of
+tuples would cost an object per value to build, to marshal and to free. The writer
+unpacks them (``unpack_truth``, ``unpack_estimate``: ``TruthSample``,
+``EstimateSample``) and builds the topics' records with this module's functions, in
+the worker process when there is one, so the run pays for reading its state and
+nothing else. Whichever process writes, the records are the same: a float packs as
+the double it is.
 """
 
 from __future__ import annotations
 
 import math
+import struct
 from typing import Any, Final
 
 from emulator.interfaces import BridgeMode
 from emulator.plant.drivetrain import WHEEL_NAMES
+from emulator.power.gpio import SWITCH_NAMES
 from emulator.world.angles import DEG_PER_RAD, wrap_deg
 
 TRUTH_POSE_TOPIC: Final = "/truth/pose"
@@ -40,6 +46,34 @@ TruthSample = tuple[tuple[float, float, float], tuple[float, float, float], list
 # one host tick: (script line, estimate x m, y m, heading rad in the world frame,
 # truth x m, y m, heading rad, commanded wheel speeds mm/s)
 EstimateSample = tuple[int, float, float, float, float, float, float, tuple[int, ...]]
+
+# a TruthSample packed: pose and body (6 doubles); per wheel rim, ground, current, duty,
+# bridge mode (a byte), junction temperature, alert; the power system's six doubles, the
+# cutoff, its transitions and the rails on as bits in SWITCH_NAMES order
+TRUTH_PACKING: Final = struct.Struct("<6d" + "4dBd?" * len(WHEEL_NAMES) + "6d?IH")
+# an EstimateSample packed: the script line, six doubles, four commanded speeds
+ESTIMATE_PACKING: Final = struct.Struct("<i6d4i")
+_WHEEL_VALUES: Final = 7
+_POWER_AT: Final = 6 + _WHEEL_VALUES * len(WHEEL_NAMES)
+
+
+def unpack_truth(data: bytes) -> TruthSample:
+    """``TRUTH_PACKING``'s bytes as the sample that was packed."""
+    v = TRUTH_PACKING.unpack(data)
+    wheels: list[WheelSample] = []
+    for i in range(6, _POWER_AT, _WHEEL_VALUES):
+        wheels.append((v[i], v[i + 1], v[i + 2], v[i + 3], v[i + 4], v[i + 5], v[i + 6]))
+    p = _POWER_AT
+    rails = {name: bool(v[p + 8] >> i & 1) for i, name in enumerate(SWITCH_NAMES)}
+    return ((v[0], v[1], v[2]), (v[3], v[4], v[5]), wheels,
+            (v[p], v[p + 1], v[p + 2], v[p + 3], v[p + 4], v[p + 5], v[p + 6], v[p + 7], rails))
+
+
+def unpack_estimate(data: bytes) -> EstimateSample:
+    """``ESTIMATE_PACKING``'s bytes as the sample that was packed."""
+    v = ESTIMATE_PACKING.unpack(data)
+    return v[0], v[1], v[2], v[3], v[4], v[5], v[6], (v[7], v[8], v[9], v[10])
+
 
 # by value: an enum member's ``name`` runs Python code, four times a sample
 _MODE_NAMES: Final = {int(m): m.name for m in BridgeMode}

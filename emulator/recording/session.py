@@ -2,9 +2,13 @@
 
 ``BusFrames`` hands the host bus's messages to the feed.
 
-``sync(t_ns)`` runs before anything is logged at time ``t_ns``: it logs what
-happened since (fault-log entries, and whatever the host layer adds to
-``syncs``), so every topic's times stay in order and equal the emulator's.
+``sync(t_ns)`` runs before anything else is logged at time ``t_ns``: it logs what
+happened since (fault-log entries, and what the host layer's ``syncs`` log once
+``sync_soon()`` said they have something), so every topic's times stay in order and
+equal the emulator's. A fault-log entry keeps its own time (or the newest logged,
+if later), so it is logged at the next sync whenever that comes; a sync step's
+entries take the sync's time, so ``sync_soon()`` also makes the next bus
+transaction sync, as the first of its messages ends.
 
 The feed's writer runs in a worker process (``emulator.recording.worker``) when
 this process may use two CPUs or more, else in this process; ``worker=`` or the
@@ -70,14 +74,15 @@ def open_sink(mcap_path: str | Path | None, foxglove_port: int | None, *,
 
 
 class BusFrames:
-    """Feeds the host bus's messages to ``feed``; ``before_log(t_ns)`` runs before each
-    transaction is kept (the host's counters change between transactions, never inside one).
+    """Feeds the host bus's messages to ``feed``; ``before_log(t_ns)`` runs before a
+    transaction is kept when the feed's wire log is due or full (the host's counters
+    change between transactions, never inside one).
 
-    The feed's wire log (``emulator.bus.WireLog``) is on the bus: the bus appends each
-    transaction's messages to it as plain tuples, once, after the transaction ended and
-    after every tap (faults included), and keeps its fast path, as for a bus observer,
-    without a named tuple per message or a method call per transaction. The messages
-    are decoded in the writer (``emulator.recording.frames.FrameDecoder``)."""
+    The feed's wire log (``emulator.wire.WireLog``) is on the bus: the bus writes each
+    message into it as a pcap record, as the message ends and after every tap (faults
+    included), and keeps its fast path, as for a bus observer, without a record object
+    per message. The messages are decoded in the writer
+    (``emulator.recording.frames.FrameDecoder``)."""
 
     def __init__(self, feed: Feed, *, as1540: AS1540 | None = None,
                  before_log: Callable[[int], None] | None = None,
@@ -100,8 +105,10 @@ class BusFrames:
 
 
 def attach_wire(feed: Feed, bus: I2CBus, before: Callable[[int], None] | None) -> None:
-    """The feed's wire log on ``bus`` (once: the frames and a capture share it)."""
+    """The feed's wire log on ``bus`` (once: the frames and a capture share it); ``before``
+    runs when it is due or holds a batch's worth of messages."""
     feed.wire.before = before
+    feed.wire.limit = feed.flush_every
     if feed.wire not in bus.wire_logs:
         bus.add_wire_log(feed.wire)
 
@@ -142,9 +149,10 @@ class EmulatorRecording:
         are all left out is not attached."""
         self.emu = emu
         self.topics = topics
-        # what else to log before each message, after the fault log (the host layer's link
-        # events); the fault log is checked first and inline, before every bus transaction
+        # what else to log at a sync after ``sync_soon()``, after the fault log (the host
+        # layer's link events)
         self.syncs: list[Callable[[int], None]] = []
+        self._steps_due = False
         self._fault_log: list[Any] = emu.faults.log  # appended to, never replaced
         self._fault_index = 0
         self._syncing = False
@@ -187,14 +195,21 @@ class EmulatorRecording:
         try:
             if self._fault_index < len(self._fault_log):
                 self._faults(t_ns)
-            for fn in self.syncs:
-                fn(t_ns)
-            if self.truth is None and len(self.feed.wire.records) >= self.feed.flush_every:
-                # no truth sampler, whose entries flush the feed 25 times a simulated
-                # second: the bus messages (a capture's) are bounded all the same
+            if self._steps_due:
+                self._steps_due = False
+                for fn in self.syncs:
+                    fn(t_ns)
+            if len(self.feed.wire) >= self.feed.flush_every:
+                # the bus messages are bounded by the batch, also when nothing else is fed
                 self.feed.flush()
         finally:
             self._syncing = False
+
+    def sync_soon(self) -> None:
+        """The ``syncs`` have something to log (the host's link counters grew): they run at
+        the next sync, which the next bus transaction makes (its first message's end)."""
+        self._steps_due = True
+        self.feed.wire.due = True
 
     def capture(self, path: str | Path) -> SharedCapture:
         """``--capture path`` of this emulator's bus, written by this recording's writer

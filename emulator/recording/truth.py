@@ -24,11 +24,10 @@ from emulator.recording.samples import (
     TF_STATIC_TOPIC,
     TF_TOPIC,
     TRUTH_BODY_TOPIC,
+    TRUTH_PACKING,
     TRUTH_POSE_TOPIC,
     WHEELS_TOPIC,
     WORLD_FRAME,
-    PowerSample,
-    WheelSample,
 )
 
 __all__ = ["DEFAULT_RATE_HZ", "POWER_TOPIC", "ROBOT_FRAME", "TF_STATIC_TOPIC", "TF_TOPIC",
@@ -37,6 +36,7 @@ __all__ = ["DEFAULT_RATE_HZ", "POWER_TOPIC", "ROBOT_FRAME", "TF_STATIC_TOPIC", "
 IMU_UNITS: Final = 2  # the sensor module's two IMU units; the model puts both at the body origin
 STATIC_EVERY_S: Final = 1.0
 DEFAULT_RATE_HZ: Final = 25.0  # truth for plots and the 3D view; the host estimate has every tick
+_pack: Final = TRUTH_PACKING.pack
 
 
 class TruthSampler:
@@ -49,7 +49,9 @@ class TruthSampler:
         self.feed, self.emu, self.before_log = feed, emu, before_log
         self.period_s = 1.0 / rate_hz
         r = emu.scenario.robot
-        self._positions = wheel_positions_m(r.track_mm / 1000.0, r.wheelbase_mm / 1000.0)
+        # each wheel's lateral offset, m (its ground speed: the body's vx less yaw rate x it)
+        self._lateral_m: list[float] = [
+            py for _px, py in wheel_positions_m(r.track_mm / 1000.0, r.wheelbase_mm / 1000.0)]
         self._static_next_ns = 0
         feed.foxglove_channel(TRUTH_POSE_TOPIC, "PoseInFrame")
         feed.foxglove_channel(TF_TOPIC, "FrameTransforms")
@@ -71,15 +73,38 @@ class TruthSampler:
         if t >= self._static_next_ns:
             feed.transforms(TF_STATIC_TOPIC, t, self._static())
             self._static_next_ns = t + round(STATIC_EVERY_S * 1e9)
-        x, y, h = emu.truth.pose
-        body = emu.body
-        # float(): a pure build's numpy scalars as plain floats, for the worker's pipe
-        feed.truth(t, ((float(x), float(y), float(h)),
-                       (float(body.vx_m_s), float(body.vy_m_s), float(body.yaw_rate_rad_s)),
-                       self._wheels(), self._power()))
+        feed.truth(t, self._packed())
         self.samples += 1
         if feed.live:  # a live viewer: everything so far goes out now
             feed.flush()
+
+    def _packed(self) -> bytes:
+        """The sample now, packed (``samples.TRUTH_PACKING``) in one call; typed locals and
+        plain indexing, so the compiled build reads the models' fields directly."""
+        emu = self.emu
+        x, y, h = emu.truth.pose
+        body = emu.body
+        vx = body.vx_m_s
+        yaw_rate = body.yaw_rate_rad_s
+        w0, w1, w2, w3 = emu.wheels  # WHEEL_NAMES order
+        g0, g1, g2, g3 = [(vx - yaw_rate * lat) * 1000.0 for lat in self._lateral_m]  # ground
+        b0, b1, b2, b3 = w0.bridge, w1.bridge, w2.bridge, w3.bridge
+        p = emu.power
+        b = p.battery
+        rails = 0
+        bit = 1
+        for on in p.rail_on.values():  # SWITCH_NAMES order, as made
+            if on:
+                rails |= bit
+            bit <<= 1
+        return _pack(
+            x, y, h, vx, body.vy_m_s, yaw_rate,
+            w0.speed_mm_s, g0, w0.current_a, b0.duty, b0.mode, b0.tj_c, w0.alert,
+            w1.speed_mm_s, g1, w1.current_a, b1.duty, b1.mode, b1.tj_c, w1.alert,
+            w2.speed_mm_s, g2, w2.current_a, b2.duty, b2.mode, b2.tj_c, w2.alert,
+            w3.speed_mm_s, g3, w3.current_a, b3.duty, b3.mode, b3.tj_c, w3.alert,
+            b.terminal_v, b.ocv_v, b.soc, b.current_a, p.motor_line_v, p.logic_line_v,
+            p.cutoff.on, p.cutoff.transitions, rails)
 
     def _static(self) -> list[Transform]:
         truth = self.emu.truth
@@ -89,21 +114,3 @@ class TruthSampler:
         for i, m in enumerate(truth.sharp_mounts):
             out.append((ROBOT_FRAME, f"sharp{i}", m.x_m, m.y_m, m.axis_rad))
         return out
-
-    def _wheels(self) -> list[WheelSample]:
-        body = self.emu.body
-        vx, yaw_rate = body.vx_m_s, body.yaw_rate_rad_s
-        out: list[WheelSample] = []
-        for w, (_px, py) in zip(self.emu.wheels, self._positions, strict=True):
-            bridge = w.bridge
-            out.append((float(w.speed_mm_s), float((vx - yaw_rate * py) * 1000.0),
-                        float(w.current_a), float(bridge.duty), int(bridge.mode),
-                        float(bridge.tj_c), bool(w.alert)))
-        return out
-
-    def _power(self) -> PowerSample:
-        p = self.emu.power
-        b = p.battery
-        return (float(b.terminal_v), float(b.ocv_v), float(b.soc), float(b.current_a),
-                float(p.motor_line_v), float(p.logic_line_v), bool(p.cutoff.on),
-                int(p.cutoff.transitions), dict(p.rail_on))

@@ -13,14 +13,13 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from emulator.bus import WireRecord
 from emulator.capture import PcapWriter
 from emulator.recording import entries as kinds
 from emulator.recording import samples
 from emulator.recording.entries import Transform
 from emulator.recording.frames import FrameDecoder
 from emulator.recording.recorder import Recorder, messages, timestamp
-from emulator.recording.samples import EstimateSample, TruthSample
+from emulator.wire import Logged, decode, encode
 
 
 def quaternion_z(yaw_rad: float) -> Any:
@@ -55,7 +54,7 @@ class Writer:
     pipe. Either way the same methods write, so the file is the same.
 
     A pcap capture of the same bus (``capture_open``) is written here too, from the
-    same plain records as the frames: the robot's process keeps one log of the bus."""
+    same log of the bus as the frames (``emulator.wire``)."""
 
     def __init__(self, rec: Recorder) -> None:
         self.rec = rec
@@ -85,10 +84,10 @@ class Writer:
     def line(self, topic: str, t_ns: int, name: str, message: str, warning: bool) -> None:
         self.rec.log(topic, log_msg(t_ns, name, message, warning), t_ns)
 
-    def truth(self, t_ns: int, sample: TruthSample) -> None:
-        """The truth topics of one sample: pose, the world -> robot transform, body,
-        wheels, power."""
-        pose, body, wheels, power = sample
+    def truth(self, t_ns: int, packed: bytes) -> None:
+        """The truth topics of one sample (``samples.TRUTH_PACKING``): pose, the world ->
+        robot transform, body, wheels, power."""
+        pose, body, wheels, power = samples.unpack_truth(packed)
         x, y, h = pose
         rec = self.rec
         self.pose(samples.TRUTH_POSE_TOPIC, t_ns, samples.WORLD_FRAME, x, y, h)
@@ -98,8 +97,10 @@ class Writer:
         rec.log(samples.WHEELS_TOPIC, samples.wheels_record(wheels), t_ns)
         rec.log(samples.POWER_TOPIC, samples.power_record(power), t_ns)
 
-    def estimate(self, t_ns: int, sample: EstimateSample) -> None:
-        """The host's estimate at one tick: its pose and its ``/host/tick`` record."""
+    def estimate(self, t_ns: int, packed: bytes) -> None:
+        """The host's estimate at one tick (``samples.ESTIMATE_PACKING``): its pose and its
+        ``/host/tick`` record."""
+        sample = samples.unpack_estimate(packed)
         _line, x, y, h, _tx, _ty, _th, _speeds = sample
         self.pose(samples.HOST_POSE_TOPIC, t_ns, samples.WORLD_FRAME, x, y, h)
         self.rec.log(samples.HOST_TICK_TOPIC, samples.tick_record(sample), t_ns)
@@ -114,12 +115,13 @@ class Writer:
         if pcap is not None:
             pcap.close()
 
-    def frames(self, records: list[WireRecord]) -> None:
-        """Bus messages, in bus order: decoded into the frame topics, and to the pcap."""
+    def frames(self, logged: Logged) -> None:
+        """Bus messages in bus order, as a wire log held them (``WireLog.take``): to the
+        pcap, and decoded into the frame topics."""
         if self.pcap is not None:
-            self.pcap.write(records)
+            self.pcap.write(encode(logged), len(logged[0]))
         if self.decoder is not None:
-            self.decoder.decode(records)
+            self.decoder.decode(decode(logged))
         elif self.pcap is None:
             raise ValueError("bus messages fed before the frames' configuration")
 
@@ -132,9 +134,13 @@ class Writer:
             elif kind == kinds.JSON:
                 self.json(topic, payload, t)
             elif kind == kinds.ESTIMATE:
-                self.estimate(t, payload)
+                times, packed = payload
+                for i in range(len(times)):
+                    self.estimate(times[i], packed[i])
             elif kind == kinds.TRUTH:
-                self.truth(t, payload)
+                times, packed = payload
+                for i in range(len(times)):
+                    self.truth(times[i], packed[i])
             elif kind == kinds.POSE:
                 frame, x, y, yaw = payload
                 self.pose(topic, t, frame, x, y, yaw)

@@ -59,6 +59,9 @@ class ModuleRules:
         self.implausible = 0  # readings that passed the link but no robot could produce: read again
         self.on_reboot: list[Callable[[ModuleRules], None]] = []
         """Called after a reboot was recovered (the module configured again)."""
+        self.watchers: list[Callable[[], None]] = []
+        """Told (no argument) as soon as ``reboots`` grows, before the recovery
+        (``host.link.watch``: a recording's link events)."""
         self._last_status: ModuleStatus | None = None
         self._last_uptime_ms: int | None = None
         self._last_uptime_t = 0.0
@@ -110,6 +113,8 @@ class ModuleRules:
         if rebooted:
             self.epoch += 1
             self.reboots += 1
+            for fn in self.watchers:
+                fn()
             yield from self.initialise()
             for hook in list(self.on_reboot):
                 hook(self)

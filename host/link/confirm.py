@@ -43,7 +43,7 @@ def confirmed(
     answers = {first: result}  # prefix -> an answer with it that passed the check
     seen = Counter((first, bytes(raw[:prefix_len])))
     for _ in range(rules.limits.max_rereads):
-        stats.rereads += 1
+        stats.count("rereads")
         raw = yield READ, read_len
         try:
             answer = protocol.parse_response(cmd, raw, check)
@@ -60,6 +60,6 @@ def confirmed(
             return answers[prefix]
     for rejected in answers.values():  # none confirmed: none is used
         rules.note_rejected(cmd.name, rejected, gave_up=True)
-    stats.exhausted += 1
+    stats.count("exhausted")
     raise RetriesExhausted(rules.address, cmd.name,
                            f"no two reads of the answer agreed on its first {prefix_len} bytes")

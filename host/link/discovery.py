@@ -49,7 +49,7 @@ def discover(rules: LinkRules, name: str, why: str) -> Exchange:
             unreadable += 1
             if unreadable >= 2:
                 _unconfirmed(rules, answers)
-                rules.stats.exhausted += 1
+                rules.stats.count("exhausted")
                 raise RetriesExhausted(rules.address, name, f"{why}version discovery (v1 "
                                        f"IDENTIFY): {exc.reason}") from None
             continue
@@ -73,7 +73,7 @@ def discover(rules: LinkRules, name: str, why: str) -> Exchange:
             return ident
         answers.append(ident)
     _unconfirmed(rules, answers)
-    rules.stats.exhausted += 1
+    rules.stats.count("exhausted")
     raise RetriesExhausted(rules.address, name, f"{why}version discovery (v1 IDENTIFY): "
                            f"no two of {rules.limits.max_rereads + 2} answers agreed")
 

@@ -261,13 +261,13 @@ class LinkRules:
             if self.version == before and not cmd.response_size:
                 # the line is bad, not the version; a command that answers data changes
                 # nothing, so only it may be sent once more (the tries may have executed)
-                self.stats.exhausted += 1
+                self.stats.count("exhausted")
                 raise RetriesExhausted(self.address, cmd.name, exc.reason) from None
             cmd, read_len, frame = self._frame(name, fields)
             try:
                 result = yield from self.transact(cmd, frame, read_len, self._check(), None)
             except WrongVersion as again:
-                self.stats.exhausted += 1
+                self.stats.count("exhausted")
                 raise RetriesExhausted(self.address, cmd.name, again.reason) from None
         if cmd.code in self._confirm_len:  # an answer with pairs of bits the CRC cannot see
             result = yield from confirmed(self, cmd, result, read_len,
@@ -367,7 +367,7 @@ class LinkRules:
                         raise WrongVersion(self.address, cmd.name,
                                             f"{rereads + 1} corrupted responses, last: {exc}") from None
                     rereads += 1
-                    stats.rereads += 1
+                    stats.count("rereads")
                     continue
                 except protocol.ProtocolError as exc:
                     code = int(exc.code)
@@ -375,13 +375,13 @@ class LinkRules:
                         if busy >= self.limits.max_busy_retries:
                             raise self._give_up(cmd, f"still BUSY after {busy + 1} reads") from None
                         busy += 1
-                        stats.busy_retries += 1
+                        stats.count("busy_retries")
                         yield SLEEP, self.limits.busy_retry_s
                         continue
                     if code in _RESEND_CODES:
                         rejected = code
                         break
-                    stats.module_errors += 1
+                    stats.count("module_errors")
                     stats.errors_by_code[error_label(code)] += 1
                     raise ModuleError(self.address, cmd.name, code) from None
                 return result
@@ -395,14 +395,14 @@ class LinkRules:
                     cmd, f"request rejected as corrupted ({error_label(rejected)}) {resends + 1} times"
                 )
             resends += 1
-            stats.resends += 1
+            stats.count("resends")
 
     def _give_up(self, cmd: protocol.Command, reason: str) -> RetriesExhausted:
-        self.stats.exhausted += 1
+        self.stats.count("exhausted")
         return RetriesExhausted(self.address, cmd.name, reason)
 
     def _os_error(self, exc: OSError, command: str, during: str) -> OSError | LinkError:
         if exc.errno in (errno.EREMOTEIO, errno.ENXIO):
-            self.stats.nacks += 1
+            self.stats.count("nacks")
             return NoAcknowledge(self.address, command, during)
         return exc

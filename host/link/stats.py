@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass, field, fields
-from typing import Any
+from typing import Any, Literal
+
+# the counters a watcher of the link is told of as they grow (host.link.watch.EVENTS)
+Event = Literal["rereads", "busy_retries", "resends", "nacks", "module_errors", "exhausted"]
 
 
 @dataclass
@@ -24,8 +28,18 @@ class LinkStats:
     unconfirmed: int = 0  # answers that passed the check but a confirm read or a second
     # discovery answer contradicted: rejected and read again (note_rejected)
     errors_by_code: Counter[str] = field(default_factory=Counter)  # of module_errors
+    # told (no argument) each time ``count`` counts an event: a recording, which then logs
+    # the link's events at the next bus transaction instead of looking before every one
+    watchers: list[Callable[[], None]] = field(default_factory=list, repr=False, compare=False)
+
+    def count(self, event: Event) -> None:
+        """One more ``event``; the watchers are told."""
+        setattr(self, event, getattr(self, event) + 1)
+        for fn in self.watchers:
+            fn()
 
     def as_dict(self) -> dict[str, Any]:
-        d = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "errors_by_code"}
+        d = {f.name: getattr(self, f.name) for f in fields(self)
+             if f.name not in ("errors_by_code", "watchers")}
         d["errors_by_code"] = dict(self.errors_by_code)
         return d

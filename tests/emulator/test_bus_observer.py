@@ -4,6 +4,7 @@ import pytest
 
 from emulator.bus import BusObserver, BusTap, I2CBus, I2CMessage, MessageRecord, WireLog
 from emulator.clock import VirtualClock
+from emulator.wire import encode, encode_record
 from tests.emulator.test_bus import FAST_PATH_CASES, _TimedRecorder
 
 
@@ -111,10 +112,11 @@ def test_an_smbus_block_read_is_observed_too():
     assert records[0].end_ns == records[1].start_ns and records[1].end_ns == clock.now_ns()
 
 
-def _logged(bus):
-    """A wire log on ``bus`` and the times its ``before`` was called with."""
+def _logged(bus, limit=0):
+    """A wire log on ``bus`` and the times its ``before`` was called with (``limit`` 0:
+    before every transaction)."""
     befores = []
-    log = bus.add_wire_log(WireLog(before=befores.append))
+    log = bus.add_wire_log(WireLog(before=befores.append, limit=limit))
     return log, befores
 
 
@@ -132,11 +134,12 @@ def test_a_wire_log_keeps_what_an_observer_sees_as_plain_tuples(msgs, advance_cl
     _run(observed, msgs)
     _run(logged, msgs)
     assert wire_log == obs_log and logged.wire_time_ns == observed.wire_time_ns
-    records = log.take()
+    records = log.records()
     assert all(type(w) is tuple for w in records)
     assert [MessageRecord(*w) for w in records] == [r for t in watch.transactions for r in t]
+    assert encode(log.take()) == b"".join(encode_record(w) for w in records)
     assert befores == [t[0].end_ns for t in watch.transactions]
-    assert log.records == [] and log.take() == []
+    assert len(log) == 0 and log.records() == []
 
 
 @pytest.mark.parametrize("msgs", CASES)
@@ -152,11 +155,30 @@ def test_a_wire_log_beside_a_tap_and_an_observer_gets_the_same_records(msgs):
     watch = bus.add_observer(_Watch())
     log, befores = _logged(bus)
     _run(bus, msgs)
-    assert [MessageRecord(*w) for w in log.take()] == tap.records
+    assert [MessageRecord(*w) for w in log.records()] == tap.records
     assert [r for t in watch.transactions for r in t] == tap.records
     assert len(befores) == 2
+    log.take()
     bus.remove_wire_log(log)
     _run(bus, msgs)
-    assert log.records == [] and len(befores) == 2
+    assert log.records() == [] and len(befores) == 2
     bus.remove_observer(watch)
     assert not bus.observed
+
+
+@pytest.mark.parametrize("msgs", CASES)
+def test_a_wire_log_calls_before_when_due_or_full(msgs):
+    """``before`` runs at a transaction's first message only when asked for (``due``) or
+    when the log holds ``limit`` messages; the messages are logged all the same."""
+    bus = _bus([], True, msgs)
+    log, befores = _logged(bus, limit=1 << 40)
+    _run(bus, msgs)
+    assert befores == [] and len(log) > 0
+    log.due = True
+    _run(bus, msgs)
+    assert len(befores) == 1 and not log.due
+    _run(bus, msgs)
+    assert len(befores) == 1
+    log.limit = len(log)
+    _run(bus, msgs)
+    assert len(befores) == 3  # both transactions: the log holds more than the limit

@@ -18,13 +18,13 @@ from emulator.capture import (
     FLAG_RD,
     FLAG_REPEATED_START,
     PcapCapture,
-    PcapEncoder,
     PcapWriter,
     encode_record,
     read_pcap,
 )
 from emulator.clock import VirtualClock
 from emulator.smbus import SMBus
+from emulator.wire import WireLog, decode, encode
 
 REPO = Path(__file__).resolve().parents[2]
 LUA = REPO / "docs" / "wireshark" / "robot_fil.lua"
@@ -56,20 +56,38 @@ WIRE_RECORDS = [
 ]
 
 
-@pytest.mark.parametrize("bus_number", [1, 3, 0x85])
-def test_encoder_writes_each_record_as_encode_record_does(bus_number):
-    from emulator.bus import as_message_record
+def _logged(records):
+    log = WireLog()
+    for i, (start, end, addr, read, data, acked, rep) in enumerate(records):
+        log.message(i == 0, start, end, addr, read, data, acked, rep)
+    return log
 
-    encoder = PcapEncoder(bus_number)
-    want = b"".join(encode_record(as_message_record(w), bus_number) for w in WIRE_RECORDS)
-    assert encoder.encode(WIRE_RECORDS) == want
-    assert encoder.encode(WIRE_RECORDS[::-1]) == b"".join(  # its cached prefixes: per kind
-        encode_record(as_message_record(w), bus_number) for w in WIRE_RECORDS[::-1])
+
+@pytest.mark.parametrize("bus_number", [1, 3, 0x85])
+def test_a_wire_log_encodes_each_message_as_encode_record_does(bus_number):
+    for records in (WIRE_RECORDS, WIRE_RECORDS[::-1]):  # its cached prefixes: per kind
+        log = _logged(records)
+        assert len(log) == len(records)
+        assert encode(log.take(), bus_number) == b"".join(
+            encode_record(w, bus_number) for w in records)
+
+
+def test_a_wire_log_decodes_to_the_records_it_was_given():
+    log = _logged(WIRE_RECORDS)
+    assert log.records() == WIRE_RECORDS and len(log) == len(WIRE_RECORDS)
+    assert decode(log.take()) == WIRE_RECORDS
+    assert len(log) == 0 and log.take() == ([], [], [])
+
+
+def test_lists_that_are_no_wire_log_are_an_error():
+    starts, marks, data = _logged(WIRE_RECORDS).take()
+    with pytest.raises(ValueError, match="wire log of 5 starts, 4 marks and 5 data"):
+        decode((starts, marks[:-1], data))
 
 
 @pytest.mark.parametrize("clock", [False, True], ids=["no-clock", "clock"])
 def test_capture_in_chunks_is_the_file_of_one_chunk(tmp_path, clock):
-    """A capture encodes every ``CHUNK_RECORDS`` messages (a bus without a clock) or every
+    """A capture writes every ``CHUNK_RECORDS`` messages (a bus without a clock) or every
     ``DRAIN_EVERY_S`` (with one): the file does not depend on where it cut."""
     files = {}
     for chunk, every_s in ((1, 0.0001), (3, 0.002), (10_000, 100.0)):
@@ -82,8 +100,8 @@ def test_capture_in_chunks_is_the_file_of_one_chunk(tmp_path, clock):
             with pytest.raises(OSError):
                 bus.write(0x22, b"\x00")  # NACK: captured too
             assert cap.records == 15
-            if chunk == 1:  # encoded as it went: only the last transaction can be held
-                assert len(cap.log.records) <= 2
+            if chunk == 1:  # written as it went: only the last transaction can be held
+                assert len(cap.log) <= 2
         files[chunk] = path.read_bytes()
     assert files[1] == files[3] == files[10_000]
     assert len(read_pcap(files[1])) == 15

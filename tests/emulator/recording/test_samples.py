@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import math
+import struct
 
 import pytest
 
 from emulator.interfaces import BridgeMode
 from emulator.plant.drivetrain import WHEEL_NAMES
+from emulator.power.gpio import SWITCH_NAMES
 from emulator.recording import samples, schemas
 
 
@@ -55,3 +57,66 @@ def test_a_tick_record_wraps_the_heading_and_its_error(h, th, heading_deg, error
     assert rec["error_position_m"] == pytest.approx(5.0)
     assert rec["heading_deg"] == pytest.approx(heading_deg)
     assert rec["error_heading_deg"] == pytest.approx(error_deg)
+
+
+# one sample of each kind, as the writer gets them back: every value of its type
+TRUTH = ((0.5, -1.25, 3.0), (0.2, 0.0, -0.1),
+         [(101.0 + i, 99.5, 0.4 * i, 0.25, int(BridgeMode.BRAKE), 31.5, i == 1) for i in range(4)],
+         (11.9, 12.1, 0.93, 1.7, 11.8, 11.9, True, 7,
+          {"sensor_power": True, "motor_logic_power": False, "motor_power": True}))
+ESTIMATE = (3, 0.5, -1.2, 3.1, 0.5, -1.25, 3.0, (100, -100, 32767, -32768))
+
+
+def _pack_truth(sample):
+    pose, body, wheels, power = sample
+    rails = sum(1 << i for i, on in enumerate(power[8].values()) if on)
+    return samples.TRUTH_PACKING.pack(*pose, *body, *(v for w in wheels for v in w),
+                                      *power[:8], rails)
+
+
+def test_a_truth_sample_unpacks_to_what_was_packed():
+    assert samples.unpack_truth(_pack_truth(TRUTH)) == TRUTH
+
+
+def test_an_estimate_sample_unpacks_to_what_was_packed():
+    packed = samples.ESTIMATE_PACKING.pack(*ESTIMATE[:7], *ESTIMATE[7])
+    assert samples.unpack_estimate(packed) == ESTIMATE
+
+
+@pytest.mark.parametrize("packing", [samples.TRUTH_PACKING, samples.ESTIMATE_PACKING],
+                         ids=["truth", "estimate"])
+def test_a_cut_sample_is_an_error(packing):
+    with pytest.raises(struct.error):
+        (samples.unpack_truth if packing is samples.TRUTH_PACKING else samples.unpack_estimate)(
+            bytes(packing.size - 1))
+
+
+def test_the_truth_sampler_packs_what_the_emulator_reads():
+    """Every value of a sample as the emulator holds it (the rails in SWITCH_NAMES order)."""
+    from emulator.emulator import Emulator
+    from emulator.recording.feed import Feed
+    from emulator.recording.truth import TruthSampler
+
+    emu = Emulator(seed=2)
+    emu.run_for(0.5)
+
+    class Keep:  # a feed's sink that keeps nothing
+        port = None
+
+        def send(self, batch):
+            pass
+
+        def close(self):
+            return {}
+
+    sampler = TruthSampler(Feed(Keep()), emu)
+    pose, body, wheels, power = samples.unpack_truth(sampler._packed())
+    assert pose == tuple(float(v) for v in emu.truth.pose)
+    assert body == (emu.body.vx_m_s, emu.body.vy_m_s, emu.body.yaw_rate_rad_s)
+    assert [(w[0], w[2], w[3], w[4], w[5], w[6]) for w in wheels] == [
+        (w.speed_mm_s, w.current_a, w.bridge.duty, int(w.bridge.mode), w.bridge.tj_c, w.alert)
+        for w in emu.wheels]
+    p = emu.power
+    assert power == (p.battery.terminal_v, p.battery.ocv_v, p.battery.soc, p.battery.current_a,
+                     p.motor_line_v, p.logic_line_v, p.cutoff.on, p.cutoff.transitions, p.rail_on)
+    assert list(power[8]) == list(SWITCH_NAMES)
