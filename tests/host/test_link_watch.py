@@ -55,3 +55,34 @@ def test_a_real_nack_is_seen():
     assert stats.nacks > 0 and ("motor", "nacks", stats.nacks, stats.nacks) in events
     for module, key, n, total in events:  # every event as the counters say
         assert module == "motor" and n == total == getattr(stats, key) > 0
+
+
+def test_the_watch_is_told_as_a_counter_grows_until_closed():
+    """``on_count``: the host tells the watch (``LinkStats.count``, the rules' reboot count),
+    so an observer looks only after something grew."""
+    emu = make_emulator(seed=3)
+    robot = make_robot(emu)
+    told = []
+    watch = LinkWatch({"motor": robot.motor, "sensor": robot.sensors},
+                      on_count=lambda: told.append(1))
+    robot.motor.client.stats.count("rereads")
+    assert told == [1] and watch.events() == [("motor", "rereads", 1, 1)]
+    for fn in robot.sensors.rules.watchers:  # what the rules do when a reboot is seen
+        fn()
+    assert told == [1, 1]
+    emu.run_for(0.3)
+    emu.faults.apply("nack", {"address": protocol.MODULE_ADDRESS[protocol.Module.MOTOR],
+                              "start_s": emu.clock.now()})
+    with pytest.raises(NoAcknowledge):
+        robot.motor.identify()
+    assert len(told) == 2 + robot.motor.client.stats.nacks
+    watch.close()
+    robot.motor.client.stats.count("resends")
+    assert len(told) == 2 + robot.motor.client.stats.nacks  # closed: told no more
+    assert robot.motor.client.stats.resends == 1
+
+
+def test_stats_of_a_watched_link_print_without_their_watchers():
+    robot = make_robot(make_emulator(seed=3))
+    LinkWatch({"motor": robot.motor}, on_count=lambda: None)
+    assert "watchers" not in robot.motor.client.stats.as_dict()
