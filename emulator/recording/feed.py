@@ -5,8 +5,10 @@ layer) run in the robot's process, on the run's own path. With the writer in
 this process (the default, ``writer.InlineSink``) the feed calls the writer's
 methods at once: nothing is held, nothing is copied. With the writer in a worker
 process (``emulator.recording.worker``) the feed collects plain entries
-(``emulator.recording.entries``) and sends them in batches. Either way the writer gets the entries in the order they
-were fed.
+(``emulator.recording.entries``) and sends them in batches. Either way the writer gets
+the entries in the order they were fed; in a batch, the truth's and the estimate's
+samples and the bus messages follow the other entries, each in its own order (their
+topics are their own, so every topic stays in time order).
 """
 
 from __future__ import annotations
