@@ -88,6 +88,10 @@ class WireLog:
     repeated START) and ``data`` (the bytes written or read): two ints and a reference,
     no object per message.
 
+    A message is logged as it ends: when a device aborts a transaction with an exception
+    (not a NACK), the messages before it are in the log, where a ``BusObserver`` sees
+    none of the transaction.
+
     ``before(t_ns)``, if given, runs when a transaction's first message ended and before
     it is logged, with that end, when ``due`` was set (it is cleared) or the log holds
     ``limit`` messages or more: a consumer logs what happened since (a recording: the

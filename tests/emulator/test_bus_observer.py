@@ -2,7 +2,7 @@
 
 import pytest
 
-from emulator.bus import BusObserver, BusTap, I2CBus, I2CMessage, MessageRecord, WireLog
+from emulator.bus import BusObserver, BusTap, I2CBus, I2CDevice, I2CMessage, MessageRecord, WireLog
 from emulator.clock import VirtualClock
 from emulator.wire import encode, encode_record
 from tests.emulator.test_bus import FAST_PATH_CASES, _TimedRecorder
@@ -182,3 +182,21 @@ def test_a_wire_log_calls_before_when_due_or_full(msgs):
     log.limit = len(log)
     _run(bus, msgs)
     assert len(befores) == 3  # both transactions: the log holds more than the limit
+
+
+def test_a_wire_log_keeps_the_messages_before_a_device_aborts_and_an_observer_none():
+    """A device that raises mid-transaction: what ended before is on the wire log (the
+    capture shows it), the observer's transaction never finished."""
+    bus = I2CBus(VirtualClock())
+
+    class Broken(I2CDevice):
+        def i2c_read(self, length):
+            raise RuntimeError("the device model broke")
+
+    bus.attach(0x20, Broken())
+    watch = bus.add_observer(_Watch())
+    log = bus.add_wire_log(WireLog())
+    with pytest.raises(RuntimeError, match="broke"):
+        bus.transfer([I2CMessage.write_msg(0x20, b"\x07"), I2CMessage.read_msg(0x20, 2)])
+    assert [(r[2], r[3], r[4]) for r in log.records()] == [(0x20, False, b"\x07")]
+    assert watch.transactions == []
