@@ -13,8 +13,8 @@ Every transaction runs through one loop, ``I2CBus._run``, which builds one recor
 message when anything listens and hands it to the three kinds of listener: taps
 (``BusTap``: see and may alter each message as it happens: fault injection), observers
 (``BusObserver``: each finished transaction) and wire logs (``emulator.wire.WireLog``:
-each message as a pcap record and its wire time, for a capture and a recording, built
-without a record object).
+each message as three plain values, for a capture and a recording, without a record
+object).
 """
 
 from __future__ import annotations

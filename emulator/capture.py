@@ -89,11 +89,11 @@ class PcapCapture:
 
     The bus appends each message to the capture's wire log as the message ends
     (``I2CBus.add_wire_log``), as it does for a recording; the capture encodes them
-    (``emulator.wire.encode``, compiled) and writes them to the file every ``DRAIN_EVERY_S`` of virtual time (a clock event; on a bus without
-    a clock, every ``CHUNK_RECORDS`` messages), and at ``flush()`` (which also makes the
-    file readable by another process while the robot runs) and ``close()``;
-    ``drain_every_s`` and ``chunk_records`` say otherwise. Use as a context manager or
-    call ``close()``.
+    (``emulator.wire.encode``, compiled) and writes them to the file every
+    ``DRAIN_EVERY_S`` of virtual time (a clock event; on a bus without a clock, every
+    ``CHUNK_RECORDS`` messages), and at ``flush()`` (which also makes the file readable
+    by another process while the robot runs) and ``close()``; ``drain_every_s`` and
+    ``chunk_records`` say otherwise. Use as a context manager or call ``close()``.
     """
 
     def __init__(self, path: str | Path | BinaryIO, bus_number: int = 1, *,

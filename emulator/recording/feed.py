@@ -89,8 +89,7 @@ class Feed:
         # the bus messages as plain values, appended by the bus itself (I2CBus.add_wire_log,
         # session.BusFrames); they go to the writer with the entries, after them in a batch:
         # no other producer shares the frame topics, so every topic stays in time order.
-        # Not in ``last_ns``: the fault log is synced before each transaction, so its
-        # entries keep their own times
+        # Not in ``last_ns``: a fault-log entry keeps its own time (session.sync)
         self.wire = WireLog()
         self._flush_every = flush_every
         self._truths = _Samples(TRUTH)
@@ -117,6 +116,12 @@ class Feed:
         """Entries, samples and bus messages held for a worker."""
         return (len(self._batch) + len(self.wire) + len(self._truths.times)
                 + len(self._estimates.times))
+
+    def _hold(self, held: _Samples, t_ns: int, sample: bytes) -> None:
+        held.times.append(t_ns)
+        held.samples.append(sample)
+        if self._held() >= self._flush_every:
+            self.flush()
 
     def _put(self, entry: Any) -> None:
         self._batch.append(entry)
@@ -187,10 +192,7 @@ class Feed:
         if self._writer is not None:
             self._writer.truth(t_ns, sample)
         else:
-            self._truths.times.append(t_ns)
-            self._truths.samples.append(sample)
-            if self._held() >= self._flush_every:
-                self.flush()
+            self._hold(self._truths, t_ns, sample)
         self._at(t_ns)
 
     def estimate(self, t_ns: int, sample: bytes) -> None:
@@ -199,10 +201,7 @@ class Feed:
         if self._writer is not None:
             self._writer.estimate(t_ns, sample)
         else:
-            self._estimates.times.append(t_ns)
-            self._estimates.samples.append(sample)
-            if self._held() >= self._flush_every:
-                self.flush()
+            self._hold(self._estimates, t_ns, sample)
         self._at(t_ns)
 
     def line(self, topic: str, t_ns: int, name: str, message: str, warning: bool) -> None:

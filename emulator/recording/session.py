@@ -78,8 +78,8 @@ class BusFrames:
     transaction is kept when the feed's wire log is due or full (the host's counters
     change between transactions, never inside one).
 
-    The feed's wire log (``emulator.wire.WireLog``) is on the bus: the bus writes each
-    message into it as a pcap record, as the message ends and after every tap (faults
+    The feed's wire log (``emulator.wire.WireLog``) is on the bus: the bus appends each
+    message to it as three plain values, as the message ends and after every tap (faults
     included), and keeps its fast path, as for a bus observer, without a record object
     per message. The messages are decoded in the writer
     (``emulator.recording.frames.FrameDecoder``)."""

@@ -7,7 +7,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, fields
 from typing import Any, Literal
 
-# the counters a watcher of the link is told of as they grow (host.link.watch.EVENTS)
+# the counters a watcher of the link is told of as they grow (host.link.watch.EVENTS: these,
+# then the rules' reboots)
 Event = Literal["rereads", "busy_retries", "resends", "nacks", "module_errors", "exhausted"]
 
 

@@ -10,9 +10,9 @@ looks only then, not before every bus transaction.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from typing import Final, Protocol
+from typing import Final, Protocol, get_args
 
-from host.link.stats import LinkStats
+from host.link.stats import Event, LinkStats
 
 
 class _Client(Protocol):
@@ -37,9 +37,8 @@ class Watched(Protocol):
     @property
     def rules(self) -> _Rules: ...
 
-# LinkStats counters (docs/host.md), then the driver's reboots recovered
-EVENTS: Final = ("rereads", "busy_retries", "resends", "nacks", "module_errors", "exhausted",
-                 "reboots")
+# LinkStats's event counters (docs/host.md), then the driver's reboots recovered
+EVENTS: Final[tuple[str, ...]] = (*get_args(Event), "reboots")
 
 
 def _counts(stats: LinkStats, drv: Watched) -> tuple[int, int, int, int, int, int, int]:
